@@ -1,0 +1,82 @@
+"""Support polygons as half-planes E_k z + e_k >= 0 (eq. 5).
+
+Every vertex carries an id (footstep index, corner index) and every edge the pair of its
+vertex ids, so that a constraint keeps its identity from one preview window to the next.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from .lip import Array
+from .params import FootGeometry
+
+VertexId = tuple[int, int]  # (footstep index, corner index)
+EdgeId = tuple[VertexId, VertexId]
+
+
+@dataclass(frozen=True, eq=False)
+class Polygon:
+    """A convex polygon, vertices counter-clockwise, with inward unit edge normals.
+
+    Edge i goes from vertex i to vertex i+1; ``normals[i] @ z + offsets[i]`` is the signed
+    distance of z to that edge's line, positive inside (eq. 5 with unit-norm rows of E_k).
+    """
+
+    vertices: Array  # (p, 2)
+    vertex_ids: tuple[VertexId, ...]
+    normals: Array  # (p, 2)
+    offsets: Array  # (p,)
+
+    @classmethod
+    def from_vertices(cls, vertices: Array, vertex_ids: tuple[VertexId, ...]) -> Polygon:
+        v = np.asarray(vertices, dtype=float)
+        d = np.roll(v, -1, axis=0) - v
+        n = np.stack([-d[:, 1], d[:, 0]], axis=1)  # left of a CCW edge is inside
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        e = -np.einsum('ij,ij->i', n, v)
+        for a in (v, n, e):
+            a.setflags(write=False)
+        return cls(vertices=v, vertex_ids=tuple(vertex_ids), normals=n, offsets=e)
+
+    @property
+    def edge_ids(self) -> tuple[EdgeId, ...]:
+        ids = self.vertex_ids
+        return tuple((ids[i], ids[(i + 1) % len(ids)]) for i in range(len(ids)))
+
+    @property
+    def centroid(self) -> Array:
+        return self.vertices.mean(axis=0)
+
+    def margin(self, z: Array) -> Array | float:
+        """Smallest signed distance of point(s) z (..., 2) to the edges; >= 0 inside."""
+        return np.min(np.asarray(z) @ self.normals.T + self.offsets, axis=-1)
+
+    def contains(self, z: Array, tol: float = 0.0) -> bool | Array:
+        return self.margin(z) >= -tol
+
+
+def foot_corners(x: float, y: float, yaw: float, foot: FootGeometry) -> Array:
+    """The sole's corners, counter-clockwise: front-right, front-left, back-left, back-right."""
+    hl, hw = foot.foot_length / 2.0, foot.foot_width / 2.0
+    local = np.array([[hl, -hw], [hl, hw], [-hl, hw], [-hl, -hw]])
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s], [s, c]])
+    return local @ R.T + np.array([x, y])
+
+
+def foot_polygon(index: int, corners: Array) -> Polygon:
+    """The rotated sole rectangle of footstep ``index`` (4 edges)."""
+    return Polygon.from_vertices(corners, tuple((index, c) for c in range(4)))
+
+
+def hull_polygon(feet: dict[int, Array]) -> Polygon:
+    """Convex hull of several soles (double support: about 6 edges, up to 8 when rotated)."""
+    ids = [(i, c) for i, corners in feet.items() for c in range(len(corners))]
+    points = np.concatenate(list(feet.values()), axis=0)
+    hull = ConvexHull(points)  # 2-D: vertices come counter-clockwise
+    order = hull.vertices
+    return Polygon.from_vertices(points[order], tuple(ids[k] for k in order))

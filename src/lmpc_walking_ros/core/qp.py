@@ -1,0 +1,137 @@
+"""The walking QP of eq. 10-12 for both axes, U = [U^x; U^y].
+
+    min_U  1/2 U^T H U + U^T g     s.t.  E_bar U + e_bar >= 0,   A_eq U = b_eq
+
+H depends only on the sampling sequence and the weights: ``SequenceQP`` builds it, its
+Cholesky factor and the products every solver reuses, once per sequence. ``WindowQP`` holds
+what changes every tick: the state, g, the rows and their keys.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import scipy.linalg
+
+from .constraints import WindowConstraints
+from .lip import Array
+from .params import CostWeights
+from .prediction import Prediction
+
+
+class SequenceQP:
+    """Everything that depends only on the sampling sequence and the weights."""
+
+    def __init__(self, prediction: Prediction, weights: CostWeights) -> None:
+        p = prediction
+        self.prediction = p
+        self.weights = weights
+        N = p.N
+        self.N = N
+        self.n = 2 * N
+        a, b = weights.alpha, weights.beta
+        # eq. 11 -> 12, one axis: H = jerk I + alpha Pvu^T Pvu + beta Ppu^T Ppu
+        H_axis = weights.jerk_weight * np.eye(N) + a * p.Pvu.T @ p.Pvu + b * p.Ppu.T @ p.Ppu
+        self.H_axis = H_axis
+        self.H = scipy.linalg.block_diag(H_axis, H_axis)
+        self.L = scipy.linalg.cholesky(H_axis, lower=True)  # H_axis = L L^T
+        # g_axis = Gs x_hat + Gr S_ref_axis
+        self.Gs = a * p.Pvu.T @ p.Pvs + b * p.Ppu.T @ p.Pps
+        self.Gr = -b * p.Ppu.T
+        # Products for range-space solvers and the feasible start (Sec. III-D, IV)
+        H_inv = scipy.linalg.cho_solve((self.L, True), np.eye(N))
+        self.H_inv_axis = H_inv
+        self.HinvPuT = H_inv @ p.Pu.T  # H^-1 Pu^T, (N, N)
+        self.G = p.Pu @ self.HinvPuT  # Pu H^-1 Pu^T, (N, N)
+        self.Pu_inv = scipy.linalg.solve_triangular(p.Pu, np.eye(N), lower=True)
+        self.Pu_inv_Ps = self.Pu_inv @ p.Ps
+        for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.H_inv_axis,
+                    self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps):
+            arr.setflags(write=False)
+
+    @property
+    def intervals(self) -> tuple[float, ...]:
+        return self.prediction.intervals
+
+    def gradient(self, x_hat: Array, y_hat: Array, s_ref: Array) -> Array:
+        """g of eq. 12 for states x_hat, y_hat (3,) and CoM references s_ref (N, 2)."""
+        return np.concatenate((self.Gs @ x_hat + self.Gr @ s_ref[:, 0],
+                               self.Gs @ y_hat + self.Gr @ s_ref[:, 1]))
+
+    def solve_unconstrained(self, g: Array) -> Array:
+        """-H^-1 g with the cached factor."""
+        N = self.N
+        out = np.empty(self.n)
+        out[:N] = -scipy.linalg.cho_solve((self.L, True), g[:N])
+        out[N:] = -scipy.linalg.cho_solve((self.L, True), g[N:])
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class WindowQP:
+    """The QP of one preview window (eq. 10-12), with optional pinned jerks (eq. 16c)."""
+
+    seq: SequenceQP
+    t0: float  # absolute window start [s]
+    x_hat: Array  # (3,)
+    y_hat: Array  # (3,)
+    s_ref: Array  # (N, 2)
+    g: Array  # (2N,)
+    rows: WindowConstraints
+    pinned: dict[int, float] = field(default_factory=dict)  # variable index -> value
+
+    def __repr__(self) -> str:
+        return (f'WindowQP(t0={self.t0:.4f}, n={self.n}, m={self.m}, '
+                f'pinned={len(self.pinned)})')
+
+    @cached_property
+    def Zs(self) -> tuple[Array, Array]:
+        """Ps x_hat and Ps y_hat: the ZMP with zero jerk (eq. 7, 8)."""
+        Ps = self.seq.prediction.Ps
+        return Ps @ self.x_hat, Ps @ self.y_hat
+
+    @cached_property
+    def E_bar(self) -> Array:
+        """E_bar of eq. 10, (m, 2N): row r is [n_x Pu[k], n_y Pu[k]]."""
+        Pu_rows = self.seq.prediction.Pu[self.rows.sample]
+        return np.hstack((self.rows.nx[:, None] * Pu_rows, self.rows.ny[:, None] * Pu_rows))
+
+    @cached_property
+    def e_bar(self) -> Array:
+        """e_bar of eq. 10, (m,)."""
+        Zx, Zy = self.Zs
+        return self.rows.values(Zx, Zy)
+
+    @cached_property
+    def A_eq(self) -> Array:
+        idx = sorted(self.pinned)
+        A = np.zeros((len(idx), self.seq.n))
+        A[np.arange(len(idx)), idx] = 1.0
+        return A
+
+    @cached_property
+    def b_eq(self) -> Array:
+        return np.array([self.pinned[i] for i in sorted(self.pinned)], dtype=float)
+
+    @property
+    def n(self) -> int:
+        return self.seq.n
+
+    @property
+    def m(self) -> int:
+        return self.rows.m
+
+    def zmp(self, U: Array) -> tuple[Array, Array]:
+        """Predicted ZMP at the samples for jerks U (eq. 7, 8)."""
+        N, Pu = self.seq.N, self.seq.prediction.Pu
+        Zx, Zy = self.Zs
+        return Zx + Pu @ U[:N], Zy + Pu @ U[N:]
+
+    def constraint_values(self, U: Array) -> Array:
+        """E_bar U + e_bar, through the ZMP (cheaper than the dense product)."""
+        return self.rows.values(*self.zmp(U))
+
+    def objective(self, U: Array) -> float:
+        return float(0.5 * U @ self.seq.H @ U + U @ self.g)

@@ -1,0 +1,129 @@
+"""A simulated robot: the same LIP integrated at a fine step (1 ms), with pushes and noise,
+closed with a controller."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .controller import ControlStep
+from .footsteps import SupportSchedule
+from .lip import Array, integrate
+from .params import LipParams
+
+
+@dataclass(frozen=True)
+class Push:
+    """An impulse on the CoM: its velocity jumps by ``velocity`` [m/s] at ``time`` [s]."""
+
+    time: float
+    velocity: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class StateNoise:
+    """Gaussian noise on the measured state, per derivative, same on both axes."""
+
+    position: float = 0.0  # std [m]
+    velocity: float = 0.0  # std [m/s]
+    acceleration: float = 0.0  # std [m/s^2]
+    seed: int = 0
+
+
+class LipSimulator:
+    """The true robot: exact LIP integration of a piecewise-constant jerk at step ``dt``."""
+
+    def __init__(self, lip: LipParams, state: Array, t0: float = 0.0, dt: float = 1e-3,
+                 pushes: Sequence[Push] = (), noise: StateNoise | None = None) -> None:
+        self.lip = lip
+        self.state = np.array(state, dtype=float)
+        self.t = t0
+        self.dt = dt
+        self._pushes = sorted(pushes, key=lambda p: p.time)
+        self._noise = noise
+        self._rng = np.random.default_rng(noise.seed if noise else 0)
+
+    def measure(self) -> Array:
+        """The state as an estimator would report it (with noise, if any)."""
+        if self._noise is None:
+            return self.state.copy()
+        n = self._noise
+        std = np.array([[n.position], [n.velocity], [n.acceleration]])
+        return self.state + std * self._rng.standard_normal((3, 2))
+
+    def zmp(self) -> Array:
+        return self.state[0] - self.lip.zeta * self.state[2]
+
+    def advance(self, jerk: Array, duration: float,
+                on_step: Callable[[float, Array], None] | None = None) -> None:
+        """Apply ``jerk`` (2,) for ``duration``, in steps of dt, applying due pushes."""
+        steps = max(1, round(duration / self.dt))
+        h = duration / steps
+        for _ in range(steps):
+            self.state = integrate(self.state, jerk, h)
+            self.t += h
+            while self._pushes and self._pushes[0].time <= self.t + 1e-12:
+                self.state[1] += np.asarray(self._pushes.pop(0).velocity)
+            if on_step is not None:
+                on_step(self.t, self.state)
+
+
+@dataclass
+class WalkLog:
+    """What a closed-loop walk did, at every simulation step and every window."""
+
+    t: list[float] = field(default_factory=list)
+    com: list[Array] = field(default_factory=list)
+    zmp: list[Array] = field(default_factory=list)
+    margin: list[float] = field(default_factory=list)  # signed distance to the polygon [m]
+    steps: list[ControlStep] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, Array]:
+        return {'t': np.array(self.t), 'com': np.array(self.com), 'zmp': np.array(self.zmp),
+                'margin': np.array(self.margin)}
+
+    @property
+    def worst_margin(self) -> float:
+        return float(min(self.margin))
+
+
+def initial_state(schedule: SupportSchedule) -> Array:
+    """At rest, CoM over the first support's reference (the middle of the first stance)."""
+    state = np.zeros((3, 2))
+    state[0] = schedule.phases[0].reference
+    return state
+
+
+def simulate(controller, duration: float, pushes: Sequence[Push] = (),
+             noise: StateNoise | None = None, dt: float = 1e-3, t0: float = 0.0,
+             state: Array | None = None, keep_steps: bool = True) -> WalkLog:
+    """Close ``controller`` (anything with ``step(t, state)`` and ``schedule``) on the LIP.
+
+    The controller runs every ``controller.scheme.period``; the ZMP is checked against the
+    support polygon of the current phase at every step of ``dt``.
+    """
+    schedule = controller.schedule
+    lip = controller.params.lip
+    sim = LipSimulator(lip, initial_state(schedule) if state is None else state, t0, dt,
+                       pushes, noise)
+    log = WalkLog()
+
+    def record(t: float, s: Array) -> None:
+        z = s[0] - lip.zeta * s[2]
+        log.t.append(t)
+        log.com.append(s[0].copy())
+        log.zmp.append(z)
+        log.margin.append(float(controller.schedule.phase_at(t).polygon.margin(z)))
+
+    period = controller.scheme.period
+    record(sim.t, sim.state)
+    k0 = round(t0 / period)
+    for k in range(round(duration / period)):
+        t = (k0 + k) * period
+        step = controller.step(t, sim.measure())
+        if keep_steps:
+            log.steps.append(step)
+        sim.advance(step.jerk, step.interval, record)
+    return log

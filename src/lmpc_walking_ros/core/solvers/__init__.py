@@ -1,0 +1,34 @@
+"""QP backends. ``SOLVERS`` lists only the backends whose library imports here."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib import import_module
+
+from .base import KKTResiduals, QPSolution, QPSolver, SolverStatus, WarmStart
+
+__all__ = ['KKTResiduals', 'QPSolution', 'QPSolver', 'SOLVERS', 'SolverStatus', 'WarmStart',
+           'make_solver']
+
+_BACKENDS = {
+    'proxsuite': ('.proxsuite_', 'ProxsuiteSolver'),
+    'quadprog': ('.quadprog_', 'QuadprogSolver'),
+    'daqp': ('.daqp_', 'DaqpSolver'),
+}
+
+SOLVERS: dict[str, Callable[..., QPSolver]] = {}
+for _name, (_module, _cls) in _BACKENDS.items():
+    try:
+        SOLVERS[_name] = getattr(import_module(_module, __name__), _cls)
+    except ImportError:
+        pass
+
+
+def make_solver(name: str, **options) -> QPSolver:
+    """A backend by name; KeyError lists the available ones."""
+    try:
+        factory = SOLVERS[name]
+    except KeyError:
+        raise KeyError(f'unknown or unavailable QP solver {name!r}; available: '
+                       f'{sorted(SOLVERS)}') from None
+    return factory(**options)

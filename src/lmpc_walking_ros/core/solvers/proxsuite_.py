@@ -1,0 +1,109 @@
+"""proxsuite ProxQP (dense) backend.
+
+One ``proxqp.dense.QP`` object per problem size is kept across ticks and updated in place;
+inequality rows are padded to a fixed capacity with free rows. Rows are scaled to unit norm
+(the first samples' rows of E_bar are about 1e-3), and termination checks the duality gap as
+well as the residuals: with residuals alone this QP reports SOLVED with jerk errors of 1e-3,
+because the multipliers reach about 2000.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from ..errors import SolverError
+from ..qp import WindowQP
+from .base import QPSolution, SolverStatus, WarmStart
+
+_INF = 1e20
+_STATUS = {
+    proxsuite.proxqp.PROXQP_SOLVED: SolverStatus.OPTIMAL,
+    proxsuite.proxqp.PROXQP_MAX_ITER_REACHED: SolverStatus.MAX_ITER,
+    proxsuite.proxqp.PROXQP_PRIMAL_INFEASIBLE: SolverStatus.INFEASIBLE,
+    proxsuite.proxqp.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: SolverStatus.INFEASIBLE,
+    proxsuite.proxqp.PROXQP_DUAL_INFEASIBLE: SolverStatus.NUMERICAL_ERROR,
+}
+
+
+@dataclass(frozen=True)
+class ProxsuiteSettings:
+    eps_abs: float = 1e-9  # residual tolerance (absolute; eps_rel = 0)
+    eps_duality_gap: float = 1e-9  # duality-gap tolerance (absolute)
+    max_iter: int = 1000
+    active_tol: float = 1e-9  # a row is active when its multiplier exceeds this
+    warm_mu_in: float = 1e-6  # mu_in for a warm start (used by the next issue's backend mode)
+
+
+class _Slot:
+    """A proxsuite QP of fixed dimensions and the padded buffers it is updated from."""
+
+    def __init__(self, n: int, n_eq: int, capacity: int, settings: ProxsuiteSettings) -> None:
+        self.qp = proxsuite.proxqp.dense.QP(n, n_eq, capacity)
+        s = self.qp.settings
+        s.eps_abs = settings.eps_abs
+        s.eps_rel = 0.0
+        s.check_duality_gap = True
+        s.eps_duality_gap_abs = settings.eps_duality_gap
+        s.eps_duality_gap_rel = 0.0
+        s.max_iter = settings.max_iter
+        s.verbose = False
+        s.compute_timings = False
+        self.capacity = capacity
+        self.C = np.zeros((capacity, n))
+        self.l = np.full(capacity, -_INF)
+        self.u = np.full(capacity, _INF)
+        self.H_owner: object = None
+
+
+class ProxsuiteSolver:
+    """ProxQP dense, cold-started every window."""
+
+    name = 'proxsuite'
+
+    def __init__(self, settings: ProxsuiteSettings | None = None) -> None:
+        self.settings = settings or ProxsuiteSettings()
+        self._slots: dict[tuple[int, int], _Slot] = {}
+
+    def _slot(self, qp: WindowQP) -> _Slot:
+        key = (qp.n, len(qp.pinned))
+        slot = self._slots.get(key)
+        if slot is None or slot.capacity < qp.m:
+            capacity = max(qp.m, slot.capacity if slot else 0)
+            capacity += 8 * 8  # headroom for a few more double-support samples
+            slot = _Slot(qp.n, len(qp.pinned), capacity, self.settings)
+            self._slots[key] = slot
+        return slot
+
+    def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
+        slot = self._slot(qp)
+        m = qp.m
+        E = qp.E_bar
+        scale = 1.0 / np.linalg.norm(E, axis=1)
+        slot.C[:m] = E * -scale[:, None]
+        slot.C[m:] = 0.0
+        slot.u[:m] = qp.e_bar * scale
+        slot.u[m:] = _INF
+        A, b = (qp.A_eq, qp.b_eq) if qp.pinned else (None, None)
+        t = time.perf_counter()
+        try:
+            if slot.H_owner is not qp.seq:
+                slot.qp.init(qp.seq.H, qp.g, A, b, slot.C, slot.l, slot.u)
+                slot.H_owner = qp.seq
+            else:
+                slot.qp.update(g=qp.g, A=A, b=b, C=slot.C, l=slot.l, u=slot.u)
+            slot.qp.solve()
+        except (RuntimeError, ValueError) as exc:
+            raise SolverError(f'proxsuite failed: {exc}') from exc
+        elapsed = time.perf_counter() - t
+        res = slot.qp.results
+        lam = res.z[:m] * scale
+        status = _STATUS.get(res.info.status, SolverStatus.NUMERICAL_ERROR)
+        return QPSolution(
+            U=np.array(res.x), multipliers=lam,
+            active=np.flatnonzero(lam > self.settings.active_tol), status=status,
+            iterations=int(res.info.iter), solve_time=elapsed, solver=self.name,
+            eq_multipliers=-np.array(res.y) if qp.pinned else np.zeros(0))

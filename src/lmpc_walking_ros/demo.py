@@ -1,0 +1,86 @@
+"""The main job: walk the simulated robot on the default plan, with a push, and draw it.
+
+    lmpc-walking-demo --out out
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .core.config import load_walking_params
+from .core.controller import RecedingHorizonController
+from .core.footsteps import SupportSchedule
+from .core.plans import default_plan
+from .core.simulation import Push, WalkLog, simulate
+from .core.solvers import make_solver
+
+
+def lateral_push(schedule: SupportSchedule, time: float, speed: float) -> Push:
+    """A push at ``time`` of ``speed`` [m/s] to the right of the current support foot's
+    heading (towards the next foot when standing on the left one)."""
+    yaw = schedule.plan[schedule.phase_at(time).step].yaw
+    return Push(time, (speed * math.sin(yaw), -speed * math.cos(yaw)))
+
+
+def summary(log: WalkLog, push: Push | None) -> str:
+    times = np.array([s.solution.solve_time for s in log.steps]) * 1e6
+    m = [s.qp.m for s in log.steps]
+    active = [len(s.solution.active) for s in log.steps]
+    lines = [
+        '# lmpc_walking_ros demo walk',
+        '',
+        f'- windows: {len(log.steps)}, QP: {log.steps[0].qp.n} variables, '
+        f'{min(m)}-{max(m)} inequality rows',
+        f'- push: {push}' if push else '- push: none',
+        f'- worst ZMP margin over {len(log.t)} simulation steps (1 ms): '
+        f'{log.worst_margin * 1e3:.3f} mm (negative = outside)',
+        f'- active constraints per window: median {np.median(active):.0f}, max {max(active)}',
+        f'- solver {log.steps[0].solution.solver}: solve time median {np.median(times):.0f} us, '
+        f'p99 {np.percentile(times, 99):.0f} us, max {times.max():.0f} us',
+    ]
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--out', type=Path, default=Path('out'), help='output directory')
+    parser.add_argument('--params-file', type=Path, default=None,
+                        help='ROS 2 parameters file (default: config/hrp2.yaml)')
+    parser.add_argument('--solver', default='proxsuite')
+    parser.add_argument('--push-time', type=float, default=4.7, help='[s], < 0 for no push')
+    parser.add_argument('--push-speed', type=float, default=0.1, help='[m/s]')
+    args = parser.parse_args(argv)
+
+    from . import plotting
+
+    params = load_walking_params(args.params_file)
+    plan = default_plan(params.timing)
+    controller = RecedingHorizonController(params, plan, make_solver(args.solver))
+    push = (lateral_push(controller.schedule, args.push_time, args.push_speed)
+            if args.push_time >= 0 else None)
+    log = simulate(controller, plan.last_touchdown + 1.5, pushes=[push] if push else [])
+    a = log.arrays()
+    args.out.mkdir(parents=True, exist_ok=True)
+    k = min(range(len(log.steps)), key=lambda i: abs(log.steps[i].t0 - 3.0))
+    pushes = []
+    if push:
+        i = int(np.searchsorted(a['t'], push.time))
+        pushes.append((a['com'][i], np.asarray(push.velocity)))
+    fig = plotting.top_view(controller.schedule, a['com'], a['zmp'],
+                            previews=[(log.steps[k].com, log.steps[k].zmp)], pushes=pushes)
+    fig.savefig(args.out / 'top_view.png', dpi=110)
+    fig = plotting.zmp_bounds(a['t'], a['zmp'], a['margin'], controller.schedule.phase_at)
+    fig.savefig(args.out / 'zmp.png', dpi=110)
+    text = summary(log, push)
+    (args.out / 'summary.md').write_text(text)
+    print(text, end='')
+    print(f'pictures: {args.out / "top_view.png"}, {args.out / "zmp.png"}')
+    return 0 if log.worst_margin >= -1e-3 else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

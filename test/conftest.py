@@ -1,0 +1,50 @@
+"""Shared problems: parameters, plans and the windows of a real closed-loop walk."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
+
+from lmpc_walking_ros.core.controller import RecedingHorizonController  # noqa: E402
+from lmpc_walking_ros.core.footsteps import SupportSchedule  # noqa: E402
+from lmpc_walking_ros.core.params import WalkingParams  # noqa: E402
+from lmpc_walking_ros.core.plans import walking_plan  # noqa: E402
+from lmpc_walking_ros.core.simulation import Push, simulate  # noqa: E402
+from lmpc_walking_ros.core.solvers import make_solver  # noqa: E402
+
+
+@pytest.fixture(scope='session')
+def params() -> WalkingParams:
+    return WalkingParams()
+
+
+@pytest.fixture(scope='session')
+def straight_plan():
+    return walking_plan(10)
+
+
+@pytest.fixture(scope='session')
+def turning_plan():
+    return walking_plan(10, turn=0.15)
+
+
+def schedule_of(plan, params: WalkingParams) -> SupportSchedule:
+    return SupportSchedule(plan, params.timing.double_support_duration, params.foot)
+
+
+@pytest.fixture(scope='session')
+def oracle_walk(params):
+    """Every window of a turning walk with a lateral push, solved by quadprog (the oracle)."""
+    plan = walking_plan(6, turn=0.2, start_time=0.013)
+    controller = RecedingHorizonController(params, plan, make_solver('quadprog'))
+    log = simulate(controller, plan.last_touchdown + 1.0,
+                   pushes=[Push(2.8, (0.0, 0.12))])
+    return log
+
+
+def rng(seed: int = 0) -> np.random.Generator:
+    return np.random.default_rng(seed)

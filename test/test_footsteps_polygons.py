@@ -1,0 +1,95 @@
+"""Footstep plans, the support schedule (timing convention) and the polygons (eq. 5)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from lmpc_walking_ros.core.errors import PlanError
+from lmpc_walking_ros.core.footsteps import Footstep, FootstepPlan, SupportSchedule
+from lmpc_walking_ros.core.params import FootGeometry
+from lmpc_walking_ros.core.plans import walking_plan
+from lmpc_walking_ros.core.polygons import foot_corners, foot_polygon, hull_polygon
+
+FOOT = FootGeometry()
+
+
+def test_rotated_foot_rectangle():
+    yaw = 0.6
+    corners = foot_corners(1.0, 2.0, yaw, FOOT)
+    poly = foot_polygon(3, corners)
+    assert len(poly.offsets) == 4
+    np.testing.assert_allclose(np.linalg.norm(poly.normals, axis=1), 1.0)
+    np.testing.assert_allclose(poly.margin(corners), 0.0, atol=1e-12)
+    assert poly.margin(np.array([1.0, 2.0])) == pytest.approx(FOOT.foot_width / 2)
+    # a point just beyond the toe along the rotated x axis is outside by that much
+    toe = np.array([1.0, 2.0]) + (FOOT.foot_length / 2 + 0.01) * np.array(
+        [math.cos(yaw), math.sin(yaw)])
+    assert poly.margin(toe) == pytest.approx(-0.01)
+    assert poly.vertex_ids == ((3, 0), (3, 1), (3, 2), (3, 3))
+
+
+def test_double_support_hull_of_rotated_feet():
+    a = foot_corners(0.0, -0.095, 0.0, FOOT)
+    b = foot_corners(0.2, 0.095, 0.0, FOOT)
+    hull = hull_polygon({0: a, 1: b})
+    assert len(hull.offsets) == 6  # diagonal feet: 6 edges (Fig. 1)
+    assert np.all(hull.margin(np.vstack((a, b))) >= -1e-12)
+    turned = hull_polygon({0: a, 1: foot_corners(0.2, 0.12, 0.5, FOOT)})
+    assert 6 <= len(turned.offsets) <= 8
+    side_by_side = hull_polygon({0: a, 1: foot_corners(0.0, 0.095, 0.0, FOOT)})
+    assert len(side_by_side.offsets) == 4
+    # counter-clockwise: positive area
+    v = hull.vertices
+    area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+    assert area > 0
+
+
+def test_schedule_follows_the_timing_convention():
+    plan = walking_plan(3, start_time=0.5)
+    t = [s.time for s in plan.footsteps]
+    sch = SupportSchedule(plan, 0.1, FOOT)
+    labels = [(p.label, p.start, p.end) for p in sch.phases]
+    assert labels[0] == ('DS0-1', -math.inf, pytest.approx(t[1] + 0.1))
+    assert labels[1] == ('SS1', pytest.approx(t[1] + 0.1), t[2])
+    assert labels[2] == ('DS1-2', t[2], pytest.approx(t[2] + 0.1))
+    assert labels[-1] == (f'DS{len(t) - 2}-{len(t) - 1}', t[-1], math.inf)
+    assert sch.phase_at(t[2] - 1e-6).label == 'SS1'
+    assert sch.phase_at(t[2]).label == 'DS1-2'
+    assert sch.phase_at(1e9).label == sch.final.label
+    # references: sole centre in single support, midpoint of both in double support
+    ss = sch.phase_at(t[1] + 0.3)
+    np.testing.assert_allclose(ss.reference, [plan[1].x, plan[1].y])
+    ds = sch.phase_at(t[2] + 0.05)
+    np.testing.assert_allclose(ds.reference, [(plan[1].x + plan[2].x) / 2,
+                                              (plan[1].y + plan[2].y) / 2])
+
+
+def test_turning_plan_rotates_the_soles():
+    plan = walking_plan(10, turn=0.15)
+    sch = SupportSchedule(plan, 0.1, FOOT)
+    assert plan[-1].yaw == pytest.approx(1.5)
+    for p in sch.phases:
+        if p.kind == 'single':
+            step = plan[p.step]
+            n0 = p.polygon.normals[0]  # toe edge faces backwards along the sole
+            np.testing.assert_allclose(n0, [-math.cos(step.yaw), -math.sin(step.yaw)],
+                                       atol=1e-12)
+
+
+@pytest.mark.parametrize('steps, message', [
+    ([Footstep(0, 0, 0, 0)], 'at least 2'),
+    ([Footstep(0, 0, 0, 0), Footstep(0, float('nan'), 0, 1)], 'non-finite'),
+    ([Footstep(0, 0, 0, 1.0), Footstep(0, 0.2, 0, 0.5)], 'decrease'),
+    ([Footstep(0, 0, 0, 0), Footstep(0, 0.2, 0, 1.0), Footstep(0.2, 0, 0, 1.0)], 'increase'),
+])
+def test_bad_plans_are_refused_with_a_reason(steps, message):
+    with pytest.raises(PlanError, match=message):
+        FootstepPlan(steps)
+
+
+def test_touchdowns_closer_than_double_support_are_refused():
+    plan = FootstepPlan([Footstep(0, 0, 0, 0), Footstep(0, 0.2, 0, 1.0),
+                         Footstep(0.2, 0, 0, 1.05)])
+    with pytest.raises(PlanError, match='single support'):
+        SupportSchedule(plan, 0.1, FOOT)

@@ -1,0 +1,42 @@
+"""Parameters: defaults from the paper, the default YAML agrees with them, bad values refused."""
+
+import math
+
+import pytest
+
+from lmpc_walking_ros.core.config import default_params_file, load_walking_params
+from lmpc_walking_ros.core.errors import InputError
+from lmpc_walking_ros.core.params import WalkingParams
+
+
+def test_defaults_are_the_papers_hrp2_values():
+    p = WalkingParams()
+    assert (p.lip.com_height, p.lip.gravity) == (0.814, 9.81)
+    assert (p.weights.alpha, p.weights.beta) == (10.0, 2.0)
+    assert (p.timing.single_support_duration, p.timing.double_support_duration) == (0.7, 0.1)
+    assert p.preview.preview_duration == 1.5 and p.preview.constant_horizon == 75
+    assert p.lip.omega == pytest.approx(math.sqrt(9.81 / 0.814))
+
+
+def test_default_yaml_matches_the_dataclass_defaults():
+    path = default_params_file()
+    assert path.name == 'hrp2.yaml'
+    assert load_walking_params(path).flat() == WalkingParams().flat()
+
+
+def test_with_values_changes_one_value_and_validates():
+    p = WalkingParams().with_values(alpha=5.0, foot_width=0.12)
+    assert p.weights.alpha == 5.0 and p.foot.foot_width == 0.12
+    with pytest.raises(InputError, match='unknown'):
+        WalkingParams().with_values(alfa=5.0)
+
+
+@pytest.mark.parametrize('name, value, message', [
+    ('com_height', -1.0, 'outside'),
+    ('alpha', float('nan'), 'outside'),
+    ('sampling_scheme', 'fancy', 'sampling_scheme'),
+    ('preview_duration', 1.51, 'multiple'),
+])
+def test_bad_values_are_refused_with_their_name(name, value, message):
+    with pytest.raises(InputError, match=message):
+        WalkingParams().with_values(**{name: value})

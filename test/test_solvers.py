@@ -1,0 +1,47 @@
+"""proxsuite against the independent oracle (quadprog) on every window of a real walk."""
+
+import numpy as np
+import pytest
+
+from lmpc_walking_ros.core.solvers import SOLVERS, SolverStatus, make_solver
+
+
+def test_registry_lists_the_installed_backends():
+    assert {'proxsuite', 'quadprog', 'daqp'} <= set(SOLVERS)
+    with pytest.raises(KeyError, match='available'):
+        make_solver('nope')
+
+
+def test_oracle_solutions_satisfy_kkt(oracle_walk):
+    for step in oracle_walk.steps[::5]:
+        assert step.solution.kkt_residuals(step.qp).max < 1e-8
+
+
+@pytest.mark.parametrize('name', ['proxsuite', 'daqp'])
+def test_backend_matches_oracle_on_every_window(name, oracle_walk):
+    solver = make_solver(name)
+    worst_u = worst_kkt = 0.0
+    active_mismatch = 0
+    for step in oracle_walk.steps:
+        sol = solver.solve(step.qp)
+        assert sol.status is SolverStatus.OPTIMAL
+        worst_u = max(worst_u, float(np.max(np.abs(sol.U - step.solution.U))))
+        worst_kkt = max(worst_kkt, sol.kkt_residuals(step.qp).max)
+        active_mismatch += set(sol.active) != set(step.solution.active)
+    assert len(oracle_walk.steps) > 300
+    assert worst_u < 1e-6
+    assert worst_kkt < 1e-8
+    assert active_mismatch == 0
+
+
+def test_proxsuite_keeps_one_solver_object_per_size(oracle_walk):
+    solver = make_solver('proxsuite')
+    for step in oracle_walk.steps[:50]:
+        solver.solve(step.qp)
+    assert len(solver._slots) == 1
+
+
+def test_walk_is_active_somewhere_and_pushed(oracle_walk):
+    counts = [len(s.solution.active) for s in oracle_walk.steps]
+    assert max(counts) > min(counts) >= 0
+    assert max(counts) >= 5
