@@ -33,6 +33,8 @@ class ControlStep:
     zmp: Array  # (N, 2) previewed ZMP
     solution: QPSolution
     qp: WindowQP
+    guess_exact: bool | None = None  # the active-set guess equalled the optimal active set
+    sequence: str = ''  # label of the sampling sequence used
 
     def __repr__(self) -> str:
         return f'ControlStep(t0={self.t0:.4f}, jerk={self.jerk.tolist()}, {self.solution!r})'
@@ -66,6 +68,11 @@ class RecedingHorizonController:
     @property
     def plan(self) -> FootstepPlan:
         return self.schedule.plan
+
+    @property
+    def control_period(self) -> float:
+        """Time between two calls of ``step`` [s]: T_1, or T_1 / sub_intervals (Sec. III-E-1)."""
+        return self.scheme.period / self.params.preview.sub_intervals
 
     def set_plan(self, plan: FootstepPlan) -> None:
         """Use a new plan from the next window on."""
@@ -103,4 +110,5 @@ class RecedingHorizonController:
             t0=qp.t0, state=state, jerk=jerk,
             next_state=integrate(state, jerk, seq.intervals[0]),
             times=qp.t0 + p.times, com=both(p.Pps, p.Ppu), com_velocity=both(p.Pvs, p.Pvu),
-            com_acceleration=both(p.Pas, p.Pau), zmp=both(p.Ps, p.Pu), solution=sol, qp=qp)
+            com_acceleration=both(p.Pas, p.Pau), zmp=both(p.Ps, p.Pu), solution=sol, qp=qp,
+            sequence=seq.label)

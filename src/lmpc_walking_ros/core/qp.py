@@ -24,8 +24,9 @@ from .prediction import Prediction
 class SequenceQP:
     """Everything that depends only on the sampling sequence and the weights."""
 
-    def __init__(self, prediction: Prediction, weights: CostWeights) -> None:
+    def __init__(self, prediction: Prediction, weights: CostWeights, label: str = '') -> None:
         p = prediction
+        self.label = label or f'N={prediction.N}'
         self.prediction = p
         self.weights = weights
         N = p.N

@@ -30,7 +30,8 @@ class ConstantSampling:
         pv = params.preview
         self.period = pv.sampling_period
         N = pv.constant_horizon
-        self._seq = SequenceQP(Prediction.build([self.period] * N, params.lip), params.weights)
+        self._seq = SequenceQP(Prediction.build([self.period] * N, params.lip), params.weights,
+                               label=f'constant {self.period * 1e3:g} ms x {N}')
 
     def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP:
         return self._seq

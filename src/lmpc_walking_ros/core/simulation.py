@@ -101,7 +101,7 @@ def simulate(controller, duration: float, pushes: Sequence[Push] = (),
              state: Array | None = None, keep_steps: bool = True) -> WalkLog:
     """Close ``controller`` (anything with ``step(t, state)`` and ``schedule``) on the LIP.
 
-    The controller runs every ``controller.scheme.period``; the ZMP is checked against the
+    The controller runs every ``controller.control_period``; the ZMP is checked against the
     support polygon of the current phase at every step of ``dt``.
     """
     schedule = controller.schedule
@@ -117,7 +117,7 @@ def simulate(controller, duration: float, pushes: Sequence[Push] = (),
         log.zmp.append(z)
         log.margin.append(float(controller.schedule.phase_at(t).polygon.margin(z)))
 
-    period = controller.scheme.period
+    period = controller.control_period
     record(sim.t, sim.state)
     k0 = round(t0 / period)
     for k in range(round(duration / period)):
