@@ -23,3 +23,28 @@
     sampling_scheme: constant  # constant (N = 75) or variable (Sec. III-E-2)
     variable_intervals: [0.02, 0.04, 0.06]   # allowed T_k of the variable scheme [s]
     sub_intervals: 1           # split of the first interval (Sec. III-E-1)
+
+    # ---- the ROS node (walking_pattern_generator); the core ignores these keys ----
+    # Loop (Sec. III-E-1): one QP every control_period = sampling_period / sub_intervals.
+    # The paper's 5 ms loop: sub_intervals: 4 and control_period: 0.005.
+    control_period: 0.02       # [s]
+    # QP backend: proxsuite, or active-set (the paper's primal active-set) once the core has it
+    solver: proxsuite
+    solver_tolerance: 1.0e-9   # absolute residual / duality-gap tolerance (proxsuite)
+    solver_max_iterations: 1000
+    time_budget: 0.0           # [s] per solve, 0 = control_period; over budget -> WARN
+    # State feedback: com_state closes the loop; none, or older than state_timeout -> open loop
+    state_feedback: true
+    state_timeout: 0.05        # [s]
+    # Frames and names
+    world_frame: world         # frame of footstep_plan, com_state and every output
+    com_joint_name: com        # joint name in com_reference
+    reference_preview_points: 8   # previewed points after point 0 in com_reference
+    # A new plan must keep the footsteps on the ground where they are
+    plan_position_tolerance: 0.01   # [m]
+    plan_yaw_tolerance: 0.05        # [rad]
+    # Lower-rate outputs
+    visualization_rate: 5.0    # [Hz] preview/com_path, preview/zmp_path, support_polygons; 0 = off
+    diagnostics_rate: 1.0      # [Hz] /diagnostics
+    # Configure and activate at start; false under a lifecycle manager
+    autostart: true
