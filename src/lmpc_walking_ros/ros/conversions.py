@@ -1,0 +1,301 @@
+"""Messages <-> core types. Pure functions, no node state.
+
+Times: ROS stamps are integer nanoseconds; the core works in float seconds on its own axis,
+``t = (stamp_ns - epoch_ns) * 1e-9`` for an epoch the node chooses, so floats stay precise.
+States are ``(3, 2)`` arrays: rows position, velocity, acceleration; columns x, y.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Point, PointStamped, PoseStamped, Quaternion, Transform, Twist
+from nav_msgs.msg import Path
+from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ..core.errors import InputError, PlanError
+from ..core.footsteps import Footstep, FootstepPlan, SupportSchedule
+from ..core.lip import Array
+from ..core.polygons import foot_corners
+from ..core.qp import WindowQP
+
+NS = 1_000_000_000
+
+
+# -- time -------------------------------------------------------------------------------------
+
+def stamp_ns(stamp: Time) -> int:
+    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def time_msg(ns: int) -> Time:
+    """Integer nanoseconds as a ``builtin_interfaces/Time`` (ns >= 0)."""
+    sec, nanosec = divmod(int(ns), NS)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def duration_msg(ns: int) -> Duration:
+    sec, nanosec = divmod(int(ns), NS)
+    return Duration(sec=sec, nanosec=nanosec)
+
+
+def duration_ns(d: Duration) -> int:
+    return int(d.sec) * NS + int(d.nanosec)
+
+
+# -- orientation -----------------------------------------------------------------------------
+
+def yaw_of(q: Quaternion) -> float:
+    """Yaw (rotation about z) of a quaternion; InputError if it is not finite or is zero."""
+    x, y, z, w = q.x, q.y, q.z, q.w
+    norm2 = x * x + y * y + z * z + w * w
+    if not math.isfinite(norm2) or norm2 < 1e-12:
+        raise InputError(f'orientation quaternion is zero or not finite: {(x, y, z, w)}')
+    return math.atan2(2.0 * (w * z + x * y), norm2 - 2.0 * (y * y + z * z))
+
+
+def quaternion_of_yaw(yaw: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
+
+
+# -- footstep plan ---------------------------------------------------------------------------
+
+def plan_from_path(msg: Path, epoch_ns: int, double_support: float) -> FootstepPlan:
+    """The footstep plan of a ``nav_msgs/Path``: ``poses[i].pose`` is the sole centre of
+    footstep i (x, y, yaw; z ignored) and ``poses[i].header.stamp`` its touchdown time.
+
+    Parameters
+    ----------
+    msg : nav_msgs.msg.Path
+        The plan.
+    epoch_ns : int
+        Stamp [ns] of the node's time axis origin; touchdown times become seconds after it.
+    double_support : float
+        T_d [s]; touchdowns must be more than T_d apart.
+
+    Raises
+    ------
+    PlanError
+        Empty or one-footstep plan, a non-finite value, non-increasing touchdown times.
+    """
+    if len(msg.poses) < 2:
+        raise PlanError(f'a footstep plan needs at least 2 poses, got {len(msg.poses)}')
+    steps = []
+    for i, p in enumerate(msg.poses):
+        pos = p.pose.position
+        try:
+            yaw = yaw_of(p.pose.orientation)
+        except InputError as exc:
+            raise PlanError(f'footstep {i}: {exc}') from None
+        t = (stamp_ns(p.header.stamp) - epoch_ns) * 1e-9
+        steps.append(Footstep(float(pos.x), float(pos.y), yaw, t))
+    return FootstepPlan(steps, double_support)
+
+
+def path_from_plan(plan: FootstepPlan, epoch_ns: int, frame_id: str,
+                   stamp: int | None = None) -> Path:
+    """The ``nav_msgs/Path`` of a plan whose times are seconds after ``epoch_ns``."""
+    msg = Path()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = time_msg(epoch_ns if stamp is None else stamp)
+    for s in plan.footsteps:
+        p = PoseStamped()
+        p.header.frame_id = frame_id
+        p.header.stamp = time_msg(epoch_ns + round(s.time * NS))
+        p.pose.position.x = float(s.x)
+        p.pose.position.y = float(s.y)
+        p.pose.orientation = quaternion_of_yaw(s.yaw)
+        msg.poses.append(p)
+    return msg
+
+
+# -- CoM state and references ----------------------------------------------------------------
+
+def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array]:
+    """(stamp [ns], state (3, 2)) of a ``com_state`` message (its first point).
+
+    Raises
+    ------
+    InputError
+        No point, a missing transform, velocity or acceleration, or a non-finite value.
+    """
+    if not msg.points:
+        raise InputError('com_state has no point')
+    p = msg.points[0]
+    if not (p.transforms and p.velocities and p.accelerations):
+        raise InputError(f'com_state point 0 needs a transform, a velocity and an '
+                         f'acceleration, got {len(p.transforms)}, {len(p.velocities)}, '
+                         f'{len(p.accelerations)}')
+    pos, vel, acc = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear
+    state = np.array([[pos.x, pos.y], [vel.x, vel.y], [acc.x, acc.y]], dtype=float)
+    if not np.all(np.isfinite(state)):
+        raise InputError(f'com_state has a non-finite value: {state.tolist()}')
+    return stamp_ns(msg.header.stamp), state
+
+
+def point_msg(state: Array, offset_ns: int, height: float) -> MultiDOFJointTrajectoryPoint:
+    """One trajectory point: CoM position (z = ``height``), velocity, acceleration."""
+    p = MultiDOFJointTrajectoryPoint()
+    tr = Transform()
+    tr.translation.x, tr.translation.y, tr.translation.z = (
+        float(state[0, 0]), float(state[0, 1]), float(height))
+    vel, acc = Twist(), Twist()
+    vel.linear.x, vel.linear.y = float(state[1, 0]), float(state[1, 1])
+    acc.linear.x, acc.linear.y = float(state[2, 0]), float(state[2, 1])
+    p.transforms = [tr]
+    p.velocities = [vel]
+    p.accelerations = [acc]
+    p.time_from_start = duration_msg(offset_ns)
+    return p
+
+
+def trajectory_msg(stamp: int, frame_id: str, joint: str, height: float,
+                   points: Sequence[tuple[int, Array]]) -> MultiDOFJointTrajectory:
+    """A ``MultiDOFJointTrajectory`` of one joint from (time_from_start [ns], state) pairs."""
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = time_msg(stamp)
+    msg.header.frame_id = frame_id
+    msg.joint_names = [joint]
+    msg.points = [point_msg(s, off, height) for off, s in points]
+    return msg
+
+
+def reference_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, int, Array]:
+    """(stamp [ns], time_from_start of point 0 [ns], state (3, 2) of point 0) of a
+    ``com_reference``; InputError as :func:`state_from_msg`."""
+    stamp, state = state_from_msg(msg)
+    return stamp, duration_ns(msg.points[0].time_from_start), state
+
+
+def zmp_msg(zmp: Array, stamp: int, frame_id: str) -> PointStamped:
+    msg = PointStamped()
+    msg.header.stamp = time_msg(stamp)
+    msg.header.frame_id = frame_id
+    msg.point.x, msg.point.y = float(zmp[0]), float(zmp[1])
+    return msg
+
+
+def all_finite(*arrays: Array) -> bool:
+    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+
+
+# -- visualisation ---------------------------------------------------------------------------
+
+def preview_path(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> Path:
+    """A ``nav_msgs/Path`` through the points ``xy`` (k, 2) at height z, one stamp each."""
+    msg = Path()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = time_msg(stamps[0])
+    poses = []
+    for ns, (x, y) in zip(stamps, xy, strict=True):
+        p = PoseStamped()
+        p.header.frame_id = frame_id
+        p.header.stamp = time_msg(ns)
+        p.pose.position.x, p.pose.position.y, p.pose.position.z = float(x), float(y), z
+        p.pose.orientation.w = 1.0
+        poses.append(p)
+    msg.poses = poses
+    return msg
+
+
+def active_edges(qp: WindowQP, active: Sequence[int]) -> list[tuple[Array, Array]]:
+    """End points of the polygon edge of every active row of ``qp``."""
+    rows = qp.rows
+    first = np.concatenate(([0], np.cumsum(rows.edges_per_sample())))
+    segments = []
+    for r in active:
+        k = int(rows.sample[r])
+        poly = rows.phases[k].polygon
+        e = int(r - first[k])
+        v = poly.vertices
+        segments.append((v[e], v[(e + 1) % len(v)]))
+    return segments
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
+def _strip(ns: str, i: int, pts: Array, closed: bool, width: float, color: ColorRGBA,
+           stamp: int, frame_id: str, kind: int = Marker.LINE_STRIP) -> Marker:
+    m = Marker()
+    m.header.stamp = time_msg(stamp)
+    m.header.frame_id = frame_id
+    m.ns, m.id, m.type, m.action = ns, i, kind, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.scale.x = width
+    m.color = color
+    seq = list(pts) + ([pts[0]] if closed else [])
+    m.points = [Point(x=float(p[0]), y=float(p[1]), z=0.0) for p in seq]
+    return m
+
+
+def support_markers(schedule: SupportSchedule, stamp: int, frame_id: str,
+                    edges: Sequence[tuple[Array, Array]] = ()) -> MarkerArray:
+    """Footprints (ns ``footprints``), double-support hulls (``double_support``) and the
+    active constraint edges (``active_edges``, red, wide), after a DELETEALL."""
+    clear = Marker()
+    clear.header.frame_id = frame_id
+    clear.action = Marker.DELETEALL
+    out = [clear]
+    blue, grey = _color(0.2, 0.4, 0.8), _color(0.55, 0.55, 0.55, 0.8)
+    for i, s in enumerate(schedule.plan.footsteps):
+        c = foot_corners(s.x, s.y, s.yaw, schedule.foot)
+        out.append(_strip('footprints', i, c, True, 0.006, blue, stamp, frame_id))
+    k = 0
+    for p in schedule.phases:
+        if p.kind == 'double':
+            out.append(_strip('double_support', k, p.polygon.vertices, True, 0.003, grey,
+                              stamp, frame_id))
+            k += 1
+    if edges:
+        pts = np.array([q for seg in edges for q in seg])
+        out.append(_strip('active_edges', 0, pts, False, 0.012, _color(0.9, 0.1, 0.1),
+                          stamp, frame_id, kind=Marker.LINE_LIST))
+    return MarkerArray(markers=out)
+
+
+# -- per-tick solver record ------------------------------------------------------------------
+
+RECORD_FIELDS: tuple[str, ...] = (
+    't',                   # control instant on the node's time axis [s]
+    'compute',             # state read -> references published [s]
+    'solve_time',          # the backend's solve call [s]
+    'iterations',
+    'active_set_changes',
+    'active_constraints',
+    'status',              # index in SOLVER_STATUS_CODES; -1: not solved (fallback)
+    'guess_exact',         # 1, 0, or -1 when the solver does not say
+    'deadline_miss',       # 1 when compute > control_period
+    'state_age',           # age of the state used [s]; -1 in open loop
+    'open_loop',           # 1 when the node integrated its own model
+    'fallback',            # 1 when the references come from the last good preview
+    'rows',                # inequality rows m of the QP
+    'variables',           # variables n of the QP
+    'jerk_x', 'jerk_y',    # jerk applied over the next control period [m/s^3]
+    'zmp_x', 'zmp_y',      # ZMP reference at the next control instant [m]
+    'zmp_margin',          # its distance inside the current support polygon [m]
+)
+SOLVER_STATUS_CODES = ('optimal', 'max_iter', 'time_limit', 'infeasible', 'numerical_error')
+
+
+def record_msg(values: dict[str, float]) -> Float64MultiArray:
+    """The per-tick record: one dimension labelled with the comma-separated field names."""
+    msg = Float64MultiArray()
+    n = len(RECORD_FIELDS)
+    msg.layout.dim = [MultiArrayDimension(label=','.join(RECORD_FIELDS), size=n, stride=n)]
+    msg.layout.data_offset = 0
+    msg.data = [float(values.get(name, -1.0)) for name in RECORD_FIELDS]
+    return msg
+
+
+def record_from_msg(msg: Float64MultiArray) -> dict[str, float]:
+    """Field name -> value of a record (reads the labels, so a reordered layout still works)."""
+    names = msg.layout.dim[0].label.split(',') if msg.layout.dim else list(RECORD_FIELDS)
+    return dict(zip(names, msg.data, strict=False))

@@ -1,0 +1,155 @@
+"""Messages <-> core types, the plan handover rule, parameter defaults and the cross-field
+check, without a running node."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Quaternion
+
+from lmpc_walking_ros.core.controller import RecedingHorizonController
+from lmpc_walking_ros.core.errors import InputError, PlanError
+from lmpc_walking_ros.core.footsteps import FootstepPlan, SupportSchedule
+from lmpc_walking_ros.core.params import WalkingParams
+from lmpc_walking_ros.core.plans import default_plan, walking_plan
+from lmpc_walking_ros.core.simulation import initial_state
+from lmpc_walking_ros.core.solvers import make_solver
+from lmpc_walking_ros.ros import conversions as cv
+from lmpc_walking_ros.ros import parameters
+from lmpc_walking_ros.ros.handover import handover_error
+
+EPOCH = 1_700_000_000 * cv.NS + 123_456_789
+
+
+def test_plan_round_trip_keeps_poses_and_times():
+    plan = default_plan()
+    back = cv.plan_from_path(cv.path_from_plan(plan, EPOCH, 'world'), EPOCH, 0.1)
+    for a, b in zip(plan.footsteps, back.footsteps, strict=True):
+        assert (a.x, a.y) == (b.x, b.y)
+        assert b.yaw == pytest.approx(a.yaw, abs=1e-12)
+        assert b.time == pytest.approx(a.time, abs=1e-9)
+
+
+@pytest.mark.parametrize('yaw', [0.0, 0.3, -2.0, math.pi - 1e-6])
+def test_yaw_of_quaternion(yaw):
+    assert cv.yaw_of(cv.quaternion_of_yaw(yaw)) == pytest.approx(yaw, abs=1e-12)
+    q = cv.quaternion_of_yaw(yaw)
+    scaled = Quaternion(x=0.0, y=0.0, z=3 * q.z, w=3 * q.w)  # not unit: still its yaw
+    assert cv.yaw_of(scaled) == pytest.approx(yaw, abs=1e-12)
+    with pytest.raises(InputError):
+        cv.yaw_of(Quaternion(x=0.0, y=0.0, z=0.0, w=0.0))
+
+
+def test_bad_plans_raise_plan_errors():
+    msg = cv.path_from_plan(walking_plan(3), EPOCH, 'world')
+    msg.poses[2].header.stamp = msg.poses[1].header.stamp
+    with pytest.raises(PlanError, match='leave no single support'):
+        cv.plan_from_path(msg, EPOCH, 0.1)
+    msg = cv.path_from_plan(walking_plan(3), EPOCH, 'world')
+    msg.poses[1].pose.orientation.z = float('nan')
+    with pytest.raises(PlanError, match='footstep 1'):
+        cv.plan_from_path(msg, EPOCH, 0.1)
+    msg.poses = msg.poses[:1]
+    with pytest.raises(PlanError, match='at least 2'):
+        cv.plan_from_path(msg, EPOCH, 0.1)
+
+
+def test_state_and_reference_messages():
+    state = np.array([[0.1, -0.2], [0.3, 0.4], [-0.5, 0.6]])
+    msg = cv.trajectory_msg(EPOCH, 'world', 'com', 0.814, [(20_000_000, state), (40_000_000,
+                                                                                 2 * state)])
+    stamp, back = cv.state_from_msg(msg)
+    assert stamp == EPOCH and np.array_equal(back, state)
+    assert cv.reference_from_msg(msg)[1] == 20_000_000
+    assert msg.points[0].transforms[0].translation.z == 0.814
+    msg.points[0].accelerations[0].linear.x = float('inf')
+    with pytest.raises(InputError, match='non-finite'):
+        cv.state_from_msg(msg)
+
+
+def test_record_layout_is_labelled():
+    msg = cv.record_msg({'t': 1.5, 'compute': 2e-4, 'zmp_margin': 0.01})
+    assert msg.layout.dim[0].label.split(',') == list(cv.RECORD_FIELDS)
+    assert msg.layout.dim[0].size == len(msg.data) == len(cv.RECORD_FIELDS)
+    rec = cv.record_from_msg(msg)
+    assert rec['t'] == 1.5 and rec['zmp_margin'] == 0.01 and rec['iterations'] == -1.0
+
+
+def test_active_edges_lie_on_their_polygons():
+    params = WalkingParams()
+    plan = walking_plan(4, turn=0.2)
+    c = RecedingHorizonController(params, plan, make_solver('proxsuite'))
+    step = c.step(0.8, initial_state(c.schedule))
+    assert len(step.solution.active) > 0
+    edges = cv.active_edges(step.qp, step.solution.active)
+    for r, (a, b) in zip(step.solution.active, edges, strict=True):
+        k = step.qp.rows.sample[r]
+        n = np.array([step.qp.rows.nx[r], step.qp.rows.ny[r]])
+        assert n @ a + step.qp.rows.e[r] == pytest.approx(0.0, abs=1e-12)
+        assert n @ b + step.qp.rows.e[r] == pytest.approx(0.0, abs=1e-12)
+        assert step.qp.rows.phases[k].polygon.contains((a + b) / 2, tol=1e-12)
+    markers = cv.support_markers(c.schedule, EPOCH, 'world', edges).markers
+    assert markers[0].action == markers[0].DELETEALL
+    assert {m.ns for m in markers[1:]} == {'footprints', 'double_support', 'active_edges'}
+    assert sum(m.ns == 'footprints' for m in markers) == len(plan)
+
+
+def _schedule(plan: FootstepPlan) -> SupportSchedule:
+    p = WalkingParams()
+    return SupportSchedule(plan, p.timing.double_support_duration, p.foot)
+
+
+def test_handover_rule():
+    plan = default_plan()
+    cur = _schedule(plan)
+    later = FootstepPlan([s if i < 2 else dataclasses.replace(s, x=s.x + 0.05)
+                          for i, s in enumerate(plan.footsteps)])
+    assert handover_error(cur, _schedule(later), 1.0, 0.01, 0.05) is None  # SS1: foot 1 kept
+    # at t = 1.7 s footstep 2 is on the ground (double support 1-2): moving it is refused
+    assert 'moves a foot' in handover_error(cur, _schedule(later), 1.65, 0.01, 0.05)
+    turned = FootstepPlan([dataclasses.replace(s, yaw=s.yaw + 0.1) if i == 1 else s
+                           for i, s in enumerate(plan.footsteps)])
+    assert 'deg' in handover_error(cur, _schedule(turned), 1.0, 0.01, 0.05)
+    early = FootstepPlan([dataclasses.replace(s, time=s.time - 0.2) if i >= 2 else s
+                          for i, s in enumerate(plan.footsteps)])
+    assert 'new plan says DS1-2' in handover_error(cur, _schedule(early), 1.45, 0.01, 0.05)
+
+
+def test_defaults_come_from_the_yaml(tmp_path):
+    values = parameters.default_values()
+    assert set(values) == set(parameters.SPECS)
+    assert parameters.cross_check(values) is None
+    f = tmp_path / 'p.yaml'
+    f.write_text('/**:\n  ros__parameters:\n    alpha: 3.0\n    solver_max_iterations: 77\n')
+    values = parameters.default_values(f)
+    assert values['alpha'] == 3.0 and values['solver_max_iterations'] == 77
+    assert values['beta'] == WalkingParams().weights.beta
+
+
+def test_every_numeric_parameter_has_a_range_and_a_description():
+    for name, spec in parameters.SPECS.items():
+        d = parameters.descriptor(name)
+        assert d.description
+        if spec.type in (parameters._D, parameters._I):
+            assert d.floating_point_range or d.integer_range, name
+
+
+@pytest.mark.parametrize('change, match', [
+    ({'sub_intervals': 4}, 'control_period'),
+    ({'preview_duration': 1.51}, 'multiple'),
+    ({'solver': 'cplex'}, 'not available'),
+    ({'time_budget': 0.5}, 'exceeds control_period'),
+    ({'variable_intervals': [0.04, 0.06]}, 'smallest'),
+    ({'sampling_scheme': 'random'}, 'sampling_scheme'),
+])
+def test_cross_check_reasons(change, match):
+    values = parameters.default_values() | change
+    assert match in parameters.cross_check(values)
+
+
+def test_cross_check_accepts_the_5ms_loop():
+    values = parameters.default_values() | {'sub_intervals': 4, 'control_period': 0.005}
+    assert parameters.cross_check(values) is None
