@@ -1,0 +1,118 @@
+"""In-process harness for the node tests: its own rclpy.Context, a SingleThreadedExecutor, the
+node under test on simulated time (so its timers stay still and the tests drive the ticks),
+and a probe node that publishes the inputs and records every output."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Path
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from lmpc_walking_ros.core.footsteps import FootstepPlan
+from lmpc_walking_ros.core.plans import default_plan
+from lmpc_walking_ros.ros import conversions as cv
+from lmpc_walking_ros.ros.node import PLAN_QOS, STATE_QOS, WalkingPatternGenerator
+
+EPOCH = 5 * cv.NS  # ROS time [ns] of the plans' time 0 in the tests
+MAX_SPINS = 2000  # generous cap for spin_until
+
+
+class Harness:
+    def __init__(self, overrides: dict[str, Any] | None = None, start: bool = True,
+                 sim_time: bool = True) -> None:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
+        if sim_time:
+            params.append(Parameter('use_sim_time', value=True))
+        self.node = WalkingPatternGenerator(context=self.ctx, parameter_overrides=params)
+        self.probe = rclpy.create_node('probe', context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.executor.add_node(self.probe)
+        self.got: dict[str, list] = {k: [] for k in (
+            'com_reference', 'zmp_reference', 'solver_record', 'diagnostics', 'com_path',
+            'zmp_path', 'markers')}
+        sub = self.probe.create_subscription
+        sub(MultiDOFJointTrajectory, 'com_reference', self.got['com_reference'].append, 100)
+        sub(PointStamped, 'zmp_reference', self.got['zmp_reference'].append, 100)
+        sub(Float64MultiArray, 'solver_record', self.got['solver_record'].append, 100)
+        sub(DiagnosticArray, '/diagnostics', self.got['diagnostics'].append, 10)
+        sub(Path, 'preview/com_path', self.got['com_path'].append, 10)
+        sub(Path, 'preview/zmp_path', self.got['zmp_path'].append, 10)
+        sub(MarkerArray, 'support_polygons', self.got['markers'].append, 10)
+        self.plan_pub = self.probe.create_publisher(Path, 'footstep_plan', PLAN_QOS)
+        self.state_pub = self.probe.create_publisher(MultiDOFJointTrajectory, 'com_state',
+                                                     STATE_QOS)
+        self.period_ns = round(self.node.get_parameter('control_period').value * 1e9)
+        if start:
+            assert self.node.start()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.probe.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+    def spin_until(self, cond: Callable[[], bool], max_spins: int = MAX_SPINS) -> bool:
+        for _ in range(max_spins):
+            if cond():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return cond()
+
+    def spin(self, n: int = 5) -> None:
+        for _ in range(n):
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def send_plan(self, plan: FootstepPlan | None = None, start_ns: int = EPOCH,
+                  msg: Path | None = None) -> None:
+        """Publish a plan and spin until the node has taken it in (or refused it)."""
+        msg = msg or cv.path_from_plan(plan or default_plan(), start_ns, 'world')
+        n = self.node.received['footstep_plan']
+        self.plan_pub.publish(msg)
+        assert self.spin_until(lambda: self.node.received['footstep_plan'] > n)
+
+    def send_state(self, state: np.ndarray, stamp_ns: int) -> None:
+        """Publish a com_state and spin until the node has it (or refused it)."""
+        n = self.node.received['com_state']
+        self.state_pub.publish(cv.trajectory_msg(stamp_ns, 'world', 'com', 0.8, [(0, state)]))
+        assert self.spin_until(lambda: self.node.received['com_state'] > n)
+
+    def tick(self, k: int) -> MultiDOFJointTrajectory:
+        """Tick at control instant k (ROS time EPOCH + k * period); return its com_reference."""
+        n, r = len(self.got['com_reference']), len(self.got['solver_record'])
+        assert self.node.tick(EPOCH + k * self.period_ns)
+        assert self.spin_until(lambda: len(self.got['com_reference']) > n
+                               and len(self.got['solver_record']) > r)
+        return self.got['com_reference'][-1]
+
+    def records(self) -> list[dict[str, float]]:
+        return [cv.record_from_msg(m) for m in self.got['solver_record']]
+
+    def diagnostics(self):
+        """Publish /diagnostics now and return the status the probe received."""
+        n = len(self.got['diagnostics'])
+        self.node.publish_diagnostics()
+        assert self.spin_until(lambda: len(self.got['diagnostics']) > n)
+        return self.got['diagnostics'][-1].status[0]
+
+
+def reference_state(msg: MultiDOFJointTrajectory, i: int = 0) -> np.ndarray:
+    p = msg.points[i]
+    t, v, a = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear
+    return np.array([[t.x, t.y], [v.x, v.y], [a.x, a.y]])
+
+
+def finite_reference(msg: MultiDOFJointTrajectory) -> bool:
+    return all(np.all(np.isfinite(reference_state(msg, i))) for i in range(len(msg.points)))

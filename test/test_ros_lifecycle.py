@@ -1,0 +1,171 @@
+"""Lifecycle transitions (direct and through the lifecycle services), diagnostics content,
+and ticks driven by a simulated /clock (use_sim_time)."""
+
+from __future__ import annotations
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from rclpy.lifecycle import TransitionCallbackReturn
+from rosgraph_msgs.msg import Clock
+
+from lmpc_walking_ros.core.plans import default_plan
+from lmpc_walking_ros.ros import conversions as cv
+from lmpc_walking_ros.ros.diagnostics import values_of
+from ros_harness import EPOCH, Harness, finite_reference
+
+SUCCESS = TransitionCallbackReturn.SUCCESS
+
+
+def call(h: Harness, client, request):
+    assert client.wait_for_service(timeout_sec=5.0)
+    fut = client.call_async(request)
+    assert h.spin_until(fut.done)
+    return fut.result()
+
+
+def test_transitions_configure_activate_deactivate_cleanup():
+    h = Harness(start=False)
+    try:
+        node = h.node
+        assert node.engine is None and not node.tick(EPOCH)
+        assert node.trigger_configure() == SUCCESS
+        assert node.engine is not None  # configure built the QP
+        h.send_plan(default_plan())
+        assert not node.tick(EPOCH)  # inactive: no loop
+        h.spin()
+        assert h.got['com_reference'] == []
+        assert node.trigger_activate() == SUCCESS
+        assert finite_reference(h.tick(0))
+        assert node.trigger_deactivate() == SUCCESS
+        assert not node.tick(EPOCH + h.period_ns)  # holds, publishes nothing
+        h.spin()
+        assert len(h.got['com_reference']) == 1
+        assert node.trigger_activate() == SUCCESS
+        h.tick(1)
+        assert node.trigger_deactivate() == SUCCESS
+        assert node.trigger_cleanup() == SUCCESS
+        assert node.engine is None and node.controller is None and node.epoch_ns is None
+        assert node.trigger_configure() == SUCCESS  # and again from scratch
+        assert node.trigger_activate() == SUCCESS
+        h.send_plan(default_plan(), start_ns=EPOCH)
+        assert finite_reference(h.tick(0))
+    finally:
+        h.close()
+
+
+def test_transitions_through_the_lifecycle_services():
+    h = Harness(start=False)
+    try:
+        name = h.node.get_fully_qualified_name()
+        change = h.probe.create_client(ChangeState, f'{name}/change_state')
+        get = h.probe.create_client(GetState, f'{name}/get_state')
+        for transition, state in ((Transition.TRANSITION_CONFIGURE, State.PRIMARY_STATE_INACTIVE),
+                                  (Transition.TRANSITION_ACTIVATE, State.PRIMARY_STATE_ACTIVE)):
+            res = call(h, change, ChangeState.Request(transition=Transition(id=transition)))
+            assert res.success
+            assert call(h, get, GetState.Request()).current_state.id == state
+        h.send_plan(default_plan())
+        assert finite_reference(h.tick(0))
+    finally:
+        h.close()
+
+
+def test_configure_refuses_inconsistent_parameters():
+    h = Harness({'sub_intervals': 2}, start=False)  # control_period stays 0.02
+    try:
+        assert h.node.trigger_configure() == TransitionCallbackReturn.FAILURE
+        assert h.node.engine is None
+    finally:
+        h.close()
+
+
+KEYS = ('solve time last [us]', 'solve time mean [us]', 'solve time p99 [us]',
+        'solve time max [us]', 'iterations mean', 'active-set changes mean',
+        'active constraints', 'guess exact share', 'deadline misses', 'refused inputs',
+        'state age [ms]', 'solver status', 'sampling sequence', 'mode', 'lifecycle', 'plan',
+        'tick compute p99 [us]')
+
+
+def test_diagnostics_content_and_levels():
+    h = Harness()
+    try:
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.ERROR and 'no footstep plan' in status.message
+        h.send_plan(default_plan())
+        for k in range(20):
+            h.tick(k)
+        status = h.diagnostics()
+        values = values_of(status)
+        for key in KEYS:
+            assert key in values, key
+        assert values['ticks'] == '20' and values['solver status'] == 'optimal'
+        assert values['sampling sequence'] == 'constant 20 ms x 75'
+        assert float(values['solve time max [us]']) >= float(values['solve time mean [us]']) > 0
+        assert values['lifecycle'] == 'active' and values['plan'].startswith('15 footsteps')
+        assert status.hardware_id == h.node.get_fully_qualified_name()
+        values = values_of(h.diagnostics())  # a new window
+        assert values['ticks'] == '0' and values['ticks total'] == '20'
+    finally:
+        h.close()
+
+
+def test_deadline_miss_counted_not_fatal(monkeypatch):
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        h.tick(0)
+        solver = h.node.engine.solver
+        real = solver.solve
+
+        def slow(qp, warm=None):
+            import time
+            time.sleep(0.03)  # longer than the 20 ms control period
+            return real(qp, warm)
+
+        monkeypatch.setattr(solver, 'solve', slow)
+        assert finite_reference(h.tick(1))
+        monkeypatch.setattr(solver, 'solve', real)
+        h.tick(2)
+        recs = h.records()
+        assert recs[1]['deadline_miss'] == 1.0 and recs[1]['compute'] > 0.02
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.WARN and 'deadline' in status.message
+        assert int(values_of(status)['deadline misses total']) >= 1
+    finally:
+        h.close()
+
+
+def test_ticks_follow_a_simulated_clock():
+    """use_sim_time: the control timer fires as /clock advances (no explicit tick)."""
+    h = Harness({'visualization_rate': 10.0})
+    try:
+        clock = h.probe.create_publisher(Clock, '/clock', 10)
+        start = 1 * cv.NS
+        h.send_plan(default_plan(), start_ns=start)
+        for ms in range(0, 500, 5):
+            clock.publish(Clock(clock=cv.time_msg(start + ms * 1_000_000)))
+            h.spin(2)
+        assert h.spin_until(lambda: len(h.got['com_reference']) >= 20)
+        stamps = [cv.stamp_ns(m.header.stamp) for m in h.got['com_reference']]
+        assert all(s % h.period_ns == start % h.period_ns for s in stamps)  # on the grid
+        assert stamps == sorted(set(stamps))
+        assert h.got['com_path'] and h.got['zmp_path'] and h.got['markers']
+        assert len(h.got['com_path'][-1].poses) == 75
+    finally:
+        h.close()
+
+
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_executors_build(executor):
+    import rclpy
+
+    from lmpc_walking_ros.ros.node import make_executor
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        ex = make_executor(executor, ctx)
+        ex.shutdown()
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -1,0 +1,280 @@
+"""The node end to end, in process: plan and state in, references out (closed and open loop),
+new plans mid-walk, bad inputs, solver failures."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+
+from lmpc_walking_ros.core.footsteps import FootstepPlan
+from lmpc_walking_ros.core.plans import default_plan, walking_plan
+from lmpc_walking_ros.core.simulation import initial_state
+from lmpc_walking_ros.core.solvers import SolverStatus
+from lmpc_walking_ros.ros import conversions as cv
+from lmpc_walking_ros.ros.sim_robot import SimulatedRobot
+from ros_harness import EPOCH, Harness, finite_reference, reference_state
+
+
+@pytest.fixture
+def harness():
+    h = Harness()
+    try:
+        yield h
+    finally:
+        h.close()
+
+
+def assert_ok(status) -> None:
+    """OK, or WARN for deadline misses only (a busy machine can delay a tick)."""
+    assert status.level == DiagnosticStatus.OK or (
+        status.level == DiagnosticStatus.WARN and status.message.endswith('deadline misses')
+        and ';' not in status.message), status.message
+
+
+def zmp_margin(h: Harness, msg) -> float:
+    t = (cv.stamp_ns(msg.header.stamp) - EPOCH) * 1e-9
+    z = np.array([msg.point.x, msg.point.y])
+    return float(h.node.controller.schedule.phase_at(t).polygon.margin(z))
+
+
+def test_closed_loop_references_inside_support(harness):
+    h = harness
+    h.send_plan(default_plan())
+    schedule = h.node.controller.schedule if h.node.controller else None
+    assert schedule is None  # the plan is taken at the next tick
+    robot = SimulatedRobot(h.node.engine.params.lip, initial_state(
+        h.node.engine.controller(default_plan()).schedule), t0_ns=EPOCH, context=h.ctx)
+    h.executor.add_node(robot)
+    try:
+        steps = h.period_ns // robot.dt_ns
+        for k in range(60):  # 1.2 s: initial double support, then single support on foot 1
+            h.send_state(robot.state, robot.now_ns)
+            n = robot.references
+            h.tick(k)
+            assert h.spin_until(lambda n=n: robot.references > n)
+            for _ in range(steps):
+                robot.advance()
+    finally:
+        h.executor.remove_node(robot)
+        robot.destroy_node()
+    h.spin()
+    recs = h.records()
+    assert len(recs) == 60
+    assert all(r['open_loop'] == 0.0 and r['state_age'] == 0.0 for r in recs)
+    assert all(r['status'] == 0 for r in recs)  # optimal
+    assert all(finite_reference(m) for m in h.got['com_reference'])
+    margins = [zmp_margin(h, m) for m in h.got['zmp_reference']]
+    assert min(margins) >= -1e-4
+    # the robot walked: the CoM moved onto foot 1 (single support from t = 0.9 s)
+    foot1 = h.node.controller.plan[1]
+    com = reference_state(h.got['com_reference'][-1])[0]
+    start = initial_state(h.node.controller.schedule)[0]
+    assert np.hypot(*(com - [foot1.x, foot1.y])) < np.hypot(*(start - [foot1.x, foot1.y]))
+    assert zmp_margin(h, h.got['zmp_reference'][-1]) >= -1e-4
+    ref = h.got['com_reference'][-1]
+    assert len(ref.points) == 1 + h.node.get_parameter('reference_preview_points').value
+    offsets = [cv.duration_ns(p.time_from_start) for p in ref.points]
+    assert offsets[0] == h.period_ns and np.all(np.diff(offsets) > 0)
+
+
+def test_open_loop_integrates_its_own_model(harness):
+    h = harness
+    h.send_plan(default_plan())
+    refs = [h.tick(k) for k in range(30)]
+    steps = []
+    for k in range(30, 33):
+        refs.append(h.tick(k))
+        steps.append(h.node.last_step)
+    # the state each window starts from is the previous tick's point 0
+    for ref, step in zip(refs[29:32], steps, strict=True):
+        assert np.allclose(step.state, reference_state(ref), atol=1e-12)
+    assert all(r['open_loop'] == 1.0 for r in h.records())
+    status = h.diagnostics()
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['mode'] == 'open loop (no state)'
+    assert_ok(status)
+
+
+def test_state_feedback_false_ignores_states():
+    h = Harness({'state_feedback': False})
+    try:
+        h.send_plan(default_plan())
+        h.tick(0)
+        bogus = np.zeros((3, 2))
+        bogus[0] = [0.3, 0.3]
+        h.send_state(bogus, EPOCH + h.period_ns)
+        h.tick(1)
+        assert np.allclose(h.node.last_step.state, reference_state(h.got['com_reference'][0]))
+        assert h.records()[-1]['open_loop'] == 1.0
+    finally:
+        h.close()
+
+
+def test_stale_state_falls_back_to_open_loop_with_warn(harness):
+    h = harness
+    h.send_plan(default_plan())
+    state = initial_state(h.node.engine.controller(default_plan()).schedule)
+    h.send_state(state, EPOCH)
+    h.tick(0)
+    assert h.records()[-1]['open_loop'] == 0.0
+    timeout = h.node.get_parameter('state_timeout').value
+    k = int(np.ceil(timeout * 1e9 / h.period_ns)) + 1
+    h.tick(k)
+    assert h.records()[-1]['open_loop'] == 1.0
+    status = h.diagnostics()
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['mode'] == 'open loop (state stale)'
+    assert status.level == DiagnosticStatus.WARN and 'stale' in status.message
+
+
+def shifted(plan: FootstepPlan, first: int, dx: float = 0.0, dy: float = 0.0,
+            dt: float = 0.0) -> FootstepPlan:
+    """The plan with footsteps ``first..`` moved by (dx, dy) and delayed by dt."""
+    steps = [s if i < first else dataclasses.replace(s, x=s.x + dx, y=s.y + dy, time=s.time + dt)
+             for i, s in enumerate(plan.footsteps)]
+    return FootstepPlan(steps)
+
+
+def test_new_plan_mid_walk_accepted_when_support_agrees(harness):
+    h = harness
+    plan = default_plan()
+    h.send_plan(plan)
+    for k in range(50):  # t = 1.0 s: single support on footstep 1
+        h.tick(k)
+    assert h.node.controller.schedule.phase_at(1.0).label == 'SS1'
+    new = shifted(plan, 2, dx=0.03)  # the steps still in the air move
+    h.send_plan(new)
+    h.tick(50)
+    assert h.node.controller.plan[2].x == pytest.approx(plan[2].x + 0.03)
+    assert h.node.stats.refused == 0
+    for k in range(51, 56):
+        h.tick(k)
+    assert min(zmp_margin(h, m) for m in h.got['zmp_reference']) >= -1e-4
+
+
+@pytest.mark.parametrize('change', ['moved', 'lifted'])
+def test_new_plan_refused_when_support_disagrees(harness, change):
+    h = harness
+    plan = default_plan()
+    h.send_plan(plan)
+    for k in range(50):
+        h.tick(k)
+    if change == 'moved':  # footstep 1, carrying the robot, moves by 5 cm
+        new = shifted(plan, 1, dy=0.05)
+    else:  # touchdown of footstep 2 brought forward: the plan says double support at t = 1
+        steps = list(plan.footsteps)
+        steps[2] = dataclasses.replace(steps[2], time=0.95)
+        steps[3:] = [dataclasses.replace(s, time=s.time - 0.5) for s in steps[3:]]
+        new = FootstepPlan(steps)
+    h.send_plan(new)
+    ref = h.tick(50)
+    assert h.node.controller.plan is not new
+    assert h.node.controller.plan[1].y == plan[1].y
+    assert h.node.stats.refused == 1
+    assert 'footstep_plan' in h.node.stats.last_refusal
+    assert finite_reference(ref)
+    status = h.diagnostics()
+    assert status.level == DiagnosticStatus.WARN and 'refused' in status.message
+
+
+@pytest.mark.parametrize('bad', ['nan', 'empty', 'one', 'decreasing', 'frame', 'stale'])
+def test_bad_plans_refused_node_keeps_publishing(harness, bad):
+    h = harness
+    plan = walking_plan(4)
+    h.send_plan(plan)
+    h.tick(0)
+    msg = cv.path_from_plan(plan, EPOCH, 'world')
+    msg.header.stamp = cv.time_msg(EPOCH + 10)
+    h.send_plan(msg=msg)
+    h.tick(1)
+    assert h.node.stats.refused == 0
+    msg = cv.path_from_plan(plan, EPOCH, 'world')
+    msg.header.stamp = cv.time_msg(EPOCH + 20)
+    if bad == 'nan':
+        msg.poses[3].pose.position.x = float('nan')
+    elif bad == 'empty':
+        msg.poses = []
+    elif bad == 'one':
+        msg.poses = msg.poses[:1]
+    elif bad == 'decreasing':
+        msg.poses[3].header.stamp = msg.poses[2].header.stamp
+    elif bad == 'frame':
+        msg.header.frame_id = 'odom'
+    elif bad == 'stale':
+        msg.header.stamp = cv.time_msg(EPOCH)
+    h.send_plan(msg=msg)
+    assert h.node.stats.refused == 1, h.node.stats.last_refusal
+    for k in range(2, 6):
+        assert finite_reference(h.tick(k))
+    assert h.node.controller.plan is not None
+    values = {kv.key: kv.value for kv in h.diagnostics().values}
+    assert values['refused inputs total'] == '1'
+    assert values['last refusal'].startswith('footstep_plan')
+
+
+@pytest.mark.parametrize('bad', ['nan', 'no_point', 'no_acceleration', 'future'])
+def test_bad_states_refused_node_keeps_publishing(harness, bad):
+    h = harness
+    h.send_plan(walking_plan(4))
+    state = initial_state(h.node.engine.controller(walking_plan(4)).schedule)
+    h.send_state(state, EPOCH)
+    h.tick(0)
+    msg = cv.trajectory_msg(EPOCH + h.period_ns, 'world', 'com', 0.8, [(0, state)])
+    if bad == 'nan':
+        msg.points[0].velocities[0].linear.y = float('nan')
+    elif bad == 'no_point':
+        msg.points = []
+    elif bad == 'no_acceleration':
+        msg.points[0].accelerations = []
+    elif bad == 'future':
+        msg.header.stamp = cv.time_msg(EPOCH + 50 * h.period_ns)
+    n = h.node.received['com_state']
+    h.state_pub.publish(msg)
+    assert h.spin_until(lambda: h.node.received['com_state'] > n)
+    for k in range(1, 4):
+        assert finite_reference(h.tick(k))
+    assert h.node.stats.refused >= 1
+    assert 'com_state' in h.node.stats.last_refusal
+    assert all(np.isfinite(v) for r in h.records() for v in r.values())
+
+
+def test_solver_failure_follows_last_good_preview(harness, monkeypatch):
+    h = harness
+    h.send_plan(default_plan())
+    for k in range(10):
+        h.tick(k)
+    solver = h.node.engine.solver
+    real = solver.solve
+    good = h.node.last_step
+
+    def failing(qp, warm=None):
+        sol = real(qp, warm)
+        return dataclasses.replace(sol, status=SolverStatus.INFEASIBLE,
+                                   U=np.full_like(sol.U, np.nan))
+
+    monkeypatch.setattr(solver, 'solve', failing)
+    refs = [h.tick(k) for k in range(10, 15)]
+    assert all(finite_reference(r) for r in refs)
+    assert h.node.last_step is good
+    recs = h.records()[-5:]
+    assert all(r['fallback'] == 1.0 and r['status'] == -1 for r in recs)
+    # the fallback follows the last good window's previewed CoM
+    j = int(np.argmin(np.abs(good.times - 15 * h.period_ns * 1e-9)))  # point 0 of tick 14
+    assert np.allclose(reference_state(refs[-1])[0], good.com[j], atol=1e-9)
+    status = h.diagnostics()
+    assert status.level == DiagnosticStatus.ERROR and 'last good preview' in status.message
+    monkeypatch.setattr(solver, 'solve', real)
+    h.tick(15)
+    assert h.records()[-1]['fallback'] == 0.0
+    assert_ok(h.diagnostics())
+
+
+def test_initial_model_is_the_first_stance(harness):
+    h = harness
+    h.send_plan(default_plan())
+    h.tick(0)
+    step = h.node.last_step
+    assert np.allclose(step.state, initial_state(h.node.controller.schedule))

@@ -1,0 +1,128 @@
+"""Parameter changes mid-walk: accepted (rebuilt off the loop, swapped in between ticks with
+no jump in the references), refused by rclpy's ranges, refused by the cross-field check, and
+reverted when the rebuild fails."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from lmpc_walking_ros.core.lip import integrate
+from lmpc_walking_ros.core.plans import default_plan
+from lmpc_walking_ros.ros import node as node_module
+from ros_harness import Harness, reference_state
+
+
+@pytest.fixture
+def walking():
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        for k in range(40):
+            h.tick(k)
+        yield h
+    finally:
+        h.close()
+
+
+def wait_rebuilt(h: Harness) -> None:
+    fut = h.node._rebuild
+    assert fut is not None
+    fut.result(timeout=60)
+
+
+def test_weight_change_rebuilds_and_swaps_without_a_jump(walking):
+    h = walking
+    old_engine = h.node.engine
+    res = h.node.set_parameters([Parameter('alpha', value=4.0), Parameter('beta', value=5.0)])
+    assert all(r.successful for r in res)
+    assert h.node.engine is old_engine  # not on the control path
+    wait_rebuilt(h)
+    before = reference_state(h.got['com_reference'][-1])
+    jerk = h.node._jerk.copy()
+    ref = h.tick(40)
+    assert h.node.engine is not old_engine
+    assert h.node.engine.params.weights.alpha == 4.0
+    assert h.node.engine.params.weights.beta == 5.0
+    assert h.node.rebuild_pending() is False
+    # the window after the swap starts from the previous point 0 (open loop): continuous
+    assert np.allclose(h.node.last_step.state, before, atol=1e-12)
+    after = reference_state(ref)
+    period = h.period_ns * 1e-9
+    # position and velocity follow the previous reference to second order in the period
+    assert np.allclose(after[0], integrate(before, jerk, period)[0], atol=5e-4)
+    assert np.linalg.norm(after[0] - before[0]) < 0.5 * period
+    for k in range(41, 50):
+        h.tick(k)
+    assert all(r['status'] == 0 for r in h.records())
+
+
+def test_sampling_change_swaps_on_the_new_grid(walking):
+    h = walking
+    res = h.node.set_parameters_atomically([
+        Parameter('sampling_period', value=0.03), Parameter('control_period', value=0.03),
+        Parameter('variable_intervals', value=[0.03, 0.06]),
+        Parameter('preview_duration', value=1.5)])
+    assert res.successful, res.reason
+    wait_rebuilt(h)
+    h.tick(40)  # t = 0.80 s: not a multiple of 30 ms, the old QP still runs
+    assert h.node.engine.control_period_ns == 20_000_000
+    h.tick(41)
+    h.tick(42)  # t = 0.84 s = 28 x 30 ms: swapped
+    assert h.node.engine.control_period_ns == 30_000_000
+    assert h.node.last_step.qp.seq.N == 50
+    assert h.node._loop_timers['control'].timer_period_ns == 30_000_000
+    n = len(h.got['com_reference'])
+    assert h.node.tick(h.node.epoch_ns + 29 * 30_000_000)
+    assert h.spin_until(lambda: len(h.got['com_reference']) > n)
+
+
+def test_out_of_range_refused_by_rclpy(walking):
+    h = walking
+    for name, value in (('alpha', -1.0), ('com_height', 10.0), ('sub_intervals', 0),
+                        ('state_timeout', 0.0)):
+        res = h.node.set_parameters([Parameter(name, value=value)])[0]
+        assert not res.successful
+    assert h.node.get_parameter('alpha').value == 10.0
+    assert h.node._rebuild is None
+    h.tick(40)
+
+
+def test_cross_field_refused_with_reason(walking):
+    h = walking
+    res = h.node.set_parameters([Parameter('sub_intervals', value=4)])[0]
+    assert not res.successful and 'control_period' in res.reason
+    res = h.node.set_parameters([Parameter('solver', value='nonexistent')])[0]
+    assert not res.successful and 'not available' in res.reason
+    assert h.node.get_parameter('sub_intervals').value == 1
+    assert h.node.stats.refused == 2
+    status = h.diagnostics()
+    assert 'parameters' in {kv.key: kv.value for kv in status.values}['last refusal']
+    h.tick(40)
+
+
+def test_failed_rebuild_keeps_the_old_qp_and_reverts(walking, monkeypatch):
+    h = walking
+
+    def broken(*args, **kwargs):
+        raise NotImplementedError('no such scheme here')
+
+    monkeypatch.setattr(node_module, 'build_engine', broken)
+    old = h.node.engine
+    assert h.node.set_parameters([Parameter('beta', value=7.0)])[0].successful
+    h.node._rebuild.exception(timeout=60)
+    h.tick(40)
+    assert h.node.engine is old
+    assert h.node.get_parameter('beta').value == 2.0
+    status = h.diagnostics()
+    assert status.level == status.ERROR and 'no such scheme' in status.message
+
+
+def test_non_rebuild_parameters_apply_at_once(walking):
+    h = walking
+    assert h.node.set_parameters([Parameter('reference_preview_points', value=3)])[0].successful
+    assert h.node._rebuild is None
+    assert len(h.tick(40).points) == 4
+    assert h.node.set_parameters([Parameter('world_frame', value='map')])[0].successful
+    assert h.tick(41).header.frame_id == 'map'
