@@ -268,7 +268,8 @@ RECORD_FIELDS: tuple[str, ...] = (
     'compute',             # state read -> references published [s]
     'solve_time',          # the backend's solve call [s]
     'iterations',
-    'active_set_changes',
+    'active_set_changes',  # the solver's own working-set changes (0 for proxsuite)
+    'active_set_delta',    # active rows entering or leaving since the last window
     'active_constraints',
     'status',              # index in SOLVER_STATUS_CODES; -1: not solved (fallback)
     'guess_exact',         # 1, 0, or -1 when the solver does not say

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from ..core.controller import ControlStep
+
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
@@ -23,6 +25,7 @@ class TickRecord:
     iterations: int
     active_set_changes: int
     active_constraints: int
+    active_set_delta: int  # rows entering or leaving the active set since the last window
     status: str  # solver status value, or 'not solved'
     guess_exact: bool | None
     deadline_miss: bool
@@ -141,6 +144,8 @@ class TickStats:
             'iterations max': str(max((r.iterations for r in solved), default=0)),
             'active-set changes mean': (f'{np.mean([r.active_set_changes for r in solved]):.1f}'
                                         if solved else 'n/a'),
+            'active-set delta mean': (f'{np.mean([r.active_set_delta for r in solved]):.1f}'
+                                      if solved else 'n/a'),
             'active constraints': str(last.active_constraints) if last else 'n/a',
             'guess exact share': (f'{np.mean(guesses):.3f}' if guesses else 'n/a'),
             'deadline misses': str(sum(r.deadline_miss for r in w)),
@@ -156,6 +161,21 @@ class TickStats:
             'solver status': last.status if last else 'n/a',
             'sampling sequence': last.sequence if last else 'n/a',
         }
+
+
+def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
+    """Rows (by key) entering or leaving the active set between two consecutive windows,
+    over the samples both windows have: how far the last active set is from a perfect guess
+    of the next (Sec. III-C), whatever the solver."""
+    if prev is None:
+        return len(step.solution.active)
+    lo = round(step.times[0] * 1e6)
+    hi = min(round(prev.times[-1] * 1e6), round(step.times[-1] * 1e6))
+
+    def keys(s: ControlStep) -> set:
+        return {k for k in s.solution.active_keys(s.qp) if lo <= k.time_us <= hi}
+
+    return len(keys(prev) ^ keys(step))
 
 
 def diagnostic_array(stamp, status: DiagnosticStatus) -> DiagnosticArray:

@@ -33,7 +33,7 @@ from ..core.lip import Array, integrate
 from ..core.simulation import initial_state
 from . import conversions as cv
 from . import parameters
-from .diagnostics import TickRecord, TickStats, diagnostic_array
+from .diagnostics import TickRecord, TickStats, active_set_delta, diagnostic_array
 from .engine import Engine, build_engine
 from .fallback import LastGoodPreview
 from .handover import handover_error
@@ -452,6 +452,7 @@ class WalkingPatternGenerator(LifecycleNode):
         t = t_ns * 1e-9
         step, reason = self._solve(t, state)
         fallback = step is None
+        delta = 0 if fallback else active_set_delta(self._last_good, step)
         if fallback:
             self.get_logger().error(f'solve at t = {t:.3f} s failed: {reason}; following the '
                                     'last good preview', throttle_duration_sec=1.0)
@@ -468,7 +469,7 @@ class WalkingPatternGenerator(LifecycleNode):
             compute=compute, solve_time=sol.solve_time if sol else 0.0,
             iterations=sol.iterations if sol else 0,
             active_set_changes=sol.active_set_changes if sol else 0,
-            active_constraints=len(sol.active) if sol else 0,
+            active_constraints=len(sol.active) if sol else 0, active_set_delta=delta,
             status=sol.status.value if sol else 'not solved',
             guess_exact=step.guess_exact if step else None,
             deadline_miss=compute > self._engine.control_period,
@@ -551,6 +552,7 @@ class WalkingPatternGenerator(LifecycleNode):
         values = {
             't': t, 'compute': rec.compute, 'solve_time': rec.solve_time,
             'iterations': rec.iterations, 'active_set_changes': rec.active_set_changes,
+            'active_set_delta': rec.active_set_delta,
             'active_constraints': rec.active_constraints,
             'status': codes.index(rec.status) if rec.status in codes else -1,
             'guess_exact': -1.0 if rec.guess_exact is None else float(rec.guess_exact),
