@@ -169,3 +169,29 @@ def test_executors_build(executor):
         ex.shutdown()
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_params_file_loads_into_the_node(tmp_path):
+    import rclpy
+
+    from lmpc_walking_ros.core.config import default_params_file
+    from lmpc_walking_ros.ros.node import WalkingPatternGenerator
+    from lmpc_walking_ros.ros.parameters import default_values
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    f = tmp_path / 'robot.yaml'
+    f.write_text(default_params_file().read_text().replace('alpha: 10.0', 'alpha: 4.5'))
+    try:
+        node = WalkingPatternGenerator(context=ctx, cli_args=['--ros-args', '--params-file',
+                                                              str(f)])
+        try:
+            values = {n: node.get_parameter(n).value for n in default_values()}
+            assert values | {'alpha': 10.0} == default_values()
+            assert values['alpha'] == 4.5
+            assert node.start()
+            assert node.engine.params.weights.alpha == 4.5
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)

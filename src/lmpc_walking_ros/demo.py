@@ -1,6 +1,7 @@
 """The main job: walk the simulated robot on the default plan, with a push, and draw it.
 
-    lmpc-walking-demo --out out
+    lmpc-walking-demo --out out          # through the ROS node, on simulated time (demo_ros)
+    lmpc-walking-demo --core --out out   # the core alone, no ROS
 """
 
 from __future__ import annotations
@@ -50,11 +51,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, default=Path('out'), help='output directory')
     parser.add_argument('--params-file', type=Path, default=None,
                         help='ROS 2 parameters file (default: config/hrp2.yaml)')
-    parser.add_argument('--solver', default='proxsuite')
+    parser.add_argument('--core', action='store_true',
+                        help='the core alone (no ROS): the closed loop of core.simulation')
+    parser.add_argument('--solver', default='proxsuite', help='with --core: the QP backend')
     parser.add_argument('--push-time', type=float, default=4.7, help='[s], < 0 for no push')
     parser.add_argument('--push-speed', type=float, default=0.1, help='[m/s]')
+    parser.add_argument('--duration', type=float, default=None,
+                        help='ROS demo: simulated seconds (default: the plan + 1.5 s)')
     args = parser.parse_args(argv)
+    if not args.core:
+        from . import demo_ros
+        return demo_ros.main(args.out, args.params_file, args.push_time, args.push_speed,
+                             args.duration)
+    return run_core(args)
 
+
+def run_core(args: argparse.Namespace) -> int:
+    """The core-only demo: ``core.simulation.simulate`` with the controller every period."""
     from . import plotting
 
     params = load_walking_params(args.params_file)

@@ -1,0 +1,270 @@
+"""The ROS main job: the real node, a simulated robot and a plan publisher in one process, on
+simulated time stepped faster than real time, recorded into an MCAP bag, then drawn.
+
+Each control period: the robot publishes ``com_state`` (its 1 ms LIP at that instant); the
+clock steps to the control instant and the node's timer ticks (newest state -> QP ->
+``com_reference``); the robot takes the jerk that reaches the reference acceleration and
+integrates 1 ms steps (with the push) up to the next instant. The driver spins the executor
+until each of these has happened, so the run does not depend on wall-clock timing.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from .core.config import default_params_file
+from .core.footsteps import SupportSchedule
+from .core.plans import default_plan
+from .core.simulation import Push, initial_state
+from .demo import lateral_push
+from .ros import conversions as cv
+from .ros.bag import BagRecorder, bag_counts, read_bag
+from .ros.node import PLAN_QOS, RECORD_QOS, REFERENCE_QOS, STATE_QOS, WalkingPatternGenerator
+from .ros.plan_publisher import PlanPublisher
+from .ros.sim_robot import SimulatedRobot
+
+START_NS = 1 * cv.NS  # simulated ROS time of the plan's t = 0
+MAX_SPINS = 5000
+
+
+@dataclass
+class Run:
+    """What the demo produced."""
+
+    schedule: SupportSchedule
+    t: np.ndarray  # every 1 ms [s after the plan start]
+    com: np.ndarray
+    zmp: np.ndarray
+    margin: np.ndarray
+    push: Push | None
+    preview: tuple[np.ndarray, np.ndarray] | None
+    records: list[dict[str, float]]
+    counts: dict[str, int]
+    wall: float
+    simulated: float
+    bag: Path
+    diagnostics: list[str] = field(default_factory=list)
+
+
+TOPICS = (
+    ('/footstep_plan', PathMsg, PLAN_QOS),
+    ('/com_state', MultiDOFJointTrajectory, STATE_QOS),
+    ('/com_reference', MultiDOFJointTrajectory, REFERENCE_QOS),
+    ('/zmp_reference', PointStamped, REFERENCE_QOS),
+    ('/solver_record', Float64MultiArray, RECORD_QOS),
+    ('/preview/com_path', PathMsg, REFERENCE_QOS),
+    ('/preview/zmp_path', PathMsg, REFERENCE_QOS),
+    ('/support_polygons', MarkerArray, REFERENCE_QOS),
+    ('/diagnostics', DiagnosticArray, QoSProfile(depth=10)),
+    ('/clock', Clock, QoSProfile(depth=10)),
+)
+
+
+def run(out: Path, params_file: Path | None = None, duration: float | None = None,
+        push_time: float = 4.7, push_speed: float = 0.1, preview_at: float = 3.0) -> Run:
+    """Walk the default plan through the node; write the bag into ``out/bag``."""
+    params_file = params_file or default_params_file()
+    bag = out / 'bag'
+    if bag.exists():
+        for f in bag.iterdir():
+            f.unlink()
+        bag.rmdir()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    sim = [Parameter('use_sim_time', value=True)]
+    nodes = []
+    try:
+        node = WalkingPatternGenerator(
+            context=ctx, cli_args=['--ros-args', '--params-file', str(params_file)],
+            parameter_overrides=sim)
+        planner = PlanPublisher(context=ctx, parameter_overrides=sim)
+        driver = rclpy.create_node('sim_clock', context=ctx)
+        recorder = BagRecorder(bag, TOPICS, context=ctx, parameter_overrides=sim)
+        nodes = [node, planner, driver, recorder]
+        clock = driver.create_publisher(Clock, '/clock', 10)
+        executor = SingleThreadedExecutor(context=ctx)
+        for n in nodes:
+            executor.add_node(n)
+
+        def spin_until(cond) -> None:
+            for _ in range(MAX_SPINS):
+                if cond():
+                    return
+                executor.spin_once(timeout_sec=0.05)
+            raise RuntimeError('the demo stalled (a node did not answer)')
+
+        def set_clock(ns: int) -> None:
+            clock.publish(Clock(clock=cv.time_msg(ns)))
+            spin_until(lambda: node.get_clock().now().nanoseconds == ns)
+
+        set_clock(START_NS)
+        plan = default_plan(node.engine.params.timing if node.engine else None)
+        planner.publish_plan(plan, START_NS)
+        if not node.start():
+            raise RuntimeError('the node did not start (see its log)')
+        spin_until(lambda: node.received['footstep_plan'] > 0)
+        schedule = node.engine.controller(plan).schedule
+        push = lateral_push(schedule, push_time, push_speed) if push_time >= 0 else None
+        robot = SimulatedRobot(node.engine.params.lip, initial_state(schedule),
+                               t0_ns=START_NS, pushes=[push] if push else [], context=ctx,
+                               parameter_overrides=sim)
+        nodes.append(robot)
+        executor.add_node(robot)
+        period = node.engine.control_period_ns
+        steps = period // robot.dt_ns
+        total = duration if duration is not None else plan.last_touchdown + 1.5
+        ticks = round(total * 1e9 / period)
+        log_t, log_state = [0.0], [robot.state.copy()]
+        preview = None
+        started = time.perf_counter()
+        for k in range(1, ticks + 1):
+            for _ in range(steps):
+                robot.advance()
+                log_t.append((robot.now_ns - START_NS) * 1e-9)
+                log_state.append(robot.state.copy())
+            instant = START_NS + k * period
+            n = node.received['com_state']
+            robot.publish_state()
+            spin_until(lambda n=n: node.received['com_state'] > n)
+            set_clock(instant)
+            spin_until(lambda i=instant: node.last_tick_ns == i
+                       and robot.last_reference_ns == i)
+            step = node.last_step
+            if preview is None and step is not None and step.t0 >= preview_at:
+                preview = (step.com.copy(), step.zmp.copy())
+        spin_until(lambda: recorder.counts['/solver_record'] >= node.stats.ticks
+                   and recorder.counts['/com_reference'] >= node.stats.ticks)
+        wall = time.perf_counter() - started
+        schedule = node.controller.schedule
+        diagnostics = [node.diagnostic_status(reset=False).message]
+    finally:
+        for n in nodes:
+            if isinstance(n, BagRecorder):
+                n.close()
+            n.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    states = np.array(log_state)
+    lip = node.engine.params.lip if node.engine else None
+    zeta = lip.zeta if lip else 0.814 / 9.81
+    t = np.array(log_t)
+    com, zmp = states[:, 0], states[:, 0] - zeta * states[:, 2]
+    margin = np.array([schedule.phase_at(ti).polygon.margin(z) for ti, z in zip(t, zmp,
+                                                                                 strict=True)])
+    records = [cv.record_from_msg(m) for _, _, m in
+               read_bag(bag, {'/solver_record': Float64MultiArray})]
+    return Run(schedule=schedule, t=t, com=com, zmp=zmp, margin=margin, push=push,
+               preview=preview, records=records, counts=bag_counts(bag), wall=wall,
+               simulated=ticks * period * 1e-9, bag=bag, diagnostics=diagnostics)
+
+
+def per_tick_figure(records: list[dict[str, float]], period: float):
+    """Solve time and tick compute per tick, against the control period."""
+    import matplotlib.pyplot as plt
+
+    t = np.array([r['t'] for r in records])
+    fig, ax = plt.subplots(figsize=(11, 4), constrained_layout=True)
+    ax.plot(t, np.array([r['compute'] for r in records]) * 1e3, lw=0.8, color='0.5',
+            label='tick compute (state read -> references published)')
+    ax.plot(t, np.array([r['solve_time'] for r in records]) * 1e3, lw=0.9, color='tab:blue',
+            label='solve time')
+    ax.axhline(period * 1e3, color='tab:red', lw=0.8, label='control period (deadline)')
+    ax.set_xlabel('t [s]')
+    ax.set_ylabel('[ms]')
+    ax.grid(alpha=0.3)
+    ax.legend(loc='upper right', fontsize=8)
+    ax.set_title("Solve time and tick compute per tick (from the bag's /solver_record)")
+    return fig
+
+
+def active_set_figure(records: list[dict[str, float]]):
+    """Active-set changes per tick: between consecutive windows, and inside the solver."""
+    import matplotlib.pyplot as plt
+
+    t = np.array([r['t'] for r in records])
+    fig, axes = plt.subplots(2, 1, figsize=(11, 5.5), sharex=True, constrained_layout=True)
+    axes[0].step(t, [r['active_set_delta'] for r in records], where='post', lw=0.9,
+                 color='tab:purple', label='rows entering or leaving vs the previous window')
+    axes[0].step(t, [r['active_set_changes'] for r in records], where='post', lw=0.9,
+                 color='tab:orange', label="solver's own working-set changes")
+    axes[0].set_ylabel('active-set changes')
+    axes[0].legend(loc='upper right', fontsize=8)
+    axes[1].step(t, [r['active_constraints'] for r in records], where='post', lw=0.9,
+                 color='k')
+    axes[1].set_ylabel('active constraints')
+    axes[1].set_xlabel('t [s]')
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].set_title("Active set per tick (from the bag's /solver_record)")
+    return fig
+
+
+def summary(r: Run, period: float) -> str:
+    rec = r.records
+    solve = np.array([x['solve_time'] for x in rec]) * 1e6
+    comp = np.array([x['compute'] for x in rec]) * 1e6
+    misses = int(sum(x['deadline_miss'] for x in rec))
+    delta = [x['active_set_delta'] for x in rec]
+    lines = [
+        '# lmpc_walking_ros demo: the node on simulated time',
+        '',
+        f'- simulated {r.simulated:.2f} s in {r.wall:.1f} s of wall time '
+        f'({r.simulated / r.wall:.1f}x real time); {len(rec)} ticks every '
+        f'{period * 1e3:g} ms',
+        f'- push: {r.push}' if r.push else '- push: none',
+        f'- worst ZMP margin over {len(r.t)} robot steps (1 ms): {r.margin.min() * 1e3:.3f} mm '
+        '(negative = outside)',
+        f'- solver status optimal on {sum(x["status"] == 0 for x in rec)} of {len(rec)} ticks; '
+        f'fallback ticks: {int(sum(x["fallback"] for x in rec))}',
+        f'- solve time median {np.median(solve):.0f} us, p99 {np.percentile(solve, 99):.0f} us, '
+        f'max {solve.max():.0f} us',
+        f'- tick compute median {np.median(comp):.0f} us, p99 {np.percentile(comp, 99):.0f} us, '
+        f'max {comp.max():.0f} us; deadline misses: {misses}',
+        f'- active-set delta per tick: median {np.median(delta):.0f}, max {max(delta):.0f}',
+        f'- bag {r.bag}: ' + ', '.join(f'{k} {v}' for k, v in sorted(r.counts.items())),
+    ]
+    return '\n'.join(lines) + '\n'
+
+
+def main(out: Path, params_file: Path | None, push_time: float, push_speed: float,
+         duration: float | None = None) -> int:
+    from . import plotting
+
+    out.mkdir(parents=True, exist_ok=True)
+    r = run(out, params_file, duration, push_time, push_speed)
+    period = r.records[1]['t'] - r.records[0]['t'] if len(r.records) > 1 else 0.0
+    pushes = []
+    if r.push:
+        i = int(np.searchsorted(r.t, r.push.time))
+        pushes.append((r.com[min(i, len(r.com) - 1)], np.asarray(r.push.velocity)))
+    figures = {
+        'top_view.png': plotting.top_view(r.schedule, r.com, r.zmp,
+                                          previews=[r.preview] if r.preview else [],
+                                          pushes=pushes,
+                                          title='Top view: the node walking the simulated '
+                                                'robot (ROS, simulated time)'),
+        'zmp.png': plotting.zmp_bounds(r.t, r.zmp, r.margin, r.schedule.phase_at),
+        'solve_time.png': per_tick_figure(r.records, period),
+        'active_set.png': active_set_figure(r.records),
+    }
+    for name, fig in figures.items():
+        fig.savefig(out / name, dpi=110)
+    text = summary(r, period)
+    (out / 'summary.md').write_text(text)
+    print(text, end='')
+    print('pictures: ' + ', '.join(str(out / n) for n in figures))
+    return 0 if r.margin.min() >= -1e-3 and len(r.records) > 0 else 1
