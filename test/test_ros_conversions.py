@@ -153,3 +153,16 @@ def test_cross_check_reasons(change, match):
 def test_cross_check_accepts_the_5ms_loop():
     values = parameters.default_values() | {'sub_intervals': 4, 'control_period': 0.005}
     assert parameters.cross_check(values) is None
+
+
+@pytest.mark.parametrize('frame, joint', [('world', 'com'), ('', 'c'), ('odom_x', 'centre')])
+@pytest.mark.parametrize('n', [0, 1, 2, 5])
+def test_trajectory_cdr_deserialises_to_the_message(frame, joint, n):
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    rng = np.random.default_rng(n)
+    points = [(k * 20_000_000 + 7, rng.standard_normal((3, 2))) for k in range(1, n + 1)]
+    msg = cv.trajectory_msg(EPOCH, frame, joint, 0.814, points)
+    raw = cv.trajectory_cdr(EPOCH, frame, joint, 0.814, points)
+    assert deserialize_message(raw, MultiDOFJointTrajectory) == msg

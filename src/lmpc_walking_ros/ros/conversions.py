@@ -8,6 +8,7 @@ States are ``(3, 2)`` arrays: rows position, velocity, acceleration; columns x, 
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 
 import numpy as np
@@ -164,6 +165,51 @@ def trajectory_msg(stamp: int, frame_id: str, joint: str, height: float,
     msg.joint_names = [joint]
     msg.points = [point_msg(s, off, height) for off, s in points]
     return msg
+
+
+# A trajectory point in CDR (little endian): 1 transform (translation, rotation: 7 doubles),
+# 1 velocity twist and 1 acceleration twist (6 doubles each), time_from_start (int32, uint32).
+# Doubles align to 8 bytes from the payload start, so a point starting on an 8-byte boundary
+# has padding after each sequence length; one starting 4 bytes off has none before its first
+# doubles (and ends on a boundary).
+_POINT_ON_8 = struct.Struct('<I4x7dI4x6dI4x6diI')
+_POINT_OFF_8 = struct.Struct('<I7dI4x6dI4x6diI')
+_CDR_LE = b'\x00\x01\x00\x00'
+
+
+def _cdr_string(buf: bytearray, text: str) -> None:
+    data = text.encode() + b'\0'
+    buf += bytes((-(len(buf) - 4)) % 4)
+    buf += struct.pack('<I', len(data))
+    buf += data
+
+
+def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
+                   points: Sequence[tuple[int, Array]]) -> bytes:
+    """The serialized (CDR) ``MultiDOFJointTrajectory`` of :func:`trajectory_msg`.
+
+    Publishing these bytes costs about a tenth of building and converting the message object
+    (about 5 us a point instead of 50), which matters at 200 Hz. Equal to rclpy's own
+    serialization except in padding bytes (checked by the tests through deserialisation).
+    """
+    buf = bytearray(_CDR_LE)
+    sec, nanosec = divmod(int(stamp), NS)
+    buf += struct.pack('<iI', sec, nanosec)
+    _cdr_string(buf, frame_id)
+    buf += bytes((-(len(buf) - 4)) % 4)
+    buf += struct.pack('<I', 1)
+    _cdr_string(buf, joint)
+    buf += bytes((-(len(buf) - 4)) % 4)
+    buf += struct.pack('<I', len(points))
+    h = float(height)
+    for off, st in points:
+        sec, nanosec = divmod(int(off), NS)
+        packer = _POINT_ON_8 if (len(buf) - 4) % 8 == 0 else _POINT_OFF_8
+        buf += packer.pack(1, float(st[0, 0]), float(st[0, 1]), h, 0.0, 0.0, 0.0, 1.0,
+                           1, float(st[1, 0]), float(st[1, 1]), 0.0, 0.0, 0.0, 0.0,
+                           1, float(st[2, 0]), float(st[2, 1]), 0.0, 0.0, 0.0, 0.0,
+                           sec, nanosec)
+    return bytes(buf)
 
 
 def reference_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, int, Array]:

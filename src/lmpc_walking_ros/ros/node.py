@@ -503,9 +503,9 @@ class WalkingPatternGenerator(LifecycleNode):
         n_prev = self._cfg['reference_preview_points']
         offsets = np.rint((step.times - step.t0) * 1e9).astype(np.int64)
         keep = np.flatnonzero(offsets > period)[:n_prev]
-        points = [(period, ref)] + [
-            (int(offsets[k]), np.stack((step.com[k], step.com_velocity[k],
-                                        step.com_acceleration[k]))) for k in keep]
+        previews = np.stack((step.com[keep], step.com_velocity[keep],
+                             step.com_acceleration[keep]), axis=1)  # (k, 3, 2)
+        points = [(period, ref)] + list(zip(offsets[keep].tolist(), previews, strict=True))
         if not self._send(t_ns, step.jerk, points):
             return False
         self._last_good = step
@@ -532,11 +532,12 @@ class WalkingPatternGenerator(LifecycleNode):
         ref = points[0][1]
         zeta = self._engine.params.lip.zeta
         zmp = ref[0] - zeta * ref[2]
-        if not (cv.all_finite(jerk, zmp) and all(cv.all_finite(s) for _, s in points)):
+        if not (cv.all_finite(jerk, zmp) and
+                np.isfinite(np.array([s for _, s in points])).all()):
             return False
         stamp = self._epoch + t_ns
         cfg = self._cfg
-        self._pubs['com_reference'].publish(cv.trajectory_msg(
+        self._pubs['com_reference'].publish(cv.trajectory_cdr(
             stamp, cfg['world_frame'], cfg['com_joint_name'],
             self._engine.params.lip.com_height, points))
         self._pubs['zmp_reference'].publish(cv.zmp_msg(zmp, stamp + points[0][0],

@@ -91,7 +91,7 @@ SPECS: dict[str, Spec] = {
                         'another (non-empty) frame are refused'),
     'com_joint_name': Spec(_S, 'joint name of the CoM in com_reference'),
     'reference_preview_points': Spec(_I, 'previewed points after point 0 in com_reference '
-                                     '(each costs about 50 us to build and send)', 0, 400),
+                                     '(about 3 us each to serialize)', 0, 400),
     'plan_position_tolerance': Spec(_D, 'a new plan must place the footsteps on the ground '
                                     'within this distance [m] of the current ones', 1e-6, 0.5),
     'plan_yaw_tolerance': Spec(_D, 'same, for their yaw [rad]', 1e-6, math.pi),
@@ -114,7 +114,7 @@ NODE_DEFAULTS: dict[str, Any] = {
     'state_timeout': 0.05,
     'world_frame': 'world',
     'com_joint_name': 'com',
-    'reference_preview_points': 8,
+    'reference_preview_points': 16,
     'plan_position_tolerance': 0.01,
     'plan_yaw_tolerance': 0.05,
     'visualization_rate': 5.0,
