@@ -1,0 +1,165 @@
+"""Rate benchmark of the node (a script, not a test): the real node on wall-clock time, its
+timer at ``--rate``, open loop on a long straight walk, for each executor, with the other core
+idle and busy (a busy-loop process). Each run is a fresh process.
+
+Prints the achieved rate, the period between tick starts (p50/p99/max), tick compute (state
+read -> references published, p50/p99/max) and deadline misses (compute > period).
+
+    lmpc-walking-bench-node [--duration 60] [--rate 200] [--executors single,events]
+                            [--loads idle,busy] [--json out/bench_node.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _busy() -> None:  # pragma: no cover - runs in the load process
+    while True:
+        pass
+
+
+def measure(executor_name: str, rate: float, duration: float, solver: str) -> dict:
+    """One run in this process: the node ticking at ``rate`` for ``duration`` seconds."""
+    import rclpy
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.parameter import Parameter
+
+    from .core.plans import walking_plan
+    from .ros import conversions as cv
+    from .ros.node import PLAN_QOS, WalkingPatternGenerator, make_executor
+
+    period = 1.0 / rate
+    sub = round(0.02 / period)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    starts: list[float] = []
+    computes: list[float] = []
+    try:
+        node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
+            Parameter('sub_intervals', value=sub), Parameter('control_period', value=period),
+            Parameter('solver', value=solver)])
+        original = node.tick
+
+        def timed_tick(now_ns: int | None = None) -> bool:
+            started = time.perf_counter()
+            ticked = original(now_ns)
+            if ticked:
+                starts.append(started)
+                computes.append(node.stats.last.compute)
+            return ticked
+
+        node.tick = timed_tick
+        publisher = rclpy.create_node('bench_planner', context=ctx)
+        pub = publisher.create_publisher(PathMsg, 'footstep_plan', PLAN_QOS)
+        executor = make_executor(executor_name, ctx)
+        executor.add_node(node)
+        executor.add_node(publisher)
+        steps = math.ceil((duration + 5.0) / 0.8)
+        now = node.get_clock().now().nanoseconds
+        pub.publish(cv.path_from_plan(walking_plan(steps), now, 'world'))
+        assert node.start()
+        warm_until = time.perf_counter() + 1.0
+        while time.perf_counter() < warm_until:
+            executor.spin_once(timeout_sec=0.05)
+        starts.clear()
+        computes.clear()
+        end = time.perf_counter() + duration
+        while time.perf_counter() < end:
+            executor.spin_once(timeout_sec=0.05)
+        misses = sum(c > period for c in computes)
+        fallbacks = node.stats.fallbacks
+        executor.shutdown()
+        node.destroy_node()
+        publisher.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    per = np.diff(starts) * 1e3
+    comp = np.array(computes) * 1e3
+    return {
+        'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
+        'ticks': len(computes), 'achieved_hz': len(computes) / duration,
+        'period_ms': {'p50': float(np.median(per)), 'p99': float(np.percentile(per, 99)),
+                      'max': float(per.max())},
+        'compute_ms': {'p50': float(np.median(comp)), 'p99': float(np.percentile(comp, 99)),
+                       'max': float(comp.max())},
+        'deadline_misses': int(misses), 'fallback_ticks': int(fallbacks),
+    }
+
+
+def run_one(executor: str, rate: float, duration: float, load: str, solver: str) -> dict:
+    """A fresh process for the run; a busy-loop process beside it when ``load == 'busy'``."""
+    busy = None
+    if load == 'busy':
+        busy = multiprocessing.get_context('spawn').Process(target=_busy, daemon=True)
+        busy.start()
+    try:
+        out = subprocess.run(
+            [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
+             '--rate', str(rate), '--duration', str(duration), '--solver', solver],
+            capture_output=True, text=True, timeout=duration + 120,
+            env=dict(os.environ, RCUTILS_LOGGING_SEVERITY='WARN'))
+    finally:
+        if busy is not None:
+            busy.terminate()
+            busy.join()
+    if out.returncode != 0:
+        raise RuntimeError(f'benchmark run failed:\n{out.stderr[-3000:]}')
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    row['load'] = 'other core busy' if load == 'busy' else 'idle'
+    return row
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ['| executor | other core | target [Hz] | achieved [Hz] | period p50/p99/max [ms] '
+             '| compute p50/p99/max [ms] | deadline misses | ticks |', '|' + '---|' * 8]
+    for r in rows:
+        p, c = r['period_ms'], r['compute_ms']
+        lines.append(f'| {r["executor"]} | {r["load"]} | {r["rate_hz"]:g} | '
+                     f'{r["achieved_hz"]:.1f} | {p["p50"]:.2f} / {p["p99"]:.2f} / '
+                     f'{p["max"]:.2f} | {c["p50"]:.2f} / {c["p99"]:.2f} / {c["max"]:.2f} | '
+                     f'{r["deadline_misses"]} | {r["ticks"]} |')
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=60.0, help='seconds per run')
+    parser.add_argument('--rate', type=float, default=200.0, help='control rate [Hz]')
+    parser.add_argument('--executors', default='single,events')
+    parser.add_argument('--loads', default='idle,busy')
+    parser.add_argument('--solver', default='proxsuite')
+    parser.add_argument('--json', type=Path, default=None)
+    parser.add_argument('--child', default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(measure(args.child, args.rate, args.duration, args.solver)))
+        return 0
+    rows = []
+    for load in args.loads.split(','):
+        for executor in args.executors.split(','):
+            rows.append(run_one(executor, args.rate, args.duration, load, args.solver))
+            print(markdown(rows[-1:]).splitlines()[-1], flush=True)
+    header = (f'Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, '
+              f'Python {platform.python_version()}; solver {args.solver}, '
+              f'{args.duration:g} s per run.\n\n')
+    print('\n' + header + markdown(rows), end='')
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
