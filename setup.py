@@ -29,6 +29,7 @@ setup(
             'lmpc-walking-bench = lmpc_walking_ros.bench:main',
             'walking_pattern_generator = lmpc_walking_ros.ros.node:main',
             'default_plan_publisher = lmpc_walking_ros.ros.plan_publisher:main',
+            'lmpc-walking-bench-node = lmpc_walking_ros.bench_node:main',
         ],
     },
 )
