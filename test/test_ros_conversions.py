@@ -166,3 +166,24 @@ def test_trajectory_cdr_deserialises_to_the_message(frame, joint, n):
     msg = cv.trajectory_msg(EPOCH, frame, joint, 0.814, points)
     raw = cv.trajectory_cdr(EPOCH, frame, joint, 0.814, points)
     assert deserialize_message(raw, MultiDOFJointTrajectory) == msg
+
+
+@pytest.mark.parametrize('frame', ['world', '', 'map_frame'])
+def test_path_cdr_deserialises_to_the_message(frame):
+    from nav_msgs.msg import Path
+    from rclpy.serialization import deserialize_message
+
+    xy = np.random.default_rng(1).standard_normal((7, 2))
+    stamps = [EPOCH + k * 20_000_001 for k in range(7)]
+    raw = cv.path_cdr(stamps, xy, 0.814, frame)
+    assert deserialize_message(raw, Path) == cv.preview_path(stamps, xy, 0.814, frame)
+
+
+def test_markers_of_a_span_keep_the_window():
+    plan = default_plan()
+    schedule = _schedule(plan)
+    markers = cv.support_markers(schedule, EPOCH, 'world', span=(1.0, 2.5)).markers
+    feet = sorted(m.id for m in markers if m.ns == 'footprints')
+    assert feet == [1, 2, 3]  # SS1 at 1.0 s ... DS2-3 on [2.4, 2.5)
+    hulls = sorted(m.id for m in markers if m.ns == 'double_support')
+    assert hulls == [2, 3]

@@ -250,6 +250,27 @@ def preview_path(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> P
     return msg
 
 
+def path_cdr(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> bytes:
+    """The serialized (CDR) ``nav_msgs/Path`` of :func:`preview_path` (a tenth of its cost)."""
+    frame = frame_id.encode() + b'\0'
+    head = struct.pack('<I', len(frame)) + frame
+    buf = bytearray(_CDR_LE)
+    sec, nanosec = divmod(int(stamps[0]), NS)
+    buf += struct.pack('<iI', sec, nanosec)
+    buf += head
+    buf += bytes((-(len(buf) - 4)) % 4)
+    buf += struct.pack('<I', len(stamps))
+    zf = float(z)
+    for ns, (x, y) in zip(stamps, xy, strict=True):
+        buf += bytes((-(len(buf) - 4)) % 4)
+        sec, nanosec = divmod(int(ns), NS)
+        buf += struct.pack('<iI', sec, nanosec)
+        buf += head
+        buf += bytes((-(len(buf) - 4)) % 8)
+        buf += struct.pack('<7d', float(x), float(y), zf, 0.0, 0.0, 0.0, 1.0)
+    return bytes(buf)
+
+
 def active_edges(qp: WindowQP, active: Sequence[int]) -> list[tuple[Array, Array]]:
     """End points of the polygon edge of every active row of ``qp``."""
     rows = qp.rows
@@ -283,23 +304,32 @@ def _strip(ns: str, i: int, pts: Array, closed: bool, width: float, color: Color
 
 
 def support_markers(schedule: SupportSchedule, stamp: int, frame_id: str,
-                    edges: Sequence[tuple[Array, Array]] = ()) -> MarkerArray:
-    """Footprints (ns ``footprints``), double-support hulls (``double_support``) and the
-    active constraint edges (``active_edges``, red, wide), after a DELETEALL."""
+                    edges: Sequence[tuple[Array, Array]] = (),
+                    span: tuple[float, float] | None = None) -> MarkerArray:
+    """Footprints (ns ``footprints``, id = footstep index), double-support hulls
+    (``double_support``, id = index of the later footstep) and the active constraint edges
+    (``active_edges``, red, wide), after a DELETEALL.
+
+    ``span`` = (t0, t1) keeps the phases that overlap it and their footsteps (the preview
+    window: a long plan then costs no more than a short one); None draws the whole plan.
+    """
     clear = Marker()
     clear.header.frame_id = frame_id
     clear.action = Marker.DELETEALL
     out = [clear]
     blue, grey = _color(0.2, 0.4, 0.8), _color(0.55, 0.55, 0.55, 0.8)
-    for i, s in enumerate(schedule.plan.footsteps):
+    phases = [p for p in schedule.phases
+              if span is None or (p.end > span[0] and p.start < span[1])]
+    steps = sorted({i for p in phases for i in (
+        (p.step,) if p.kind == 'single' else (p.step - 1, p.step))})
+    for i in steps:
+        s = schedule.plan[i]
         c = foot_corners(s.x, s.y, s.yaw, schedule.foot)
         out.append(_strip('footprints', i, c, True, 0.006, blue, stamp, frame_id))
-    k = 0
-    for p in schedule.phases:
+    for p in phases:
         if p.kind == 'double':
-            out.append(_strip('double_support', k, p.polygon.vertices, True, 0.003, grey,
+            out.append(_strip('double_support', p.step, p.polygon.vertices, True, 0.003, grey,
                               stamp, frame_id))
-            k += 1
     if edges:
         pts = np.array([q for seg in edges for q in seg])
         out.append(_strip('active_edges', 0, pts, False, 0.012, _color(0.9, 0.1, 0.1),

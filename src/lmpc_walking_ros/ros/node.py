@@ -179,6 +179,11 @@ class WalkingPatternGenerator(LifecycleNode):
         self._release()
         return TransitionCallbackReturn.SUCCESS
 
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.get_logger().error(f'error in a transition from {state.label}: releasing')
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
     def _release(self) -> None:
         for name in list(self._loop_timers):
             self._drop_timer(name)
@@ -361,8 +366,12 @@ class WalkingPatternGenerator(LifecycleNode):
                 self._refuse('footstep_plan', str(exc))
                 return
         else:
-            new = SupportSchedule(plan, self._engine.params.timing.double_support_duration,
-                                  self._engine.params.foot)
+            try:
+                new = SupportSchedule(plan, self._engine.params.timing.double_support_duration,
+                                      self._engine.params.foot)
+            except InputError as exc:  # validated with another T_d than the one now in use
+                self._refuse('footstep_plan', str(exc))
+                return
             reason = handover_error(self._controller.schedule, new, t_ns * 1e-9,
                                     self._cfg['plan_position_tolerance'],
                                     self._cfg['plan_yaw_tolerance'])
@@ -582,11 +591,12 @@ class WalkingPatternGenerator(LifecycleNode):
         stamps = [self._epoch + int(round(x * 1e9)) for x in step.times]
         z = self._engine.params.lip.com_height
         if cv.all_finite(step.com, step.zmp):
-            self._pubs['com_path'].publish(cv.preview_path(stamps, step.com, z, frame))
-            self._pubs['zmp_path'].publish(cv.preview_path(stamps, step.zmp, 0.0, frame))
+            self._pubs['com_path'].publish(cv.path_cdr(stamps, step.com, z, frame))
+            self._pubs['zmp_path'].publish(cv.path_cdr(stamps, step.zmp, 0.0, frame))
         edges = cv.active_edges(step.qp, step.solution.active)
         self._pubs['markers'].publish(cv.support_markers(
-            ctrl.schedule, self._epoch + round(step.t0 * 1e9), frame, edges))
+            ctrl.schedule, self._epoch + round(step.t0 * 1e9), frame, edges,
+            span=(step.t0, float(step.times[-1]))))
 
     def diagnostic_status(self, reset: bool = True):
         """The current ``DiagnosticStatus`` (and, with ``reset``, a new statistics window)."""
