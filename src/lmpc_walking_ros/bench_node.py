@@ -3,7 +3,9 @@ timer at ``--rate``, open loop on a long straight walk, for each executor, with 
 idle and busy (a busy-loop process). Each run is a fresh process.
 
 Prints the achieved rate, the period between tick starts (p50/p99/max), tick compute (state
-read -> references published, p50/p99/max) and deadline misses (compute > period).
+read -> references published, p50/p99/max), solve time and deadline misses (compute > period).
+Before each run it waits for the machine to be idle (other jobs distort the figures) and
+reports the idle share it found.
 
     lmpc-walking-bench-node [--duration 60] [--rate 200] [--executors single,events]
                             [--loads idle,busy] [--json out/bench_node.json]
@@ -46,6 +48,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
     rclpy.init(context=ctx)
     starts: list[float] = []
     computes: list[float] = []
+    solves: list[float] = []
     try:
         node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
             Parameter('sub_intervals', value=sub), Parameter('control_period', value=period),
@@ -58,6 +61,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
             if ticked:
                 starts.append(started)
                 computes.append(node.stats.last.compute)
+                solves.append(node.stats.last.solve_time)
             return ticked
 
         node.tick = timed_tick
@@ -75,6 +79,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
             executor.spin_once(timeout_sec=0.05)
         starts.clear()
         computes.clear()
+        solves.clear()
         end = time.perf_counter() + duration
         while time.perf_counter() < end:
             executor.spin_once(timeout_sec=0.05)
@@ -87,6 +92,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
         rclpy.try_shutdown(context=ctx)
     per = np.diff(starts) * 1e3
     comp = np.array(computes) * 1e3
+    solve = np.array(solves) * 1e3
     return {
         'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
         'ticks': len(computes), 'achieved_hz': len(computes) / duration,
@@ -94,8 +100,34 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
                       'max': float(per.max())},
         'compute_ms': {'p50': float(np.median(comp)), 'p99': float(np.percentile(comp, 99)),
                        'max': float(comp.max())},
+        'solve_ms': {'p50': float(np.median(solve)), 'p99': float(np.percentile(solve, 99)),
+                     'max': float(solve.max())},
         'deadline_misses': int(misses), 'fallback_ticks': int(fallbacks),
     }
+
+
+def cpu_idle(seconds: float = 2.0) -> float:
+    """Share of the machine's CPU time idle over ``seconds`` (from /proc/stat)."""
+    def sample() -> tuple[int, int]:
+        with open('/proc/stat', encoding='ascii') as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+        return v[3] + v[4], sum(v)  # idle + iowait, total
+    i0, t0 = sample()
+    time.sleep(seconds)
+    i1, t1 = sample()
+    return (i1 - i0) / max(t1 - t0, 1)
+
+
+def wait_idle(limit: float, patience: float) -> float:
+    """Wait (up to ``patience`` s) until the machine is at least ``limit`` idle; return the
+    idle share measured last, so that a run on a busy machine is visible in the table."""
+    deadline = time.monotonic() + patience
+    idle = cpu_idle()
+    while idle < limit and time.monotonic() < deadline:
+        print(f'machine only {100 * idle:.0f}% idle: waiting', file=sys.stderr, flush=True)
+        time.sleep(10.0)
+        idle = cpu_idle()
+    return idle
 
 
 def run_one(executor: str, rate: float, duration: float, load: str, solver: str) -> dict:
@@ -123,13 +155,16 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str)
 
 def markdown(rows: list[dict]) -> str:
     lines = ['| executor | other core | target [Hz] | achieved [Hz] | period p50/p99/max [ms] '
-             '| compute p50/p99/max [ms] | deadline misses | ticks |', '|' + '---|' * 8]
+             '| compute p50/p99/max [ms] | solve p50/p99/max [ms] | deadline misses | ticks '
+             '| idle before |', '|' + '---|' * 10]
     for r in rows:
-        p, c = r['period_ms'], r['compute_ms']
+        p, c, s = r['period_ms'], r['compute_ms'], r['solve_ms']
         lines.append(f'| {r["executor"]} | {r["load"]} | {r["rate_hz"]:g} | '
                      f'{r["achieved_hz"]:.1f} | {p["p50"]:.2f} / {p["p99"]:.2f} / '
                      f'{p["max"]:.2f} | {c["p50"]:.2f} / {c["p99"]:.2f} / {c["max"]:.2f} | '
-                     f'{r["deadline_misses"]} | {r["ticks"]} |')
+                     f'{s["p50"]:.2f} / {s["p99"]:.2f} / {s["max"]:.2f} | '
+                     f'{r["deadline_misses"]} | {r["ticks"]} | '
+                     f'{100 * r.get("idle_before", float("nan")):.0f}% |')
     return '\n'.join(lines) + '\n'
 
 
@@ -141,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--loads', default='idle,busy')
     parser.add_argument('--solver', default='proxsuite')
     parser.add_argument('--json', type=Path, default=None)
+    parser.add_argument('--patience', type=float, default=600.0,
+                        help='wait up to this long [s] for an idle machine before each run')
     parser.add_argument('--child', default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -149,7 +186,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for load in args.loads.split(','):
         for executor in args.executors.split(','):
+            idle = wait_idle(0.9, args.patience)
             rows.append(run_one(executor, args.rate, args.duration, load, args.solver))
+            rows[-1]['idle_before'] = idle
             print(markdown(rows[-1:]).splitlines()[-1], flush=True)
     header = (f'Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, '
               f'Python {platform.python_version()}; solver {args.solver}, '
