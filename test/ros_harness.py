@@ -21,7 +21,12 @@ from visualization_msgs.msg import MarkerArray
 from lmpc_walking_ros.core.footsteps import FootstepPlan
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.ros import conversions as cv
-from lmpc_walking_ros.ros.node import PLAN_QOS, STATE_QOS, WalkingPatternGenerator
+from lmpc_walking_ros.ros.node import (
+    PLAN_QOS,
+    STATE_QOS,
+    WalkingPatternGenerator,
+    make_executor,
+)
 
 EPOCH = 5 * cv.NS  # ROS time [ns] of the plans' time 0 in the tests
 MAX_SPINS = 2000  # generous cap for spin_until
@@ -29,7 +34,7 @@ MAX_SPINS = 2000  # generous cap for spin_until
 
 class Harness:
     def __init__(self, overrides: dict[str, Any] | None = None, start: bool = True,
-                 sim_time: bool = True) -> None:
+                 sim_time: bool = True, executor: str = 'single') -> None:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
@@ -37,7 +42,8 @@ class Harness:
             params.append(Parameter('use_sim_time', value=True))
         self.node = WalkingPatternGenerator(context=self.ctx, parameter_overrides=params)
         self.probe = rclpy.create_node('probe', context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor = (SingleThreadedExecutor(context=self.ctx) if executor == 'single'
+                         else make_executor(executor, self.ctx))
         self.executor.add_node(self.node)
         self.executor.add_node(self.probe)
         self.got: dict[str, list] = {k: [] for k in (

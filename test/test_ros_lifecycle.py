@@ -137,9 +137,11 @@ def test_deadline_miss_counted_not_fatal(monkeypatch):
         h.close()
 
 
-def test_ticks_follow_a_simulated_clock():
-    """use_sim_time: the control timer fires as /clock advances (no explicit tick)."""
-    h = Harness({'visualization_rate': 10.0})
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_ticks_follow_a_simulated_clock(executor):
+    """use_sim_time: the control timer fires as /clock advances (no explicit tick), with
+    either executor."""
+    h = Harness({'visualization_rate': 10.0}, executor=executor)
     try:
         clock = h.probe.create_publisher(Clock, '/clock', 10)
         start = 1 * cv.NS
@@ -147,10 +149,15 @@ def test_ticks_follow_a_simulated_clock():
         for ms in range(0, 500, 5):
             clock.publish(Clock(clock=cv.time_msg(start + ms * 1_000_000)))
             h.spin(2)
-        assert h.spin_until(lambda: len(h.got['com_reference']) >= 20)
+        # single: every instant 0, 20, ... 480 ms; the EventsExecutor skips some instants
+        # on simulated time (one reason the node defaults to the SingleThreadedExecutor)
+        expected = 25 if executor == 'single' else 12
+        assert h.spin_until(lambda: len(h.got['com_reference']) >= expected)
         stamps = [cv.stamp_ns(m.header.stamp) for m in h.got['com_reference']]
         assert all(s % h.period_ns == start % h.period_ns for s in stamps)  # on the grid
         assert stamps == sorted(set(stamps))
+        if executor == 'single':
+            assert stamps == [start + k * h.period_ns for k in range(25)]
         assert h.got['com_path'] and h.got['zmp_path'] and h.got['markers']
         assert len(h.got['com_path'][-1].poses) == 75
     finally:
