@@ -202,3 +202,35 @@ def test_params_file_loads_into_the_node(tmp_path):
             node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_console_script_autostarts_and_stops_on_sigint():
+    """``walking_pattern_generator --ros-args --params-file config/hrp2.yaml``: configures
+    and activates by itself (autostart), and exits cleanly on Ctrl-C."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from lmpc_walking_ros.core.config import default_params_file
+
+    script = Path(sys.executable).parent / 'walking_pattern_generator'
+    proc = subprocess.Popen([str(script), '--ros-args', '--params-file',
+                             str(default_params_file()), '-r', '__ns:=/robot'],
+                            stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED='1'))
+    try:
+        lines = []
+        for line in proc.stderr:
+            lines.append(line)
+            if '[robot.walking_pattern_generator]: active' in line:
+                break
+        assert any(': active' in x for x in lines), ''.join(lines)
+        assert any('configured: constant 20 ms x 75' in x for x in lines)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -4,8 +4,8 @@
 Tracking: on each reference it applies the constant jerk that takes its CoM acceleration to
 the reference acceleration at the reference's point 0 time (the piecewise-constant jerk of
 the pattern generator, when the robot is where the generator thinks), and holds it until the
-next reference. It is stepped by its owner (:meth:`advance`, deterministic) or, with
-``self_clocked``, by a timer on the node's clock.
+next reference. Its owner steps it (:meth:`advance`, :meth:`publish_state`), so a run is
+deterministic.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class SimulatedRobot(Node):
 
     def __init__(self, lip: LipParams, state: Array, t0_ns: int = 0, dt: float = 1e-3,
                  pushes: Sequence[Push] = (), frame_id: str = 'world',
-                 self_clocked: bool = False, node_name: str = 'simulated_robot',
+                 node_name: str = 'simulated_robot',
                  **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.t0_ns = t0_ns
@@ -46,8 +46,6 @@ class SimulatedRobot(Node):
         self.create_subscription(MultiDOFJointTrajectory, 'com_reference', self._on_reference,
                                  REFERENCE_QOS)
         self.steps = 0
-        if self_clocked:
-            self.create_timer(dt, self._on_timer)
 
     @property
     def now_ns(self) -> int:
@@ -79,7 +77,3 @@ class SimulatedRobot(Node):
     def publish_state(self) -> None:
         self.pub.publish(cv.trajectory_msg(self.now_ns, self.frame_id, 'com', 0.0,
                                            [(0, self.sim.measure())]))
-
-    def _on_timer(self) -> None:
-        self.advance()
-        self.publish_state()
