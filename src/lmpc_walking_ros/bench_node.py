@@ -3,7 +3,8 @@ timer at ``--rate``, open loop on a long straight walk, for each executor, with 
 idle and busy (a busy-loop process). Each run is a fresh process.
 
 Prints the achieved rate, the period between tick starts (p50/p99/max), tick compute (state
-read -> references published, p50/p99/max), solve time and deadline misses (compute > period).
+read -> references published, p50/p99/max), solve time, the tick's CPU time (thread time: a
+compute far above it means the thread was preempted) and deadline misses (compute > period).
 Before each run it waits for the machine to be idle (other jobs distort the figures) and
 reports the idle share it found.
 
@@ -49,6 +50,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
     starts: list[float] = []
     computes: list[float] = []
     solves: list[float] = []
+    cpus: list[float] = []
     try:
         node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
             Parameter('sub_intervals', value=sub), Parameter('control_period', value=period),
@@ -57,8 +59,10 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
 
         def timed_tick(now_ns: int | None = None) -> bool:
             started = time.perf_counter()
+            cpu = time.thread_time()
             ticked = original(now_ns)
             if ticked:
+                cpus.append(time.thread_time() - cpu)
                 starts.append(started)
                 computes.append(node.stats.last.compute)
                 solves.append(node.stats.last.solve_time)
@@ -80,6 +84,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
         starts.clear()
         computes.clear()
         solves.clear()
+        cpus.clear()
         end = time.perf_counter() + duration
         while time.perf_counter() < end:
             executor.spin_once(timeout_sec=0.05)
@@ -93,6 +98,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
     per = np.diff(starts) * 1e3
     comp = np.array(computes) * 1e3
     solve = np.array(solves) * 1e3
+    cpu = np.array(cpus) * 1e3
     return {
         'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
         'ticks': len(computes), 'achieved_hz': len(computes) / duration,
@@ -102,6 +108,8 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
                        'max': float(comp.max())},
         'solve_ms': {'p50': float(np.median(solve)), 'p99': float(np.percentile(solve, 99)),
                      'max': float(solve.max())},
+        'tick_cpu_ms': {'p50': float(np.median(cpu)), 'p99': float(np.percentile(cpu, 99)),
+                        'max': float(cpu.max())},
         'deadline_misses': int(misses), 'fallback_ticks': int(fallbacks),
     }
 
@@ -155,14 +163,15 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str)
 
 def markdown(rows: list[dict]) -> str:
     lines = ['| executor | other core | target [Hz] | achieved [Hz] | period p50/p99/max [ms] '
-             '| compute p50/p99/max [ms] | solve p50/p99/max [ms] | deadline misses | ticks '
-             '| idle before |', '|' + '---|' * 10]
+             '| compute p50/p99/max [ms] | solve p50/p99/max [ms] | tick CPU p50/p99/max [ms] '
+             '| deadline misses | ticks | idle before |', '|' + '---|' * 11]
     for r in rows:
-        p, c, s = r['period_ms'], r['compute_ms'], r['solve_ms']
+        p, c, s, u = r['period_ms'], r['compute_ms'], r['solve_ms'], r['tick_cpu_ms']
         lines.append(f'| {r["executor"]} | {r["load"]} | {r["rate_hz"]:g} | '
                      f'{r["achieved_hz"]:.1f} | {p["p50"]:.2f} / {p["p99"]:.2f} / '
                      f'{p["max"]:.2f} | {c["p50"]:.2f} / {c["p99"]:.2f} / {c["max"]:.2f} | '
                      f'{s["p50"]:.2f} / {s["p99"]:.2f} / {s["max"]:.2f} | '
+                     f'{u["p50"]:.2f} / {u["p99"]:.2f} / {u["max"]:.2f} | '
                      f'{r["deadline_misses"]} | {r["ticks"]} | '
                      f'{100 * r.get("idle_before", float("nan")):.0f}% |')
     return '\n'.join(lines) + '\n'
