@@ -3,8 +3,10 @@ timer at ``--rate``, open loop on a long straight walk, for each executor, with 
 idle and busy (a busy-loop process). Each run is a fresh process.
 
 Prints the achieved rate, the period between tick starts (p50/p99/max), tick compute (state
-read -> references published, p50/p99/max), solve time, the tick's CPU time (thread time: a
-compute far above it means the thread was preempted) and deadline misses (compute > period).
+read -> references published, p50/p99/max), split into the solve, the core's window
+construction (``controller.step`` less the solve) and the node's share (the rest), the tick's
+CPU time (thread time: a compute far above it means the thread was preempted) and deadline
+misses (compute > period).
 Before each run it waits for the machine to be idle (other jobs distort the figures) and
 reports the idle share it found.
 
@@ -51,6 +53,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
     computes: list[float] = []
     solves: list[float] = []
     cpus: list[float] = []
+    qps: list[float] = []  # controller.step (core: window + solve) per tick
     try:
         node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
             Parameter('sub_intervals', value=sub), Parameter('control_period', value=period),
@@ -69,6 +72,15 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
             return ticked
 
         node.tick = timed_tick
+        solve = node._solve
+
+        def timed_solve(t: float, state):
+            started = time.perf_counter()
+            out = solve(t, state)
+            qps.append(time.perf_counter() - started)
+            return out
+
+        node._solve = timed_solve
         publisher = rclpy.create_node('bench_planner', context=ctx)
         pub = publisher.create_publisher(PathMsg, 'footstep_plan', PLAN_QOS)
         executor = make_executor(executor_name, ctx)
@@ -85,6 +97,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
         computes.clear()
         solves.clear()
         cpus.clear()
+        qps.clear()
         end = time.perf_counter() + duration
         while time.perf_counter() < end:
             executor.spin_once(timeout_sec=0.05)
@@ -99,6 +112,9 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
     comp = np.array(computes) * 1e3
     solve = np.array(solves) * 1e3
     cpu = np.array(cpus) * 1e3
+    n = min(len(qps), len(computes))
+    node_share = (np.array(computes[-n:]) - np.array(qps[-n:])) * 1e3
+    window = np.array(qps[-n:]) * 1e3 - np.array(solves[-n:]) * 1e3
     return {
         'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
         'ticks': len(computes), 'achieved_hz': len(computes) / duration,
@@ -110,6 +126,10 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
                      'max': float(solve.max())},
         'tick_cpu_ms': {'p50': float(np.median(cpu)), 'p99': float(np.percentile(cpu, 99)),
                         'max': float(cpu.max())},
+        'core_window_ms': {'p50': float(np.median(window)),
+                           'p99': float(np.percentile(window, 99))},
+        'node_share_ms': {'p50': float(np.median(node_share)),
+                          'p99': float(np.percentile(node_share, 99))},
         'deadline_misses': int(misses), 'fallback_ticks': int(fallbacks),
     }
 
@@ -163,14 +183,17 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str)
 
 def markdown(rows: list[dict]) -> str:
     lines = ['| executor | other core | target [Hz] | achieved [Hz] | period p50/p99/max [ms] '
-             '| compute p50/p99/max [ms] | solve p50/p99/max [ms] | tick CPU p50/p99/max [ms] '
-             '| deadline misses | ticks | idle before |', '|' + '---|' * 11]
+             '| compute p50/p99/max [ms] | solve p50/p99/max [ms] | core window p50/p99 [ms] '
+             '| node share p50/p99 [ms] | tick CPU p50/p99/max [ms] | deadline misses | ticks '
+             '| idle before |', '|' + '---|' * 13]
     for r in rows:
         p, c, s, u = r['period_ms'], r['compute_ms'], r['solve_ms'], r['tick_cpu_ms']
+        w, o = r['core_window_ms'], r['node_share_ms']
         lines.append(f'| {r["executor"]} | {r["load"]} | {r["rate_hz"]:g} | '
                      f'{r["achieved_hz"]:.1f} | {p["p50"]:.2f} / {p["p99"]:.2f} / '
                      f'{p["max"]:.2f} | {c["p50"]:.2f} / {c["p99"]:.2f} / {c["max"]:.2f} | '
                      f'{s["p50"]:.2f} / {s["p99"]:.2f} / {s["max"]:.2f} | '
+                     f'{w["p50"]:.2f} / {w["p99"]:.2f} | {o["p50"]:.2f} / {o["p99"]:.2f} | '
                      f'{u["p50"]:.2f} / {u["p99"]:.2f} / {u["max"]:.2f} | '
                      f'{r["deadline_misses"]} | {r["ticks"]} | '
                      f'{100 * r.get("idle_before", float("nan")):.0f}% |')
