@@ -86,6 +86,14 @@ def test_out_of_range_refused_by_rclpy(walking):
         assert not res.successful
     assert h.node.get_parameter('alpha').value == 10.0
     assert h.node._rebuild is None
+    assert h.node.stats.refused == 4
+    assert 'state_timeout = 0.0 is outside [0.001, 10]' in h.node.stats.last_refusal
+    res = h.node.set_parameters([Parameter('autostart', value=False)])[0]
+    assert not res.successful and 'read-only' in h.node.stats.last_refusal
+    res = h.node.set_parameters([Parameter('alpha', value=3)])[0]  # an int for a double
+    assert not res.successful and 'expects a float' in h.node.stats.last_refusal
+    values = {kv.key: kv.value for kv in h.diagnostics().values}
+    assert values['refused inputs total'] == '6'
     h.tick(40)
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 import time
 import traceback
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
@@ -19,7 +20,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.context import Context
+from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
@@ -63,6 +67,7 @@ class WalkingPatternGenerator(LifecycleNode):
     def __init__(self, node_name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         parameters.declare(self)
+        self.add_pre_set_parameters_callback(self._report_descriptor_refusals)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._cfg = {name: self.get_parameter(name).value for name in parameters.SPECS}
@@ -202,7 +207,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self._worker.shutdown(wait=True, cancel_futures=True)
         super().destroy_node()
 
-    def _make_timer(self, name: str, period: float, callback) -> None:
+    def _make_timer(self, name: str, period: float, callback: Callable[[], None]) -> None:
         self._drop_timer(name)
         self._loop_timers[name] = self.create_timer(period, callback)
 
@@ -225,6 +230,16 @@ class WalkingPatternGenerator(LifecycleNode):
 
     def _values(self) -> dict[str, Any]:
         return {name: self.get_parameter(name).value for name in parameters.SPECS}
+
+    def _report_descriptor_refusals(self, params: list[Parameter]) -> list[Parameter]:
+        """Log and count what rclpy's descriptor check is about to refuse (it refuses it
+        itself, with the same reason, right after this callback)."""
+        for p in params:
+            reason = parameters.range_error(p.name, p.value)
+            if reason and not self._reverting:
+                self.get_logger().error(f'parameter change refused: {reason}')
+                self.stats.refuse(f'parameters: {reason}')
+        return params
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         mine = [p for p in params if p.name in parameters.SPECS]
@@ -598,7 +613,7 @@ class WalkingPatternGenerator(LifecycleNode):
             ctrl.schedule, self._epoch + round(step.t0 * 1e9), frame, edges,
             span=(step.t0, float(step.times[-1]))))
 
-    def diagnostic_status(self, reset: bool = True):
+    def diagnostic_status(self, reset: bool = True) -> DiagnosticStatus:
         """The current ``DiagnosticStatus`` (and, with ``reset``, a new statistics window)."""
         context: dict[str, str] = {}
         eng, ctrl = self._engine, self._controller
@@ -634,20 +649,20 @@ class WalkingPatternGenerator(LifecycleNode):
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
 
 
-def spin(executor, node, stop=lambda: False, timeout: float = 0.1) -> None:
+def spin(executor: Executor, node: Node, stop: Callable[[], bool] = lambda: False,
+         timeout: float = 0.1) -> None:
     """Spin with a timeout per wait (the EventsExecutor busy-loops without one)."""
     while not stop() and node.context.ok():
         executor.spin_once(timeout_sec=timeout)
 
 
-def make_executor(name: str, context=None):
+def make_executor(name: str, context: Context | None = None) -> Executor:
     """``single`` (rclpy SingleThreadedExecutor) or ``events`` (rclpy.experimental)."""
-    import rclpy.executors
     if name == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     if name == 'single':
-        return rclpy.executors.SingleThreadedExecutor(context=context)
+        return SingleThreadedExecutor(context=context)
     raise ValueError(f'unknown executor {name!r}: single or events')
 
 

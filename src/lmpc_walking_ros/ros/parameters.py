@@ -169,6 +169,28 @@ def declare(node, defaults: dict[str, Any] | None = None) -> None:
     node.declare_parameters('', [(name, defaults[name], descriptor(name)) for name in SPECS])
 
 
+_TYPES = {_D: float, _I: int, _S: str, _B: bool, _DA: list}
+
+
+def range_error(name: str, value: Any) -> str | None:
+    """Why rclpy will refuse ``value`` for ``name`` by its descriptor (type, range), or None.
+
+    rclpy checks the descriptors itself before any on-set callback; the node calls this from
+    its pre-set callback only to log the refusal and count it in the diagnostics.
+    """
+    spec = SPECS.get(name)
+    if spec is None:
+        return None
+    expected = _TYPES[spec.type]
+    if not isinstance(value, expected) or (expected is int and isinstance(value, bool)):
+        return f'{name} expects a {expected.__name__}, got {value!r}'
+    if spec.read_only:
+        return f'{name} is read-only'
+    if spec.low is not None and not (spec.low <= value <= spec.high):
+        return f'{name} = {value!r} is outside [{spec.low:g}, {spec.high:g}]'
+    return None
+
+
 def walking_params(values: dict[str, Any]) -> WalkingParams:
     """The core's parameters from a full name -> value mapping (InputError if invalid)."""
     chosen = {k: (tuple(v) if isinstance(v, list) else v)
