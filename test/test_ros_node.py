@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.parameter import Parameter
 
 from lmpc_walking_ros.core.footsteps import FootstepPlan
 from lmpc_walking_ros.core.plans import default_plan, walking_plan
@@ -278,3 +279,21 @@ def test_initial_model_is_the_first_stance(harness):
     h.tick(0)
     step = h.node.last_step
     assert np.allclose(step.state, initial_state(h.node.controller.schedule))
+
+
+def test_plan_publisher_default_plan_reaches_the_node(harness):
+    from lmpc_walking_ros.ros.plan_publisher import PlanPublisher
+
+    h = harness
+    planner = PlanPublisher(context=h.ctx, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('start_delay', value=0.5)])
+    try:
+        h.executor.add_node(planner)
+        planner.publish_default()
+        assert h.spin_until(lambda: h.node.received['footstep_plan'] == 1)
+        assert h.node.epoch_ns == 500_000_000  # the sim clock is at 0: the plan starts at 0.5 s
+        h.node.tick(h.node.epoch_ns)
+        assert len(h.node.controller.plan) == len(default_plan())
+    finally:
+        h.executor.remove_node(planner)
+        planner.destroy_node()
