@@ -74,7 +74,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
         node.tick = timed_tick
         solve = node._solve
 
-        def timed_solve(t: float, state):
+        def timed_solve(t: float, state: np.ndarray) -> tuple:
             started = time.perf_counter()
             out = solve(t, state)
             qps.append(time.perf_counter() - started)

@@ -18,6 +18,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
+from matplotlib.figure import Figure
 from nav_msgs.msg import Path as PathMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -172,7 +173,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
                simulated=ticks * period * 1e-9, bag=bag, diagnostics=diagnostics)
 
 
-def per_tick_figure(records: list[dict[str, float]], period: float):
+def per_tick_figure(records: list[dict[str, float]], period: float) -> Figure:
     """Solve time and tick compute per tick, against the control period."""
     import matplotlib.pyplot as plt
 
@@ -191,7 +192,7 @@ def per_tick_figure(records: list[dict[str, float]], period: float):
     return fig
 
 
-def active_set_figure(records: list[dict[str, float]]):
+def active_set_figure(records: list[dict[str, float]]) -> Figure:
     """Active-set changes per tick: between consecutive windows, and inside the solver."""
     import matplotlib.pyplot as plt
 

@@ -7,13 +7,14 @@ are, stamped with the recorder's clock (simulated time when ``use_sim_time``).
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
+from rosbags.interfaces import Connection
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
@@ -39,7 +40,7 @@ class BagRecorder(Node):
             self.counts[name] = 0
             self.create_subscription(msg_type, name, self._writer_for(name, conn), qos, raw=True)
 
-    def _writer_for(self, name: str, conn):
+    def _writer_for(self, name: str, conn: Connection) -> Callable[[bytes], None]:
         def write(data: bytes) -> None:
             self.writer.write(conn, self.get_clock().now().nanoseconds, data)
             self.counts[name] += 1
