@@ -267,8 +267,15 @@ def test_solver_failure_follows_last_good_preview(harness, monkeypatch):
     assert np.allclose(reference_state(refs[-1])[0], good.com[j], atol=1e-9)
     status = h.diagnostics()
     assert status.level == DiagnosticStatus.ERROR and 'last good preview' in status.message
+    def raising(qp, warm=None):
+        raise ZeroDivisionError('a bug in a backend')
+
+    monkeypatch.setattr(solver, 'solve', raising)
+    assert finite_reference(h.tick(15))
+    assert h.records()[-1]['fallback'] == 1.0
+    assert h.diagnostics().level == DiagnosticStatus.ERROR
     monkeypatch.setattr(solver, 'solve', real)
-    h.tick(15)
+    h.tick(16)
     assert h.records()[-1]['fallback'] == 0.0
     assert_ok(h.diagnostics())
 

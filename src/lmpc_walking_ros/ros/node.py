@@ -447,7 +447,7 @@ class WalkingPatternGenerator(LifecycleNode):
             self.tick()
         except Exception:  # noqa: BLE001 - the loop must survive a bug; it is reported
             reason = 'internal error in the tick: ' + traceback.format_exc(limit=3)
-            self.get_logger().error(reason)
+            self.get_logger().error(reason, throttle_duration_sec=1.0)
             self.stats.error(reason.splitlines()[-1])
 
     def tick(self, now_ns: int | None = None) -> bool:
@@ -508,6 +508,8 @@ class WalkingPatternGenerator(LifecycleNode):
             step = self._controller.step(t, state)
         except LmpcError as exc:
             return None, str(exc)
+        except Exception as exc:  # noqa: BLE001 - an unexpected core failure: fall back too
+            return None, f'{type(exc).__name__} in the core: {exc}'
         sol = step.solution
         if not cv.all_finite(sol.U):
             return None, f'{sol.solver} returned a non-finite solution ({sol.status.value})'
