@@ -53,7 +53,9 @@ def main(argv: list[str] | None = None) -> int:
                         help='ROS 2 parameters file (default: config/hrp2.yaml)')
     parser.add_argument('--core', action='store_true',
                         help='the core alone (no ROS): the closed loop of core.simulation')
-    parser.add_argument('--solver', default='proxsuite', help='with --core: the QP backend')
+    parser.add_argument('--solver', default=None,
+                        help="QP backend (default: the parameters file's solver; --core: "
+                             'proxsuite)')
     parser.add_argument('--push-time', type=float, default=4.7, help='[s], < 0 for no push')
     parser.add_argument('--push-speed', type=float, default=0.1, help='[m/s]')
     parser.add_argument('--duration', type=float, default=None,
@@ -62,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.core:
         from . import demo_ros
         return demo_ros.main(args.out, args.params_file, args.push_time, args.push_speed,
-                             args.duration)
+                             args.duration, args.solver)
     return run_core(args)
 
 
@@ -72,7 +74,7 @@ def run_core(args: argparse.Namespace) -> int:
 
     params = load_walking_params(args.params_file)
     plan = default_plan(params.timing)
-    controller = RecedingHorizonController(params, plan, make_solver(args.solver))
+    controller = RecedingHorizonController(params, plan, make_solver(args.solver or 'proxsuite'))
     push = (lateral_push(controller.schedule, args.push_time, args.push_speed)
             if args.push_time >= 0 else None)
     log = simulate(controller, plan.last_touchdown + 1.5, pushes=[push] if push else [])

@@ -11,7 +11,7 @@ until each of these has happened, so the run does not depend on wall-clock timin
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +59,6 @@ class Run:
     wall: float
     simulated: float
     bag: Path
-    diagnostics: list[str] = field(default_factory=list)
 
 
 TOPICS = (
@@ -77,8 +76,25 @@ TOPICS = (
 
 
 def run(out: Path, params_file: Path | None = None, duration: float | None = None,
-        push_time: float = 4.7, push_speed: float = 0.1, preview_at: float = 3.0) -> Run:
-    """Walk the default plan through the node; write the bag into ``out/bag``."""
+        push_time: float = 4.7, push_speed: float = 0.1, preview_at: float = 3.0,
+        solver: str | None = None) -> Run:
+    """Walk the default plan through the node; write the bag into ``out/bag``.
+
+    Parameters
+    ----------
+    out : Path
+        Output directory (the bag goes to ``out/bag``, replaced if it exists).
+    params_file : Path, optional
+        The node's parameters file (default: ``config/hrp2.yaml``).
+    duration : float, optional
+        Simulated seconds (default: the plan's last touchdown + 1.5 s).
+    push_time, push_speed : float
+        The lateral push [s], [m/s]; ``push_time < 0`` for none.
+    preview_at : float
+        The first window starting at or after this time [s] is kept for the top view.
+    solver : str, optional
+        Overrides the file's ``solver``.
+    """
     params_file = params_file or default_params_file()
     bag = out / 'bag'
     if bag.exists():
@@ -90,9 +106,10 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     sim = [Parameter('use_sim_time', value=True)]
     nodes = []
     try:
+        overrides = sim + ([Parameter('solver', value=solver)] if solver else [])
         node = WalkingPatternGenerator(
             context=ctx, cli_args=['--ros-args', '--params-file', str(params_file)],
-            parameter_overrides=sim)
+            parameter_overrides=overrides)
         planner = PlanPublisher(context=ctx, parameter_overrides=sim)
         driver = rclpy.create_node('sim_clock', context=ctx)
         recorder = BagRecorder(bag, TOPICS, context=ctx, parameter_overrides=sim)
@@ -152,7 +169,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
                    and recorder.counts['/com_reference'] >= node.stats.ticks)
         wall = time.perf_counter() - started
         schedule = node.controller.schedule
-        diagnostics = [node.diagnostic_status(reset=False).message]
+        zeta = node.engine.params.lip.zeta
     finally:
         for n in nodes:
             if isinstance(n, BagRecorder):
@@ -160,8 +177,6 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
             n.destroy_node()
         rclpy.try_shutdown(context=ctx)
     states = np.array(log_state)
-    lip = node.engine.params.lip if node.engine else None
-    zeta = lip.zeta if lip else 0.814 / 9.81
     t = np.array(log_t)
     com, zmp = states[:, 0], states[:, 0] - zeta * states[:, 2]
     margin = np.array([schedule.phase_at(ti).polygon.margin(z) for ti, z in zip(t, zmp,
@@ -170,7 +185,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
                read_bag(bag, {'/solver_record': Float64MultiArray})]
     return Run(schedule=schedule, t=t, com=com, zmp=zmp, margin=margin, push=push,
                preview=preview, records=records, counts=bag_counts(bag), wall=wall,
-               simulated=ticks * period * 1e-9, bag=bag, diagnostics=diagnostics)
+               simulated=ticks * period * 1e-9, bag=bag)
 
 
 def per_tick_figure(records: list[dict[str, float]], period: float) -> Figure:
@@ -242,11 +257,13 @@ def summary(r: Run, period: float) -> str:
 
 
 def main(out: Path, params_file: Path | None, push_time: float, push_speed: float,
-         duration: float | None = None) -> int:
+         duration: float | None = None, solver: str | None = None) -> int:
+    """Run the ROS demo and write its pictures and summary into ``out``; 0 if the ZMP stayed
+    inside the support polygons (within 1 mm)."""
     from . import plotting
 
     out.mkdir(parents=True, exist_ok=True)
-    r = run(out, params_file, duration, push_time, push_speed)
+    r = run(out, params_file, duration, push_time, push_speed, solver=solver)
     period = r.records[1]['t'] - r.records[0]['t'] if len(r.records) > 1 else 0.0
     pushes = []
     if r.push:
