@@ -11,6 +11,7 @@
     jerk_weight: 1.0
     alpha: 10.0                # CoM velocity weight (paper: 10)
     beta: 2.0                  # CoM-to-reference weight (paper: 2)
+    time_weighted: true        # weight each sample by T_k / T_1 (same integral for any sampling)
     # Sole rectangle centred on each footstep pose; HRP-2 sole 0.2172 m x 0.138 m
     foot_length: 0.2172        # [m], along the sole's x axis
     foot_width: 0.138          # [m], along the sole's y axis
@@ -22,4 +23,5 @@
     sampling_period: 0.02      # T_k of the constant scheme, T_1 of every scheme [s]
     sampling_scheme: constant  # constant (N = 75) or variable (Sec. III-E-2)
     variable_intervals: [0.02, 0.04, 0.06]   # allowed T_k of the variable scheme [s]
+    variable_horizon: 32       # N of the variable scheme (paper: 32 samples, 64 variables)
     sub_intervals: 1           # split of the first interval (Sec. III-E-1)

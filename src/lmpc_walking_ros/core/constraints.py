@@ -13,6 +13,7 @@ coarser than T_d), the sample falls back to the polygon at t_j and is counted in
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -35,12 +36,19 @@ class WindowConstraints:
     """Rows n_x z^x_k + n_y z^y_k + e >= 0 of one window, one per (sample, edge)."""
 
     sample: NDArray[np.intp]  # 0-based sample k: the row constrains z at t_{k+1}
+    edge: NDArray[np.intp]  # index of the row's edge in its sample's polygon
     nx: Array
     ny: Array
     e: Array
     keys: tuple[RowKey, ...]
     phases: tuple[SupportPhase, ...]  # the polygon used at each sample (N,)
+    centres: Array  # (N, 2) a point inside each sample's polygon (its vertex mean)
     fallback_samples: int
+
+    @cached_property
+    def index(self) -> dict[RowKey, int]:
+        """Row index of each key."""
+        return {k: i for i, k in enumerate(self.keys)}
 
     @property
     def m(self) -> int:
@@ -49,6 +57,17 @@ class WindowConstraints:
 
     def edges_per_sample(self) -> NDArray[np.intp]:
         return np.bincount(self.sample, minlength=len(self.phases))
+
+    def after(self, first: int) -> WindowConstraints:
+        """The rows of samples ``first`` and later only (the earlier samples' ZMP is fixed by
+        pinned jerks, eq. 16c, and lies in the past)."""
+        if first <= 0:
+            return self
+        keep = self.sample >= first
+        return WindowConstraints(
+            sample=self.sample[keep], edge=self.edge[keep], nx=self.nx[keep], ny=self.ny[keep],
+            e=self.e[keep], keys=tuple(k for k, f in zip(self.keys, keep, strict=True) if f),
+            phases=self.phases, centres=self.centres, fallback_samples=self.fallback_samples)
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""
@@ -87,11 +106,13 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     phases = tuple(schedule.phases[p] for p in chosen)
     counts = np.array([len(p.polygon.offsets) for p in phases])
     sample = np.repeat(np.arange(N), counts)
+    edge = np.concatenate([np.arange(c) for c in counts])
     normals = np.concatenate([p.polygon.normals for p in phases])
     offsets = np.concatenate([p.polygon.offsets for p in phases])
     t_us = (t_ns + 500) // 1000
     keys = tuple(RowKey(int(t_us[j]), edge)
                  for j, p in enumerate(phases) for edge in p.polygon.edge_ids)
-    return WindowConstraints(sample=sample, nx=np.ascontiguousarray(normals[:, 0]),
+    return WindowConstraints(sample=sample, edge=edge, nx=np.ascontiguousarray(normals[:, 0]),
                              ny=np.ascontiguousarray(normals[:, 1]), e=offsets, keys=keys,
-                             phases=phases, fallback_samples=fallback)
+                             phases=phases, centres=np.array([p.centre for p in phases]),
+                             fallback_samples=fallback)

@@ -10,38 +10,43 @@ import numpy as np
 
 from .constraints import window_constraints
 from .errors import InputError
+from .feasible import feasible_point
 from .footsteps import FootstepPlan, SupportSchedule
 from .lip import Array, integrate
 from .params import WalkingParams
 from .qp import WindowQP
 from .sampling import SamplingScheme, make_scheme
-from .solvers.base import QPSolution, QPSolver, WarmStart
+from .solvers.base import QPSolution, QPSolver
+from .warm import WarmStarter
 
 
 @dataclass(frozen=True, eq=False)
 class ControlStep:
-    """The outcome of one window: the jerk to apply now and the whole preview."""
+    """The outcome of one tick: the jerk to apply now and the whole preview."""
 
-    t0: float  # window start [s]
-    state: Array  # (3, 2) state used, columns x and y
-    jerk: Array  # (2,) first jerk [m/s^3], to apply over intervals[0]
-    next_state: Array  # (3, 2) state it leads to at t0 + intervals[0]
-    times: Array  # (N,) absolute sample times [s]
+    t: float  # time of the tick [s]
+    t0: float  # start of the window [s] (t0 <= t < t0 + T_1)
+    tick: int  # sub-interval j of the window: jerks U_0..U_{j-1} were pinned (eq. 16c)
+    state: Array  # (3, 2) state used at t, columns x and y
+    window_state: Array  # (3, 2) state at t0: ``state``, or S~0 back-estimated (eq. 16)
+    jerk: Array  # (2,) jerk [m/s^3] to apply over ``interval``
+    interval: float  # [s]
+    next_state: Array  # (3, 2) state it leads to at t + interval
+    times: Array  # (N,) absolute sample times [s] of the window
     com: Array  # (N, 2) previewed CoM position
     com_velocity: Array  # (N, 2)
     com_acceleration: Array  # (N, 2)
     zmp: Array  # (N, 2) previewed ZMP
     solution: QPSolution
     qp: WindowQP
-    guess_exact: bool | None = None  # the active-set guess equalled the optimal active set
-    sequence: str = ''  # label of the sampling sequence used
+    U: Array  # (2N,) the jerks used: the solution's, or the fallback's
+    guess_exact: bool | None = None  # the window's guessed active set was the optimal one
+    fallback: str = ''  # why the solver's U was not used ('' when it was)
+    sequence: str = ''  # label of the sampling sequence
 
     def __repr__(self) -> str:
-        return f'ControlStep(t0={self.t0:.4f}, jerk={self.jerk.tolist()}, {self.solution!r})'
-
-    @property
-    def interval(self) -> float:
-        return self.qp.seq.intervals[0]
+        return (f'ControlStep(t={self.t:.4f}, tick={self.tick}, jerk={self.jerk.tolist()}, '
+                f'{self.solution!r})')
 
 
 def check_state(state: object) -> Array:
@@ -56,14 +61,31 @@ def check_state(state: object) -> Array:
 
 
 class RecedingHorizonController:
-    """The plain LMPC of Sec. II with a pluggable solver and sampling scheme."""
+    """The LMPC of Sec. II with the paper's speed-ups (Sec. III).
+
+    Windows start on multiples of T_1 = ``scheme.period``. With ``sub_intervals`` S > 1,
+    ``step`` is called every T_1 / S (the 5 ms loop of Sec. III-E-1): the first tick of a
+    window solves (15) from the measured state; tick j > 0 back-estimates the window's start
+    state S~0 from the measured one with the j jerks already applied, and solves (16) with
+    them pinned, H and N unchanged. The rows of the samples those pins fix (the past, and
+    the present instant) are left out: they cannot change, and after a push they could make
+    the QP infeasible.
+
+    With ``warm_start`` (default), each solve gets the guessed active set and the shifted
+    previous solution (``WarmStarter``); backends use what they can.
+    """
 
     def __init__(self, params: WalkingParams, plan: FootstepPlan, solver: QPSolver,
-                 scheme: SamplingScheme | None = None) -> None:
+                 scheme: SamplingScheme | None = None, warm_start: bool = True) -> None:
         self.params = params
         self.solver = solver
         self.scheme = scheme or make_scheme(params)
+        self.sub_intervals = self.scheme.sub_intervals
         self.schedule = SupportSchedule(plan, params.timing.double_support_duration, params.foot)
+        self.warm_starter = WarmStarter() if warm_start else None
+        self._window_t0: float | None = None
+        self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
+        self._last: ControlStep | None = None
 
     @property
     def plan(self) -> FootstepPlan:
@@ -71,44 +93,115 @@ class RecedingHorizonController:
 
     @property
     def control_period(self) -> float:
-        """Time between two calls of ``step`` [s]: T_1, or T_1 / sub_intervals (Sec. III-E-1)."""
-        return self.scheme.period / self.params.preview.sub_intervals
+        """Time between two calls of ``step`` [s]: T_1 / sub_intervals (Sec. III-E-1)."""
+        return self.scheme.period / self.sub_intervals
+
+    @property
+    def guess_stats(self):
+        return self.warm_starter.guesser.stats if self.warm_starter else None
 
     def set_plan(self, plan: FootstepPlan) -> None:
         """Use a new plan from the next window on."""
         self.schedule = SupportSchedule(plan, self.params.timing.double_support_duration,
                                         self.params.foot)
+        if self.warm_starter:
+            self.warm_starter.reset()
 
-    def window(self, t0: float, state: Array) -> WindowQP:
-        """The QP of the window starting at t0 from ``state`` (3, 2)."""
+    def window(self, t0: float, state: Array, pins: Array | None = None) -> WindowQP:
+        """The QP of the window starting at t0 from ``state`` (3, 2), with the first
+        ``len(pins)`` jerks pinned (eq. 16c)."""
         seq = self.scheme.sequence_at(t0, self.schedule)
         rows = window_constraints(self.schedule, t0, seq.prediction.times)
         s_ref = np.array([p.reference for p in rows.phases])
         x_hat, y_hat = state[:, 0].copy(), state[:, 1].copy()
         g = seq.gradient(x_hat, y_hat, s_ref)
-        return WindowQP(seq=seq, t0=t0, x_hat=x_hat, y_hat=y_hat, s_ref=s_ref, g=g, rows=rows)
+        pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
+        return WindowQP(seq=seq, t0=t0, x_hat=x_hat, y_hat=y_hat, s_ref=s_ref, g=g,
+                        rows=rows.after(len(pins)), pins=pins)
 
-    def step(self, t0: float, state: object, warm: WarmStart | None = None) -> ControlStep:
-        """Solve the window starting at t0 (a multiple of the scheme's period)."""
-        if not math.isfinite(t0):
-            raise InputError(f'time must be finite, got {t0}')
+    def _clock(self, t: float) -> tuple[float, int]:
+        """(window start, sub-interval index) of a tick at t."""
+        T1, tau = self.scheme.period, self.control_period
+        k = math.floor(t / T1 + 1e-6)
+        t0 = k * T1
+        j = round((t - t0) / tau)
+        if abs(t - t0 - j * tau) > 1e-6 * T1 or j >= self.sub_intervals:
+            raise InputError(f'time {t} s is not on the control grid of period {tau} s')
+        return t0, j
+
+    def step(self, t: float, state: object) -> ControlStep:
+        """Solve at time t (a multiple of ``control_period``) from the measured ``state``."""
+        if not math.isfinite(t):
+            raise InputError(f'time must be finite, got {t}')
         state = check_state(state)
-        qp = self.window(t0, state)
+        t0, j = self._clock(t)
+        tau = self.control_period
+        if self._window_t0 is None or abs(t0 - self._window_t0) > 1e-9 or j == 0:
+            self._window_t0, self._applied = t0, []
+        # sub-intervals skipped since the last tick ran with the last plan's jerks
+        last = self._last
+        while len(self._applied) < j:
+            i = len(self._applied)
+            if last is None or abs(last.t0 - t0) > 1e-9:
+                break
+            N = last.qp.seq.N
+            self._applied.append(np.array([last.U[i], last.U[N + i]]))
+        if len(self._applied) < j:  # no earlier tick in this window: solve (15) from here
+            t0, j, pins = t, 0, None
+            window_state = state
+            self._window_t0, self._applied = None, []
+        else:
+            pins = np.array(self._applied[:j]) if j else None
+            window_state = state
+            for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
+                window_state = integrate(window_state, jerk, -tau)
+        qp = self.window(t0, window_state, pins)
+        warm = self.warm_starter.warm(qp) if self.warm_starter else None
         sol = self.solver.solve(qp, warm)
-        return self._outcome(qp, sol, state)
+        exact = self.warm_starter.update(qp, sol) if self.warm_starter else None
+        U, fallback = self._usable(qp, sol, warm)
+        out = self._outcome(t, j, qp, sol, U, state, window_state, exact, fallback)
+        if self._window_t0 is not None:
+            self._applied = self._applied[:j] + [out.jerk]
+        self._last = out
+        return out
 
-    def _outcome(self, qp: WindowQP, sol: QPSolution, state: Array) -> ControlStep:
+    def _usable(self, qp: WindowQP, sol: QPSolution, warm) -> tuple[Array, str]:
+        """The jerks to use: the solver's when they are finite and feasible (an optimal
+        solution, or a primal iterate stopped at a cap), else the shifted previous plan if it
+        is feasible, else the feasible point of eq. 14."""
+        tol = 1e-6
+        if np.all(np.isfinite(sol.U)) and (
+                sol.ok or (sol.status.stopped_early and _feasible(qp, sol.U, tol))):
+            return sol.U, ''
+        reason = f'solver {sol.status.value}'
+        if warm is not None and warm.U is not None and _feasible(qp, warm.U, tol):
+            return warm.U, reason + ': shifted previous plan'
+        U0, _ = feasible_point(qp)
+        return U0, reason + ': feasible point (eq. 14)'
+
+    def _outcome(self, t: float, j: int, qp: WindowQP, sol: QPSolution, U: Array,
+                 state: Array, window_state: Array, exact: bool | None,
+                 fallback: str) -> ControlStep:
         seq, N = qp.seq, qp.seq.N
         p = seq.prediction
-        Ux, Uy = sol.U[:N], sol.U[N:]
-        jerk = np.array([Ux[0], Uy[0]])
+        Ux, Uy = U[:N], U[N:]
+        jerk = np.array([Ux[j], Uy[j]])
+        tau = seq.intervals[j]
 
         def both(Ps: Array, Pu: Array) -> Array:
             return np.stack((Ps @ qp.x_hat + Pu @ Ux, Ps @ qp.y_hat + Pu @ Uy), axis=1)
 
         return ControlStep(
-            t0=qp.t0, state=state, jerk=jerk,
-            next_state=integrate(state, jerk, seq.intervals[0]),
-            times=qp.t0 + p.times, com=both(p.Pps, p.Ppu), com_velocity=both(p.Pvs, p.Pvu),
-            com_acceleration=both(p.Pas, p.Pau), zmp=both(p.Ps, p.Pu), solution=sol, qp=qp,
-            sequence=seq.label)
+            t=t, t0=qp.t0, tick=j, state=state, window_state=window_state, jerk=jerk,
+            interval=tau, next_state=integrate(state, jerk, tau), times=qp.t0 + p.times,
+            com=both(p.Pps, p.Ppu), com_velocity=both(p.Pvs, p.Pvu),
+            com_acceleration=both(p.Pas, p.Pau), zmp=both(p.Ps, p.Pu), solution=sol, qp=qp, U=U,
+            guess_exact=exact, fallback=fallback, sequence=seq.label)
+
+
+def _feasible(qp: WindowQP, U: Array, tol: float) -> bool:
+    if not np.all(np.isfinite(U)):
+        return False
+    ok = bool(np.min(qp.constraint_values(U), initial=0.0) >= -tol)
+    return ok and (not qp.n_eq or bool(np.max(np.abs(U[qp.pinned_vars] - qp.b_eq)) <= tol))

@@ -12,6 +12,7 @@ import math
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -82,6 +83,11 @@ class SupportPhase:
     end: float  # [s], +inf for the last phase
     polygon: Polygon
     reference: Array  # S_ref: sole centre, or midpoint of both soles (Sec. II)
+
+    @cached_property
+    def centre(self) -> Array:
+        """A point inside the polygon (the mean of its vertices)."""
+        return self.polygon.centroid
 
     @property
     def label(self) -> str:

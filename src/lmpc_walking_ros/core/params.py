@@ -37,6 +37,9 @@ class CostWeights:
     jerk_weight: float = 1.0  # weight of |U|^2
     alpha: float = 10.0  # weight of |S_dot|^2 (CoM velocity), paper: 10
     beta: float = 2.0  # weight of |S - S_ref|^2 (CoM to reference), paper: 2
+    # each sample's terms weighted by its interval / T_1, so that the sums of eq. 11 stand
+    # for the same integral whatever the sampling (no effect with constant T_k)
+    time_weighted: bool = True
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,7 @@ class PreviewParams:
     sampling_period: float = 0.02  # T_k of the constant scheme, and T_1 of every scheme [s]
     sampling_scheme: str = 'constant'  # 'constant' or 'variable' (Sec. III-E-2)
     variable_intervals: tuple[float, ...] = (0.02, 0.04, 0.06)  # set of T_k [s]
+    variable_horizon: int = 32  # N of the variable scheme (paper: 32, 64 variables)
     sub_intervals: int = 1  # the first interval split into this many (Sec. III-E-1)
 
     @property
@@ -129,6 +133,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'preview_duration': (0.2, 5.0),
     'sampling_period': (0.001, 0.2),
     'sub_intervals': (1, 10),
+    'variable_horizon': (2, 400),
 }
 
 

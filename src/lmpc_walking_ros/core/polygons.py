@@ -7,6 +7,7 @@ vertex ids, so that a constraint keeps its identity from one preview window to t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -47,9 +48,19 @@ class Polygon:
         ids = self.vertex_ids
         return tuple((ids[i], ids[(i + 1) % len(ids)]) for i in range(len(ids)))
 
-    @property
+    @cached_property
     def centroid(self) -> Array:
         return self.vertices.mean(axis=0)
+
+    @cached_property
+    def midpoints(self) -> Array:
+        """(p, 2): the middle of each edge."""
+        return (self.vertices + self.ends) / 2.0
+
+    @cached_property
+    def ends(self) -> Array:
+        """(p, 2): the end vertex of each edge (edge i runs from vertex i to i + 1)."""
+        return np.roll(self.vertices, -1, axis=0)
 
     def margin(self, z: Array) -> Array | float:
         """Smallest signed distance of point(s) z (..., 2) to the edges; >= 0 inside."""

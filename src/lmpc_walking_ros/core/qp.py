@@ -10,7 +10,7 @@ what changes every tick: the state, g, the rows and their keys.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 import scipy.linalg
@@ -24,7 +24,8 @@ from .prediction import Prediction
 class SequenceQP:
     """Everything that depends only on the sampling sequence and the weights."""
 
-    def __init__(self, prediction: Prediction, weights: CostWeights, label: str = '') -> None:
+    def __init__(self, prediction: Prediction, weights: CostWeights, label: str = '',
+                 time_weights: Array | None = None) -> None:
         p = prediction
         self.label = label or f'N={prediction.N}'
         self.prediction = p
@@ -33,14 +34,18 @@ class SequenceQP:
         self.N = N
         self.n = 2 * N
         a, b = weights.alpha, weights.beta
-        # eq. 11 -> 12, one axis: H = jerk I + alpha Pvu^T Pvu + beta Ppu^T Ppu
-        H_axis = weights.jerk_weight * np.eye(N) + a * p.Pvu.T @ p.Pvu + b * p.Ppu.T @ p.Ppu
+        # eq. 11 -> 12, one axis: H = jerk I + alpha Pvu^T Pvu + beta Ppu^T Ppu; with
+        # ``time_weights`` w_k (the sums of eq. 11 weighted by the intervals, for variable
+        # sampling) each term of sample k counts w_k times
+        w = np.ones(N) if time_weights is None else np.asarray(time_weights, dtype=float)
+        H_axis = (weights.jerk_weight * np.diag(w) + a * p.Pvu.T @ (w[:, None] * p.Pvu)
+                  + b * p.Ppu.T @ (w[:, None] * p.Ppu))
         self.H_axis = H_axis
         self.H = scipy.linalg.block_diag(H_axis, H_axis)
         self.L = scipy.linalg.cholesky(H_axis, lower=True)  # H_axis = L L^T
         # g_axis = Gs x_hat + Gr S_ref_axis
-        self.Gs = a * p.Pvu.T @ p.Pvs + b * p.Ppu.T @ p.Pps
-        self.Gr = -b * p.Ppu.T
+        self.Gs = a * p.Pvu.T @ (w[:, None] * p.Pvs) + b * p.Ppu.T @ (w[:, None] * p.Pps)
+        self.Gr = -b * p.Ppu.T * w
         # Products for range-space solvers and the feasible start (Sec. III-D, IV)
         H_inv = scipy.linalg.cho_solve((self.L, True), np.eye(N))
         self.H_inv_axis = H_inv
@@ -48,13 +53,27 @@ class SequenceQP:
         self.G = p.Pu @ self.HinvPuT  # Pu H^-1 Pu^T, (N, N)
         self.Pu_inv = scipy.linalg.solve_triangular(p.Pu, np.eye(N), lower=True)
         self.Pu_inv_Ps = self.Pu_inv @ p.Ps
+        self.H_inv = scipy.linalg.block_diag(H_inv, H_inv)  # for both axes at once
+        self.Pu_bar = scipy.linalg.block_diag(p.Pu, p.Pu)  # Pu_bar of eq. 14
         for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.H_inv_axis,
-                    self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps):
+                    self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps, self.H_inv,
+                    self.Pu_bar):
             arr.setflags(write=False)
 
     @property
     def intervals(self) -> tuple[float, ...]:
         return self.prediction.intervals
+
+    @lru_cache(maxsize=16)  # noqa: B019 (one entry per pin count, lives with the sequence)
+    def Pu_tail_inv(self, p: int) -> Array:
+        """inv(Pu[p:, p:]): the ZMP of samples p.. to the free jerks when U_0..U_{p-1} are
+        pinned (eq. 14 with eq. 16c)."""
+        if p == 0:
+            return self.Pu_inv
+        out = scipy.linalg.solve_triangular(self.prediction.Pu[p:, p:], np.eye(self.N - p),
+                                            lower=True)
+        out.setflags(write=False)
+        return out
 
     def gradient(self, x_hat: Array, y_hat: Array, s_ref: Array) -> Array:
         """g of eq. 12 for states x_hat, y_hat (3,) and CoM references s_ref (N, 2)."""
@@ -80,18 +99,36 @@ class WindowQP:
     y_hat: Array  # (3,)
     s_ref: Array  # (N, 2)
     g: Array  # (2N,)
-    rows: WindowConstraints
-    pinned: dict[int, float] = field(default_factory=dict)  # variable index -> value
+    rows: WindowConstraints  # rows of samples >= n_pins only
+    pins: Array = field(default_factory=lambda: np.zeros((0, 2)))  # (p, 2) jerks (eq. 16c)
 
     def __repr__(self) -> str:
         return (f'WindowQP(t0={self.t0:.4f}, n={self.n}, m={self.m}, '
-                f'pinned={len(self.pinned)})')
+                f'pins={self.n_pins})')
 
     @cached_property
+    def Zs2(self) -> Array:
+        """(N, 2): Ps x_hat and Ps y_hat, the ZMP with zero jerk (eq. 7, 8)."""
+        return self.seq.prediction.Ps @ np.stack((self.x_hat, self.y_hat), axis=1)
+
+    @property
     def Zs(self) -> tuple[Array, Array]:
-        """Ps x_hat and Ps y_hat: the ZMP with zero jerk (eq. 7, 8)."""
-        Ps = self.seq.prediction.Ps
-        return Ps @ self.x_hat, Ps @ self.y_hat
+        return self.Zs2[:, 0], self.Zs2[:, 1]
+
+    @cached_property
+    def Zs_flat(self) -> Array:
+        """[Ps x_hat; Ps y_hat] (2N,)."""
+        return self.Zs2.T.ravel()
+
+    @cached_property
+    def E_zmp(self) -> Array:
+        """E of eq. 9, (m, 2N): the rows act on Z = [Z^x; Z^y]."""
+        rows, N = self.rows, self.seq.N
+        E = np.zeros((rows.m, 2 * N))
+        r = np.arange(rows.m)
+        E[r, rows.sample] = rows.nx
+        E[r, N + rows.sample] = rows.ny
+        return E
 
     @cached_property
     def E_bar(self) -> Array:
@@ -105,16 +142,30 @@ class WindowQP:
         Zx, Zy = self.Zs
         return self.rows.values(Zx, Zy)
 
+    @property
+    def n_pins(self) -> int:
+        """p: jerks U_0..U_{p-1} of both axes are pinned (eq. 16c)."""
+        return len(self.pins)
+
+    @property
+    def n_eq(self) -> int:
+        return 2 * len(self.pins)
+
+    @cached_property
+    def pinned_vars(self) -> Array:
+        p, N = self.n_pins, self.seq.N
+        return np.concatenate((np.arange(p), N + np.arange(p)))
+
     @cached_property
     def A_eq(self) -> Array:
-        idx = sorted(self.pinned)
-        A = np.zeros((len(idx), self.seq.n))
-        A[np.arange(len(idx)), idx] = 1.0
+        """U_i = pinned jerk, rows for x then y (eq. 16c)."""
+        A = np.zeros((self.n_eq, self.seq.n))
+        A[np.arange(self.n_eq), self.pinned_vars] = 1.0
         return A
 
     @cached_property
     def b_eq(self) -> Array:
-        return np.array([self.pinned[i] for i in sorted(self.pinned)], dtype=float)
+        return np.concatenate((self.pins[:, 0], self.pins[:, 1]))
 
     @property
     def n(self) -> int:

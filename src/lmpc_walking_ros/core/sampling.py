@@ -1,13 +1,18 @@
-"""Sampling schemes: which sequence of intervals T_1..T_N a window starting at t0 uses.
+"""Sampling schemes: the sequence of intervals T_1..T_N that a window starting at t0 uses.
 
-Every scheme builds its sequences' QP matrices (H, its factor, the prediction matrices) when
-it is made, so that a tick only looks them up (Sec. III-E).
+Every scheme builds the QP matrices of all its sequences (prediction matrices, H and its
+Cholesky factor, H^-1 Pu^T, Pu H^-1 Pu^T, Pu^-1) when it is made, so that a tick only looks
+them up (Sec. III-E). With ``sub_intervals = S > 1`` the first interval of every sequence is
+split into S equal sub-intervals (Sec. III-E-1), which adds S - 1 samples.
 """
 
 from __future__ import annotations
 
 from typing import Protocol
 
+import numpy as np
+
+from .errors import InputError
 from .footsteps import SupportSchedule
 from .params import WalkingParams
 from .prediction import Prediction
@@ -16,11 +21,18 @@ from .qp import SequenceQP
 
 class SamplingScheme(Protocol):
     period: float  # T_1 [s]: windows start on multiples of it
+    sub_intervals: int
 
     def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP: ...
 
     @property
     def sequences(self) -> tuple[SequenceQP, ...]: ...
+
+
+def split_first(intervals: list[float], sub_intervals: int) -> list[float]:
+    """T_1 split into ``sub_intervals`` equal parts (eq. 15-16)."""
+    head = intervals[0] / sub_intervals
+    return [head] * sub_intervals + list(intervals[1:])
 
 
 class ConstantSampling:
@@ -29,9 +41,12 @@ class ConstantSampling:
     def __init__(self, params: WalkingParams) -> None:
         pv = params.preview
         self.period = pv.sampling_period
+        self.sub_intervals = pv.sub_intervals
         N = pv.constant_horizon
-        self._seq = SequenceQP(Prediction.build([self.period] * N, params.lip), params.weights,
-                               label=f'constant {self.period * 1e3:g} ms x {N}')
+        intervals = split_first([self.period] * N, self.sub_intervals)
+        label = f'constant {self.period * 1e3:g} ms x {N}'
+        self._seq = SequenceQP(Prediction.build(intervals, params.lip), params.weights, label,
+                               time_weights=_time_weights(intervals, self.period, params))
 
     def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP:
         return self._seq
@@ -41,8 +56,128 @@ class ConstantSampling:
         return (self._seq,)
 
 
+def _time_weights(intervals: list[float], base: float, params: WalkingParams):
+    """T_k / T_1 per sample when the cost is time-weighted, else None (eq. 11 as printed)."""
+    return np.array(intervals) / base if params.weights.time_weighted else None
+
+
+def _units(value: float, base: float, name: str) -> int:
+    n = round(value / base)
+    if n < 1 or abs(n * base - value) > 1e-9:
+        raise InputError(f'{name} = {value} s is not a positive multiple of the sampling '
+                         f'period {base} s (needed by the variable sampling scheme)')
+    return n
+
+
+def variable_sequence(phase: int, horizon: int, single: int, double: int,
+                      sizes: tuple[int, ...], N: int) -> tuple[int, ...] | None:
+    """One sequence of the circular pattern (Sec. III-E-2, criteria c1-c3), in base units.
+
+    ``phase`` is the window start's time since the last touchdown, ``horizon`` = T_p,
+    ``single`` = T_s, ``double`` = T_d, ``sizes`` the allowed intervals (1 = T_1 first), all in
+    units of T_1. The window starts with k intervals of T_1 and covers the rest with as few
+    intervals as the support-phase changes allow (c2: no change is skipped), the largest
+    first from each change backwards, so that most samples sit at the same absolute times from
+    one window to the next; k is the smallest that makes N samples (c3). None if no k does.
+    """
+    cycle = single + double
+    changes = set()
+    for k in range(-1, horizon // cycle + 2):
+        touchdown = cycle - phase + k * cycle
+        for c in (touchdown, touchdown + double):
+            if 0 < c < horizon:
+                changes.add(c)
+    big = max(sizes)
+
+    def cover(length: int, from_end: bool) -> list[int]:
+        q, r = divmod(length, big)
+        parts = [big] * q
+        if r:
+            if r not in sizes:
+                return []
+            parts = [r] + parts if from_end else parts + [r]
+        return parts
+
+    for k in range(1, horizon + 1):
+        seq = [1] * k
+        start = k
+        for stop in sorted(c for c in changes if c > start) + [horizon]:
+            seq += cover(stop - start, from_end=stop != horizon)
+            start = stop
+        if sum(seq) != horizon:
+            continue
+        if len(seq) == N:
+            return tuple(seq)
+        if len(seq) > N:
+            return None
+    return None
+
+
+class VariableSampling:
+    """Variable sampling times following a circular pattern (Sec. III-E-2).
+
+    The pattern has one sequence per T_1 of the step cycle T_s + T_d (40 with the paper's
+    numbers), each of N = ``variable_horizon`` intervals from ``variable_intervals`` summing to
+    T_p, with every support-phase change on a sample. A window picks the sequence of its time
+    since the last touchdown (rounded to T_1; the pattern continues periodically before the
+    first and after the last touchdown). Plans whose timing differs from T_s, T_d still work:
+    a change that falls inside an interval is handled by the rule of constraints.py.
+    """
+
+    def __init__(self, params: WalkingParams, N: int | None = None) -> None:
+        pv, tm = params.preview, params.timing
+        base = pv.sampling_period
+        self.period = base
+        self.sub_intervals = pv.sub_intervals
+        horizon = _units(pv.preview_duration, base, 'preview_duration')
+        single = _units(tm.single_support_duration, base, 'single_support_duration')
+        double = _units(tm.double_support_duration, base, 'double_support_duration')
+        sizes = tuple(sorted(_units(t, base, 'variable_intervals') for t in
+                             pv.variable_intervals))
+        self.cycle = single + double
+        self.N = N if N is not None else pv.variable_horizon
+        self._units = {}
+        seqs = []
+        for phase in range(self.cycle):
+            units = variable_sequence(phase, horizon, single, double, sizes, self.N)
+            if units is None:
+                raise InputError(
+                    f'no variable sampling sequence of {self.N} intervals from '
+                    f'{pv.variable_intervals} s covers T_p = {pv.preview_duration} s at phase '
+                    f'{phase * base:g} s; choose variable_horizon between the limits the '
+                    'support phases allow')
+            self._units[phase] = units
+            intervals = split_first([u * base for u in units], self.sub_intervals)
+            seqs.append(SequenceQP(Prediction.build(intervals, params.lip), params.weights,
+                                   label=f'variable phase {phase * base * 1e3:.0f} ms',
+                                   time_weights=_time_weights(intervals, base, params)))
+        self._seqs = tuple(seqs)
+
+    def phase_of(self, t0: float, schedule: SupportSchedule) -> int:
+        """Index in the pattern of the window starting at t0: time since the last
+        touchdown, in units of T_1, modulo the cycle."""
+        times = [s.time for s in schedule.plan.footsteps[1:]]
+        eps = 1e-9
+        last = max((t for t in times if t <= t0 + eps), default=None)
+        if last is not None and t0 - last < self.cycle * self.period:
+            ref = last
+        else:
+            ref = min((t for t in times if t > t0 + eps), default=last)
+        return round((t0 - ref) / self.period) % self.cycle
+
+    def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP:
+        return self._seqs[self.phase_of(t0, schedule)]
+
+    def units(self, phase: int) -> tuple[int, ...]:
+        return self._units[phase]
+
+    @property
+    def sequences(self) -> tuple[SequenceQP, ...]:
+        return self._seqs
+
+
 def make_scheme(params: WalkingParams) -> SamplingScheme:
     """The scheme named by ``params.preview.sampling_scheme``."""
-    if params.preview.sampling_scheme == 'constant':
-        return ConstantSampling(params)
-    raise NotImplementedError(f'sampling scheme {params.preview.sampling_scheme!r}')
+    if params.preview.sampling_scheme == 'variable':
+        return VariableSampling(params)
+    return ConstantSampling(params)

@@ -11,6 +11,7 @@ __all__ = ['KKTResiduals', 'QPSolution', 'QPSolver', 'SOLVERS', 'SolverStatus', 
            'make_solver']
 
 _BACKENDS = {
+    'active-set': ('.active_set_', 'ActiveSetSolver'),
     'proxsuite': ('.proxsuite_', 'ProxsuiteSolver'),
     'quadprog': ('.quadprog_', 'QuadprogSolver'),
     'daqp': ('.daqp_', 'DaqpSolver'),

@@ -66,7 +66,7 @@ class QPSolution:
         c = qp.e_bar + qp.E_bar @ U
         grad = qp.seq.H @ U + qp.g - qp.E_bar.T @ lam
         primal = float(np.max(np.maximum(0.0, -c), initial=0.0))
-        if qp.pinned:
+        if qp.n_eq:
             grad = grad - qp.A_eq.T @ nu
             primal = max(primal, float(np.max(np.abs(qp.A_eq @ U - qp.b_eq))))
         return KKTResiduals(

@@ -21,7 +21,7 @@ class DaqpSolver:
         self.tol = tol  # primal and dual tolerance; daqp's default 1e-6 m leaves 2e-5 in U
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
-        p = len(qp.pinned)
+        p = qp.n_eq
         # daqp: blower <= A U <= bupper; ours: E_bar U >= -e_bar
         A = np.vstack((qp.A_eq, qp.E_bar)) if p else qp.E_bar
         upper = np.concatenate((qp.b_eq, np.full(qp.m, 1e30)))

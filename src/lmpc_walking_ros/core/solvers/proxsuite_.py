@@ -1,10 +1,15 @@
 """proxsuite ProxQP (dense) backend.
 
 One ``proxqp.dense.QP`` object per problem size is kept across ticks and updated in place;
-inequality rows are padded to a fixed capacity with free rows. Rows are scaled to unit norm
-(the first samples' rows of E_bar are about 1e-3), and termination checks the duality gap as
-well as the residuals: with residuals alone this QP reports SOLVED with jerk errors of 1e-3,
-because the multipliers reach about 2000.
+inequality rows are padded to a fixed capacity with free rows (a few more than the window
+needs: padding costs time). Rows are scaled to unit norm (the first samples' rows of E_bar
+are about 1e-3), and termination checks the duality gap as well as the residuals: with
+residuals alone this QP reports SOLVED with jerk errors of 1e-4 to 1e-3, because the
+multipliers reach about 3000.
+
+``warm_start=True`` starts from the warm start's primal point and multipliers (the shifted
+previous solution; zero multipliers outside the guessed active set) with a small proximal
+parameter ``mu_in``: with proxsuite's default the warm start saves little.
 """
 
 from __future__ import annotations
@@ -35,7 +40,9 @@ class ProxsuiteSettings:
     eps_duality_gap: float = 1e-9  # duality-gap tolerance (absolute)
     max_iter: int = 1000
     active_tol: float = 1e-9  # a row is active when its multiplier exceeds this
-    warm_mu_in: float = 1e-6  # mu_in for a warm start (used by the next issue's backend mode)
+    cold_mu_in: float = 1e-1  # proxsuite's default proximal parameter of the inequalities
+    warm_mu_in: float = 1e-6  # the same for a warm start
+    headroom: int = 8  # spare rows in a new solver object
 
 
 class _Slot:
@@ -56,25 +63,26 @@ class _Slot:
         self.C = np.zeros((capacity, n))
         self.l = np.full(capacity, -_INF)
         self.u = np.full(capacity, _INF)
+        self.z = np.zeros(capacity)
         self.H_owner: object = None
 
 
 class ProxsuiteSolver:
-    """ProxQP dense, cold-started every window."""
+    """ProxQP dense; cold-started, or warm-started from the shifted previous solution."""
 
-    name = 'proxsuite'
-
-    def __init__(self, settings: ProxsuiteSettings | None = None) -> None:
+    def __init__(self, settings: ProxsuiteSettings | None = None,
+                 warm_start: bool = False) -> None:
         self.settings = settings or ProxsuiteSettings()
+        self.warm_start = warm_start
+        self.name = 'proxsuite-shifted' if warm_start else 'proxsuite'
         self._slots: dict[tuple[int, int], _Slot] = {}
 
     def _slot(self, qp: WindowQP) -> _Slot:
-        key = (qp.n, len(qp.pinned))
+        key = (qp.n, qp.n_eq)
         slot = self._slots.get(key)
         if slot is None or slot.capacity < qp.m:
-            capacity = max(qp.m, slot.capacity if slot else 0)
-            capacity += 8 * 8  # headroom for a few more double-support samples
-            slot = _Slot(qp.n, len(qp.pinned), capacity, self.settings)
+            capacity = max(qp.m, slot.capacity if slot else 0) + self.settings.headroom
+            slot = _Slot(qp.n, qp.n_eq, capacity, self.settings)
             self._slots[key] = slot
         return slot
 
@@ -87,15 +95,26 @@ class ProxsuiteSolver:
         slot.C[m:] = 0.0
         slot.u[:m] = qp.e_bar * scale
         slot.u[m:] = _INF
-        A, b = (qp.A_eq, qp.b_eq) if qp.pinned else (None, None)
+        A, b = (qp.A_eq, qp.b_eq) if qp.n_eq else (None, None)
+        use_warm = self.warm_start and warm is not None and warm.U is not None
+        if use_warm:
+            slot.z[:] = 0.0
+            if warm.multipliers is not None:
+                slot.z[:m] = warm.multipliers / scale
+        mu_in = self.settings.warm_mu_in if use_warm else self.settings.cold_mu_in
         t = time.perf_counter()
         try:
             if slot.H_owner is not qp.seq:
-                slot.qp.init(qp.seq.H, qp.g, A, b, slot.C, slot.l, slot.u)
+                slot.qp.init(qp.seq.H, qp.g, A, b, slot.C, slot.l, slot.u, mu_in=mu_in)
                 slot.H_owner = qp.seq
             else:
-                slot.qp.update(g=qp.g, A=A, b=b, C=slot.C, l=slot.l, u=slot.u)
-            slot.qp.solve()
+                slot.qp.update(g=qp.g, A=A, b=b, C=slot.C, l=slot.l, u=slot.u, mu_in=mu_in)
+            if use_warm:
+                slot.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
+                slot.qp.solve(warm.U, None, slot.z)
+            else:
+                slot.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+                slot.qp.solve()
         except (RuntimeError, ValueError) as exc:
             raise SolverError(f'proxsuite failed: {exc}') from exc
         elapsed = time.perf_counter() - t
@@ -106,4 +125,4 @@ class ProxsuiteSolver:
             U=np.array(res.x), multipliers=lam,
             active=np.flatnonzero(lam > self.settings.active_tol), status=status,
             iterations=int(res.info.iter), solve_time=elapsed, solver=self.name,
-            eq_multipliers=-np.array(res.y) if qp.pinned else np.zeros(0))
+            eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0))

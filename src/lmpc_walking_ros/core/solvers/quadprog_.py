@@ -20,7 +20,7 @@ class QuadprogSolver:
         self.active_tol = active_tol
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
-        p = len(qp.pinned)
+        p = qp.n_eq
         C = np.vstack((qp.A_eq, qp.E_bar)).T if p else qp.E_bar.T
         b = np.concatenate((qp.b_eq, -qp.e_bar)) if p else -qp.e_bar
         H = np.array(qp.seq.H)

@@ -1,0 +1,243 @@
+"""A guess of the active set of the next window (Sec. III-C).
+
+From the active set at optimality of window i (or the working set of a solve stopped early,
+the last paragraph of III-C), the guess for window i + 1 is formed by row keys, not indices,
+so it does not depend on the number of edges per sample or on the sampling sequence:
+
+- o1, sliding: a row active at absolute time t stays active at t (the same edge at the same
+  time); with variable sampling, at the nearest sample of the same edge and phase;
+- the end of the preview: a row active at the window's last sample, in the middle of a
+  support phase, is held there by the end of the horizon, not by time: it moves to the new
+  last sample;
+- o3, a new single support entering the preview: the ZMP enters the new sole at its corner
+  nearest to the previous sole (two rows, the edges meeting there), and leaves the previous
+  sole through the edge that the segment between them crosses (one row, at the last sample
+  of the previous single support).
+
+The paper's irregular constraints depend on the gains (the paper tunes its guess for them).
+Here they are caught by extrapolating, row by row, the last two windows' optimal values: a
+guessed row whose multiplier, continued linearly, would fall to zero is left out, and a row
+whose distance to its edge (within ``near`` of it), continued linearly, would reach zero is
+added. The end-of-preview rows are followed as (edge, last sample). Extrapolation is skipped
+right after a new single support entered the preview, which changes the solution's shape.
+``GuessStats`` measures how often the guess is exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constraints import RowKey, WindowConstraints
+from .footsteps import SupportPhase
+from .qp import WindowQP
+from .solvers.base import QPSolution
+
+
+@dataclass(frozen=True)
+class _Active:
+    key: RowKey
+    tail: bool  # at the window's last sample, which is not the first of its phase
+    phase: SupportPhase
+
+
+@dataclass
+class GuessStats:
+    """How often the guess equalled the active set at optimality."""
+
+    windows: int = 0
+    exact: int = 0
+    missing: int = 0  # rows active at optimality that the guess left out
+    extra: int = 0  # guessed rows that were not active
+
+    @property
+    def exact_share(self) -> float:
+        return self.exact / self.windows if self.windows else float('nan')
+
+    def record(self, guess: frozenset, active: frozenset) -> bool:
+        self.windows += 1
+        self.missing += len(active - guess)
+        self.extra += len(guess - active)
+        exact = guess == active
+        self.exact += exact
+        return exact
+
+
+@dataclass
+class ActiveSetGuess:
+    """Keeps the last windows' active rows and forms the next window's guess.
+
+    ``extrapolate``: use the last two windows' values (False: o1, end of preview and o3 only).
+    ``near`` [m]: inactive rows closer than this to their edge are followed.
+    """
+
+    extrapolate: bool = True
+    near: float = 0.02
+    _previous: list[_Active] = field(default_factory=list)
+    _previous_singles: frozenset = frozenset()
+    _values: tuple[dict, dict] | None = None  # (window i-1, window i): key -> value
+    _entered: bool = True  # a single support entered the preview in the last window
+    stats: GuessStats = field(default_factory=GuessStats)
+
+    def reset(self) -> None:
+        """Forget the previous windows (a new plan, a jump in time)."""
+        self._previous = []
+        self._previous_singles = frozenset()
+        self._values = None
+        self._entered = True
+
+    def update(self, qp: WindowQP, solution: QPSolution) -> None:
+        """Remember the active (or working) set of ``solution`` on ``qp``."""
+        rows = qp.rows
+        singles = frozenset(p.step for p in rows.phases if p.kind == 'single')
+        self._entered = not self._previous or bool(singles - self._previous_singles)
+        if self.extrapolate:
+            values = _row_values(qp, solution, self.near)
+            self._values = (self._values[1] if self._values else {}, values)
+        last = len(rows.phases) - 1
+        last_phase = rows.phases[last]
+        # rows at the last sample are held by the end of the horizon, except the o3 rows of
+        # a single support whose first sample is the last one (those slide with time)
+        tail_ok = not (last_phase.kind == 'single' and (
+            last == 0 or rows.phases[last - 1] is not last_phase))
+        self._previous = [
+            _Active(rows.keys[r], tail_ok and int(rows.sample[r]) == last,
+                    rows.phases[int(rows.sample[r])]) for r in solution.active]
+        self._previous_singles = singles
+
+    def guess(self, qp: WindowQP) -> frozenset:
+        """The guessed active keys for ``qp`` (all of them rows of ``qp``)."""
+        rows = qp.rows
+        index = rows.index
+        last = len(rows.phases) - 1
+        t_last = _sample_time_us(rows, last)
+        out: set[RowKey] = set()
+        by_edge: dict | None = None
+        t0_us = round(qp.t0 * 1e6)
+        for a in self._previous:
+            if a.tail:
+                key = RowKey(t_last, a.key.edge)
+                if key in index:
+                    out.add(key)
+                continue
+            if a.key in index:
+                out.add(a.key)
+                continue
+            if a.key.time_us <= t0_us:  # it has left the window
+                continue
+            if by_edge is None:
+                by_edge = _keys_by_edge(rows)
+            near = _nearest(by_edge.get(a.key.edge, ()), a.key.time_us, a.phase, rows)
+            if near is not None:
+                out.add(near)
+        if self._previous:
+            out |= self._entering_single_support(rows, t_last)
+        if self.extrapolate and self._values and not self._entered:
+            self._extrapolate(rows, out, t_last)
+        return frozenset(out)
+
+    def _extrapolate(self, rows: WindowConstraints, out: set[RowKey], t_last: int) -> None:
+        """Linear extrapolation of each followed row's value (multiplier > 0 when active,
+        minus the distance to its edge when not)."""
+        before, last = self._values
+
+        def predicted(key: RowKey) -> float | None:
+            tracked = ('tail', key.edge) if key.time_us == t_last else key
+            v1, v0 = last.get(tracked), before.get(tracked)
+            if v1 is None or v0 is None or (v1 > 0) != (v0 > 0):
+                return None
+            return 2.0 * v1 - v0
+
+        for key in list(out):
+            v = predicted(key)
+            if v is not None and v <= 0.0 and last.get(key, last.get(('tail', key.edge), 0)) > 0:
+                out.discard(key)
+        for key in rows.keys:
+            if key in out:
+                continue
+            tracked = ('tail', key.edge) if key.time_us == t_last else key
+            v1 = last.get(tracked)
+            if v1 is None or v1 > 0:
+                continue
+            v = predicted(key)
+            if v is not None and v >= 0.0:
+                out.add(key)
+
+    def _entering_single_support(self, rows: WindowConstraints, t_last: int) -> set[RowKey]:
+        """o3: the rows that become active when a new single support enters the preview."""
+        last = len(rows.phases) - 1
+        new = rows.phases[last]
+        if new.kind != 'single' or new.step in self._previous_singles:
+            return set()
+        first = last
+        while first > 0 and rows.phases[first - 1] is new:
+            first -= 1
+        before = next((j for j in range(last, -1, -1) if rows.phases[j].kind == 'single'
+                       and rows.phases[j].step == new.step - 1), None)
+        if before is None:
+            return set()
+        old = rows.phases[before]
+        # entry: the new sole's corner nearest to the previous sole
+        v = new.polygon.vertices
+        c = int(np.argmin(np.linalg.norm(v - old.reference, axis=1)))
+        p = len(v)
+        edges = new.polygon.edge_ids
+        t_entry = _sample_time_us(rows, first)
+        out = {RowKey(t_entry, edges[(c - 1) % p]), RowKey(t_entry, edges[c])}
+        # exit: the previous sole's edge crossed on the way from its centre to that corner
+        d = v[c] - old.reference
+        nd = old.polygon.normals @ d
+        dist = old.polygon.normals @ old.reference + old.polygon.offsets
+        with np.errstate(divide='ignore', invalid='ignore'):
+            s = np.where(nd < 0, -dist / nd, np.inf)
+        exit_edge = int(np.argmin(s))
+        out.add(RowKey(_sample_time_us(rows, before), old.polygon.edge_ids[exit_edge]))
+        return {k for k in out if k in rows.index}
+
+
+def _row_values(qp: WindowQP, solution: QPSolution, near: float) -> dict:
+    """Per row key: its multiplier if active, minus its distance to the edge if within
+    ``near``; the last sample's rows also as ('tail', edge)."""
+    rows = qp.rows
+    c = qp.constraint_values(solution.U)
+    lam = solution.multipliers
+    active = np.zeros(qp.m, dtype=bool)
+    active[solution.active] = True
+    followed = np.flatnonzero(active | (c < near))
+    t_last = rows.keys[-1].time_us if rows.m else -1
+    out: dict = {}
+    for r in followed:
+        key = rows.keys[r]
+        v = float(lam[r]) if active[r] and lam[r] > 0 else -max(float(c[r]), 1e-12)
+        out[key] = v
+        if key.time_us == t_last:
+            out[('tail', key.edge)] = v
+    return out
+
+
+def _sample_time_us(rows: WindowConstraints, k: int) -> int:
+    """Absolute time [us] of sample k, read off its rows' keys (-1 if it has no rows)."""
+    r = int(np.searchsorted(rows.sample, k))
+    if r >= rows.m or rows.sample[r] != k:
+        return -1
+    return rows.keys[r].time_us
+
+
+def _keys_by_edge(rows: WindowConstraints) -> dict:
+    out: dict = {}
+    for r, key in enumerate(rows.keys):
+        out.setdefault(key.edge, []).append((key.time_us, r))
+    return out
+
+
+def _nearest(candidates, time_us: int, phase: SupportPhase,
+             rows: WindowConstraints) -> RowKey | None:
+    """The row of the same edge and support phase nearest in time, if any."""
+    best = None
+    for t, r in candidates:
+        if rows.phases[int(rows.sample[r])] is not phase:
+            continue
+        if best is None or abs(t - time_us) < abs(best[0] - time_us):
+            best = (t, r)
+    return rows.keys[best[1]] if best else None

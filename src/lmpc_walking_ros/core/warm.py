@@ -1,0 +1,88 @@
+"""Warm starts from one solve to the next: the guessed active set (Sec. III-C) and the
+previous primal and dual solution shifted to the new window.
+
+A new window gets the guess of ``ActiveSetGuess`` and the previous jerks resampled at its
+intervals (a piecewise-constant jerk is a function of absolute time, whatever the sampling);
+multipliers are carried by row key, zero for rows outside the guess. A tick inside the same
+window (the pinned sub-intervals of eq. 16) gets the previous tick's working set and solution
+as they are.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constraints import RowKey
+from .guess import ActiveSetGuess
+from .lip import Array
+from .qp import WindowQP
+from .solvers.base import QPSolution, WarmStart
+
+
+def shift_jerks(U: Array, t0: float, intervals: tuple[float, ...], qp: WindowQP) -> Array:
+    """The jerks U (2N,) of a window starting at t0, resampled on ``qp``'s intervals: each new
+    interval takes the jerk in force at its middle (the last one beyond the old horizon)."""
+    N_old = len(intervals)
+    ends = t0 + np.cumsum(intervals)
+    times = qp.t0 + qp.seq.prediction.times - np.asarray(qp.seq.intervals) / 2.0
+    j = np.minimum(np.searchsorted(ends, times, side='right'), N_old - 1)
+    return np.concatenate((U[:N_old][j], U[N_old:][j]))
+
+
+@dataclass
+class WarmStarter:
+    """Remembers the last solve and forms the warm start of the next one."""
+
+    guesser: ActiveSetGuess = field(default_factory=ActiveSetGuess)
+    _qp: WindowQP | None = None
+    _sol: QPSolution | None = None
+    _guess: frozenset | None = None  # the guess given to the last solve (None: same window)
+
+    def reset(self) -> None:
+        self._qp = self._sol = self._guess = None
+        self.guesser.reset()
+
+    def warm(self, qp: WindowQP) -> WarmStart:
+        """The warm start for ``qp``."""
+        prev, sol = self._qp, self._sol
+        if prev is None or sol is None:
+            self._guess = self.guesser.guess(qp)
+            return WarmStart(active_keys=self._guess)
+        if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq:
+            # a later tick of the same window: the previous working set, as it is
+            keys = frozenset(k for k in sol.active_keys(prev) if k in qp.rows.index)
+            self._guess = None
+            U = sol.U.copy()
+            U[qp.pinned_vars] = qp.b_eq
+            return WarmStart(active_keys=keys, U=U,
+                             multipliers=_carry(sol, prev, qp, keys))
+        self.guesser.update(prev, sol)
+        keys = self.guesser.guess(qp)
+        self._guess = keys
+        U = shift_jerks(sol.U, prev.t0, prev.seq.intervals, qp)
+        U[qp.pinned_vars] = qp.b_eq
+        return WarmStart(active_keys=keys, U=U, multipliers=_carry(sol, prev, qp, keys))
+
+    def update(self, qp: WindowQP, sol: QPSolution) -> bool | None:
+        """Remember the solve; returns whether the window's guess was exact (None for a
+        later tick of a window, or a solve that did not reach optimality)."""
+        self._qp, self._sol = qp, sol
+        if self._guess is None or not sol.ok:
+            return None
+        return self.guesser.stats.record(self._guess, sol.active_keys(qp))
+
+
+def _carry(sol: QPSolution, prev: WindowQP, qp: WindowQP, keys: frozenset) -> Array:
+    """Multipliers of ``qp``'s rows: the previous ones by key for guessed rows, else zero."""
+    lam = np.zeros(qp.m)
+    old = prev.rows.index
+    new = qp.rows.index
+    for key in keys:
+        i = old.get(key)
+        if i is None:
+            i = old.get(RowKey(prev.rows.keys[-1].time_us, key.edge))  # end of the preview
+        if i is not None:
+            lam[new[key]] = sol.multipliers[i]
+    return lam
