@@ -40,10 +40,20 @@ def schedule_of(plan, params: WalkingParams) -> SupportSchedule:
 def oracle_walk(params):
     """Every window of a turning walk with a lateral push, solved by quadprog (the oracle)."""
     plan = walking_plan(6, turn=0.2, start_time=0.013)
-    controller = RecedingHorizonController(params, plan, make_solver('quadprog'))
+    controller = RecedingHorizonController(params, plan, make_solver('quadprog'),
+                                           warm_start=False)
     log = simulate(controller, plan.last_touchdown + 1.0,
                    pushes=[Push(2.8, (0.0, 0.12))])
     return log
+
+
+@pytest.fixture(scope='session')
+def variable_oracle_walk(params):
+    """The same with variable sampling and the 5 ms pinned sub-intervals (oracle: quadprog)."""
+    p = params.with_values(sampling_scheme='variable', sub_intervals=4)
+    plan = walking_plan(5, turn=0.2, start_time=0.013)
+    controller = RecedingHorizonController(p, plan, make_solver('quadprog'), warm_start=False)
+    return simulate(controller, plan.last_touchdown + 1.0, pushes=[Push(2.81, (0.0, 0.12))])
 
 
 def rng(seed: int = 0) -> np.random.Generator:

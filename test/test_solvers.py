@@ -45,3 +45,24 @@ def test_walk_is_active_somewhere_and_pushed(oracle_walk):
     counts = [len(s.solution.active) for s in oracle_walk.steps]
     assert max(counts) > min(counts) >= 0
     assert max(counts) >= 5
+
+
+@pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
+def test_proxsuite_warm_started_from_the_shifted_solution(walk, request):
+    """Warm start: shifted primal solution and multipliers, zero outside the guess, small
+    mu_in. Accurate on every window (1e-6 in U) and fewer iterations than cold."""
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    log = request.getfixturevalue(walk)
+    cold, warm = make_solver('proxsuite'), make_solver('proxsuite', warm_start=True)
+    starter = WarmStarter()
+    iters = {'cold': [], 'warm': []}
+    for step in log.steps:
+        ws = starter.warm(step.qp)
+        for name, solver, w in (('cold', cold, None), ('warm', warm, ws)):
+            sol = solver.solve(step.qp, w)
+            assert sol.ok
+            assert np.max(np.abs(sol.U - step.solution.U)) < 1e-6
+            iters[name].append(sol.iterations)
+        starter.update(step.qp, step.solution)
+    assert np.median(iters['warm']) <= np.median(iters['cold']) / 3

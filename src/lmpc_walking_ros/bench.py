@@ -1,8 +1,11 @@
-"""Benchmark of the QP solvers on a closed-loop walk (a script, not a test).
+"""Benchmark of the QP solvers on closed-loop walks (a script, not a test).
 
-Every window of the walk is built once and solved by every solver mode, in an order rotated
-from one window to the next, in one process; the walk itself follows the oracle (quadprog),
-so that every mode sees the same windows. Writes a markdown table, a JSON summary and plots.
+For each sampling scheme (constant 20 ms, 150 variables; variable, 64 variables) and scenario
+(nominal, a lateral push), the default plan is walked in closed loop. Every window is built
+once and solved by every solver mode, in an order rotated from one window to the next, in
+one process; each mode keeps its own warm-start state across windows, and the walk follows
+the oracle (quadprog), so every mode sees the same windows. Writes a markdown table, plots
+(the paper's Fig. 2, 3 and 4) and, with --json, the summary.
 
     lmpc-walking-bench [--quick] [--json PATH] [--out DIR]
 """
@@ -22,27 +25,46 @@ import numpy as np
 from .core.controller import RecedingHorizonController
 from .core.lip import integrate
 from .core.params import WalkingParams
-from .core.plans import walking_plan
+from .core.plans import default_plan, walking_plan
+from .core.qp import WindowQP
 from .core.simulation import Push, initial_state
-from .core.solvers import QPSolution, make_solver
+from .core.solvers import QPSolution, QPSolver, make_solver
+from .core.warm import WarmStarter
 
 ORACLE = 'quadprog'
+DEFAULT_MODE = 'active-set-guess'  # what the node uses by default
 
 
 @dataclass
 class Mode:
-    """A solver mode: a name, a backend, and how it is started from the previous window."""
+    """A solver mode: a backend and, for the hot-started ones, its own warm-start state."""
 
     name: str
-    solver: object
-    default: bool = False
+    solver: QPSolver
+    warm: WarmStarter | None = None
 
-    def solve(self, qp) -> QPSolution:
-        return self.solver.solve(qp)
+    def solve(self, qp: WindowQP) -> tuple[QPSolution, frozenset | None]:
+        start = self.warm.warm(qp) if self.warm else None
+        sol = self.solver.solve(qp, start)
+        if self.warm:
+            self.warm.update(qp, sol)
+        return sol, (start.active_keys if start else None)
+
+
+def make_modes() -> list[Mode]:
+    return [
+        Mode('proxsuite-cold', make_solver('proxsuite')),
+        Mode('proxsuite-shifted', make_solver('proxsuite', warm_start=True), WarmStarter()),
+        Mode('active-set-guess', make_solver('active-set'), WarmStarter()),
+        Mode('active-set-cold', make_solver('active-set')),
+        Mode('daqp', make_solver('daqp')),
+    ]
 
 
 @dataclass
 class Record:
+    """Per window figures of one mode."""
+
     solve_us: list[float] = field(default_factory=list)
     iterations: list[int] = field(default_factory=list)
     changes: list[int] = field(default_factory=list)
@@ -51,88 +73,195 @@ class Record:
     guess_exact: list[bool] = field(default_factory=list)
 
 
-def make_modes() -> list[Mode]:
-    return [Mode('proxsuite-cold', make_solver('proxsuite'), default=True),
-            Mode('daqp', make_solver('daqp'))]
+@dataclass
+class Run:
+    scheme: str
+    scenario: str
+    n: int
+    records: dict[str, Record]
+    oracle: Record
+    active_rows: list[list[int]]  # the oracle's active row indices per window (Fig. 2)
+    push_window: int | None
 
 
-def scenario_plan(quick: bool):
-    steps = 4 if quick else 10
-    return walking_plan(steps, turn=0.1)
+def plan_for(quick: bool):
+    return walking_plan(4, turn=0.1) if quick else default_plan()
 
 
-def scenario_push(scenario: str, plan) -> list[Push]:
+def push_for(scenario: str, plan) -> list[Push]:
+    """A lateral push late in the single support on footstep 4, towards the right of its
+    heading (0.1 m/s, as in the demo)."""
     if scenario == 'nominal':
         return []
-    t = plan[4].time + 0.6  # late in single support on footstep 4, towards the next foot
+    t = plan[4].time + 0.7
     yaw = plan[4].yaw
     return [Push(t, (0.1 * math.sin(yaw), -0.1 * math.cos(yaw)))]
 
 
-def run(params: WalkingParams, scenario: str, quick: bool) -> tuple[dict[str, Record], dict]:
-    plan = scenario_plan(quick)
+def run(scheme: str, scenario: str, quick: bool) -> Run:
+    params = WalkingParams().with_values(sampling_scheme=scheme)
+    plan = plan_for(quick)
     oracle = make_solver(ORACLE)
-    controller = RecedingHorizonController(params, plan, oracle)
+    controller = RecedingHorizonController(params, plan, oracle, warm_start=False)
     modes = make_modes()
     records = {m.name: Record() for m in modes}
+    ref_record = Record()
     period = controller.scheme.period
-    pushes = scenario_push(scenario, plan)
+    pushes = push_for(scenario, plan)
     state = initial_state(controller.schedule)
     windows = round((plan.last_touchdown + 1.0) / period)
-    trace = {'t0': [], 'active_rows': [], 'active_keys': []}
+    active_rows: list[list[int]] = []
+    push_window = None
     for k in range(windows):
         t0 = k * period
-        for p in pushes:
+        for p in pushes:  # the push lands between two windows
             if t0 - period < p.time <= t0:
                 state[1] += np.asarray(p.velocity)
+                push_window = k
         qp = controller.window(t0, state)
         ref = oracle.solve(qp)
-        order = modes[k % len(modes):] + modes[:k % len(modes)]
-        for mode in order:
-            sol = mode.solve(qp)
+        ref_keys = ref.active_keys(qp)
+        shift = k % len(modes)
+        for mode in modes[shift:] + modes[:shift]:
+            sol, guess = mode.solve(qp)
             rec = records[mode.name]
             rec.solve_us.append(sol.solve_time * 1e6)
             rec.iterations.append(sol.iterations)
             rec.changes.append(sol.active_set_changes)
             rec.active.append(len(sol.active))
             rec.du.append(float(np.max(np.abs(sol.U - ref.U))))
-        trace['t0'].append(t0)
-        trace['active_rows'].append(ref.active.tolist())
+            if guess is not None:
+                rec.guess_exact.append(guess == ref_keys)
+        ref_record.solve_us.append(ref.solve_time * 1e6)
+        ref_record.iterations.append(ref.iterations)
+        ref_record.active.append(len(ref.active))
+        ref_record.du.append(0.0)
+        active_rows.append(ref.active.tolist())
         N = qp.seq.N
         state = integrate(state, np.array([ref.U[0], ref.U[N]]), qp.seq.intervals[0])
-    return records, {'modes': modes, 'windows': windows, 'n': qp.n, 'trace': trace}
+    return Run(scheme, scenario, qp.n, records, ref_record, active_rows, push_window)
 
 
-def summarise(name: str, rec: Record, mode: Mode, scheme: str, scenario: str) -> dict:
+def summarise(run_: Run, name: str, rec: Record) -> dict:
     t = np.array(rec.solve_us)
+    changes = np.array(rec.changes) if rec.changes else np.zeros(0)
     return {
-        'scheme': scheme, 'scenario': scenario, 'solver': name, 'default': mode.default,
-        'windows': len(t),
-        'solve_us': {q: float(np.percentile(t, p)) for q, p in
-                     (('p50', 50), ('p95', 95), ('p99', 99))} | {'max': float(t.max())},
+        'scheme': run_.scheme, 'scenario': run_.scenario, 'solver': name,
+        'default': name == DEFAULT_MODE, 'n': run_.n, 'windows': len(t),
+        'solve_us': {'p50': float(np.percentile(t, 50)), 'p95': float(np.percentile(t, 95)),
+                     'p99': float(np.percentile(t, 99)), 'max': float(t.max())},
         'iterations_p50': float(np.median(rec.iterations)),
-        'active_set_changes_p50': float(np.median(rec.changes)),
+        'active_set_changes_p50': float(np.median(changes)) if len(changes) else 0.0,
+        'active_set_changes_p99': float(np.percentile(changes, 99)) if len(changes) else 0.0,
+        'at_most_one_change_share': float(np.mean(changes <= 1)) if len(changes) else 1.0,
         'active_constraints_p50': float(np.median(rec.active)),
         'active_constraints_max': int(max(rec.active)),
-        'guess_exact_share': (float(np.mean(rec.guess_exact)) if rec.guess_exact else None),
+        'guess_exact_share': float(np.mean(rec.guess_exact)) if rec.guess_exact else None,
         'max_abs_dU': float(max(rec.du)),
     }
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ('| scheme | scenario | solver | n | windows | p50 [us] | p95 | p99 | max | iters p50 '
-            '| changes p50 | active p50/max | guess exact | max abs dU |')
-    lines = [head, '|' + '---|' * 14]
+    head = ('| scheme | scenario | solver | n | windows | solve p50 [us] | p95 | p99 | max '
+            '| iterations p50 | changes p50 / p99 | <= 1 change | active p50 / max '
+            '| guess exact | max abs dU |')
+    lines = [head, '|' + '---|' * 15]
     for r in rows:
         s = r['solve_us']
         g = '-' if r['guess_exact_share'] is None else f'{100 * r["guess_exact_share"]:.1f}%'
         lines.append(
             f'| {r["scheme"]} | {r["scenario"]} | {r["solver"]}{" (default)" * r["default"]} '
             f'| {r["n"]} | {r["windows"]} | {s["p50"]:.0f} | {s["p95"]:.0f} | {s["p99"]:.0f} '
-            f'| {s["max"]:.0f} | {r["iterations_p50"]:.0f} | {r["active_set_changes_p50"]:.0f} '
-            f'| {r["active_constraints_p50"]:.0f}/{r["active_constraints_max"]} | {g} '
+            f'| {s["max"]:.0f} | {r["iterations_p50"]:.0f} '
+            f'| {r["active_set_changes_p50"]:.0f} / {r["active_set_changes_p99"]:.0f} '
+            f'| {100 * r["at_most_one_change_share"]:.1f}% '
+            f'| {r["active_constraints_p50"]:.0f} / {r["active_constraints_max"]} | {g} '
             f'| {r["max_abs_dU"]:.1e} |')
     return '\n'.join(lines) + '\n'
+
+
+def targets(rows: list[dict]) -> str:
+    """The issue's targets, checked on this run's figures."""
+    def get(scheme, scenario, solver):
+        return next(r for r in rows if (r['scheme'], r['scenario'], r['solver'])
+                    == (scheme, scenario, solver))
+
+    lines = []
+    for scheme in ('constant', 'variable'):
+        d = get(scheme, 'nominal', DEFAULT_MODE)
+        lines.append(f'- {scheme}: guess exact in {100 * d["guess_exact_share"]:.1f}% of '
+                     'unperturbed windows (target >= 97%); at most one active-set change in '
+                     f'{100 * d["at_most_one_change_share"]:.1f}% (target >= 99%)')
+    for solver in ('proxsuite-cold', 'proxsuite-shifted', DEFAULT_MODE, 'daqp'):
+        c = get('constant', 'nominal', solver)['solve_us']['p50']
+        v = get('variable', 'nominal', solver)['solve_us']['p50']
+        lines.append(f'- {solver}: variable sampling {c / v:.1f}x faster than constant '
+                     '(median; target >= 3x)')
+    d = get('variable', 'nominal', DEFAULT_MODE)['solve_us']['p50']
+    p = get('variable', 'nominal', 'proxsuite-cold')['solve_us']['p50']
+    q = get('variable', 'nominal', 'daqp')['solve_us']['p50']
+    lines.append(f'- default ({DEFAULT_MODE}) median on the 64-variable scheme: {d:.0f} us = '
+                 f'{d / p:.2f}x proxsuite cold (target <= 0.25x), {d / q:.2f}x daqp '
+                 '(target <= 1x)')
+    worst = max(r['max_abs_dU'] for r in rows)
+    lines.append(f'- largest |dU| against quadprog over every mode and window: {worst:.1e}')
+    return '\n'.join(lines) + '\n'
+
+
+def plots(runs: list[Run], out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    paths = []
+    by = {(r.scheme, r.scenario): r for r in runs}
+    # Fig. 2: active constraint indices over the windows, constant sampling
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True, constrained_layout=True)
+    for ax, scenario in zip(axes, ('nominal', 'push'), strict=True):
+        r = by['constant', scenario]
+        for k, rows in enumerate(r.active_rows):
+            ax.plot([k] * len(rows), rows, 'k.', ms=2)
+        if r.push_window is not None:
+            ax.axvline(r.push_window, color='tab:red', lw=0.8, label='push')
+            ax.legend(loc='upper right')
+        ax.set_xlabel('preview window')
+        ax.set_title(f'active constraints ({scenario}, constant sampling)')
+    axes[0].set_ylabel('index of the active constraint')
+    paths.append(out / 'fig2_active_constraints.png')
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    # Fig. 3: solve time, constant against variable sampling, nominal
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    for ax, solver in zip(axes, ('proxsuite-cold', DEFAULT_MODE), strict=True):
+        for scheme, color in (('constant', 'tab:red'), ('variable', 'tab:blue')):
+            r = by[scheme, 'nominal']
+            ax.plot(np.array(r.records[solver].solve_us) / 1e3, color=color, lw=0.8,
+                    label=f'{scheme} ({r.n} variables)')
+        ax.set_xlabel('preview window')
+        ax.set_ylabel('solve time [ms]')
+        ax.set_title(f'QP solve time, {solver}')
+        ax.legend()
+    paths.append(out / 'fig3_solve_time.png')
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    # Fig. 4: active-set changes with and without the guess, and active constraints
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True, constrained_layout=True)
+    for ax, scenario in zip(axes, ('nominal', 'push'), strict=True):
+        r = by['constant', scenario]
+        ax.plot(r.records['active-set-cold'].changes, color='tab:red', lw=0.8,
+                label='changes, no guess')
+        ax.plot(r.oracle.active, color='k', lw=0.8, label='active constraints')
+        ax.plot(r.records[DEFAULT_MODE].changes, color='tab:blue', lw=0.8,
+                label='changes, with guess')
+        ax.set_xlabel('preview window')
+        ax.set_title(f'primal active set, {scenario} (constant sampling)')
+        ax.legend(loc='upper right')
+    axes[0].set_ylabel('count')
+    paths.append(out / 'fig4_active_set_changes.png')
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -140,24 +269,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--quick', action='store_true', help='a reduced walk (< 1 min)')
     parser.add_argument('--json', type=Path, default=None, help='write the summary here')
     parser.add_argument('--out', type=Path, default=Path('out/bench'),
-                        help='directory for the table and plots')
+                        help='directory for the table and the plots')
     args = parser.parse_args(argv)
-    params = WalkingParams()
-    rows = []
     started = time.perf_counter()
-    for scheme in ('constant',):
-        for scenario in ('nominal', 'push'):
-            records, info = run(params, scenario, args.quick)
-            for mode in info['modes']:
-                row = summarise(mode.name, records[mode.name], mode, scheme, scenario)
-                row['n'] = info['n']
-                rows.append(row)
-    table = markdown(rows)
+    runs = [run(scheme, scenario, args.quick) for scheme in ('constant', 'variable')
+            for scenario in ('nominal', 'push')]
+    rows = [summarise(r, name, rec) for r in runs for name, rec in r.records.items()]
+    rows += [summarise(r, f'{ORACLE} (oracle)', r.oracle) for r in runs]
     args.out.mkdir(parents=True, exist_ok=True)
-    header = (f'Machine: {platform.processor() or platform.machine()}, Python '
-              f'{platform.python_version()}; {time.perf_counter() - started:.0f} s.\n\n')
-    (args.out / 'bench.md').write_text(header + table)
-    print(header + table, end='')
+    figures = plots(runs, args.out)
+    header = (f'lmpc-walking-bench{" --quick" * args.quick}: {platform.machine()}, Python '
+              f'{platform.python_version()}, {time.perf_counter() - started:.0f} s; solve '
+              "times are the backends' own calls, interleaved in one process.\n\n")
+    text = header + markdown(rows) + '\nTargets:\n\n' + targets(rows)
+    (args.out / 'bench.md').write_text(text)
+    print(text, end='')
+    print('plots: ' + ', '.join(str(p) for p in figures))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2))

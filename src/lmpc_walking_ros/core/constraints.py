@@ -37,13 +37,25 @@ class WindowConstraints:
 
     sample: NDArray[np.intp]  # 0-based sample k: the row constrains z at t_{k+1}
     edge: NDArray[np.intp]  # index of the row's edge in its sample's polygon
-    nx: Array
-    ny: Array
+    normals: Array  # (m, 2) unit inward normals; nx, ny are its columns
     e: Array
     keys: tuple[RowKey, ...]
     phases: tuple[SupportPhase, ...]  # the polygon used at each sample (N,)
     centres: Array  # (N, 2) a point inside each sample's polygon (its vertex mean)
     fallback_samples: int
+
+    @cached_property
+    def sizes(self) -> list[int]:
+        """Number of edges of each sample's polygon."""
+        return [len(p.polygon.offsets) for p in self.phases]
+
+    @property
+    def nx(self) -> Array:
+        return self.normals[:, 0]
+
+    @property
+    def ny(self) -> Array:
+        return self.normals[:, 1]
 
     @cached_property
     def index(self) -> dict[RowKey, int]:
@@ -65,7 +77,7 @@ class WindowConstraints:
             return self
         keep = self.sample >= first
         return WindowConstraints(
-            sample=self.sample[keep], edge=self.edge[keep], nx=self.nx[keep], ny=self.ny[keep],
+            sample=self.sample[keep], edge=self.edge[keep], normals=self.normals[keep],
             e=self.e[keep], keys=tuple(k for k, f in zip(self.keys, keep, strict=True) if f),
             phases=self.phases, centres=self.centres, fallback_samples=self.fallback_samples)
 
@@ -112,7 +124,6 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     t_us = (t_ns + 500) // 1000
     keys = tuple(RowKey(int(t_us[j]), edge)
                  for j, p in enumerate(phases) for edge in p.polygon.edge_ids)
-    return WindowConstraints(sample=sample, edge=edge, nx=np.ascontiguousarray(normals[:, 0]),
-                             ny=np.ascontiguousarray(normals[:, 1]), e=offsets, keys=keys,
+    return WindowConstraints(sample=sample, edge=edge, normals=normals, e=offsets, keys=keys,
                              phases=phases, centres=np.array([p.centre for p in phases]),
                              fallback_samples=fallback)

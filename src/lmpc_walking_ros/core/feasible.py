@@ -18,39 +18,51 @@ from .lip import Array
 from .qp import WindowQP
 
 
-def select_guess(qp: WindowQP, guess: Iterable[int]) -> list[tuple[int, int, int]]:
-    """The guessed rows that can be active together: per sample, one row, or two rows on
-    adjacent edges (a vertex). Returns (sample, row, second row or -1)."""
+def _by_sample(qp: WindowQP, rows: Iterable[int]) -> dict[int, list[int]]:
+    sample = qp.rows.sample
+    out: dict[int, list[int]] = {}
+    for r in sorted(set(rows)):
+        out.setdefault(int(sample[r]), []).append(r)
+    return out
+
+
+def select_guess(qp: WindowQP, guess: Iterable[int]) -> list[int]:
+    """The guessed rows that can be active together: per sample one row, or two rows on
+    adjacent edges (a vertex); the first ones are kept."""
+    guess = sorted(set(guess))
     rows = qp.rows
-    by_sample: dict[int, list[int]] = {}
-    for r in sorted(set(guess)):
-        by_sample.setdefault(int(rows.sample[r]), []).append(r)
-    chosen = []
-    edge = rows.edge
-    for k, rs in by_sample.items():
-        first = rs[0]
-        if len(rs) == 1:
-            chosen.append((k, first, -1))
-            continue
-        p = len(rows.phases[k].polygon.offsets)
-        e1 = int(edge[first])
-        pair = next((r for r in rs[1:] if int(edge[r]) in ((e1 + 1) % p, (e1 - 1) % p)), -1)
-        chosen.append((k, first, pair))
-    return chosen
+    samples = rows.sample.take(guess).tolist()
+    if len(set(samples)) == len(guess):  # one row per sample
+        return guess
+    edges = rows.edge.take(guess).tolist()
+    sizes = rows.sizes
+    kept: list[int] = []
+    first_at: dict[int, tuple[int, int]] = {}  # sample -> (row, edge) kept first
+    paired: set[int] = set()
+    for r, k, e1 in zip(guess, samples, edges, strict=True):
+        if k not in first_at:
+            first_at[k] = (r, e1)
+            kept.append(r)
+        elif k not in paired:
+            e0, p = first_at[k][1], sizes[k]
+            if e1 in ((e0 + 1) % p, (e0 - 1) % p):
+                kept.append(r)
+                paired.add(k)
+    return kept
 
 
-def zmp_targets(qp: WindowQP, chosen: list[tuple[int, int, int]]) -> Array:
-    """Z^f (N, 2): the centre of every polygon, moved onto the chosen guessed edges (their
-    midpoint) or vertices."""
+def zmp_targets(qp: WindowQP, kept: Iterable[int]) -> Array:
+    """Z^f (N, 2): the centre of every polygon, moved onto the kept guessed edge (its
+    midpoint) or onto the vertex two kept edges share (see ``select_guess``)."""
     rows = qp.rows
     Zf = rows.centres.copy()
-    for k, first, pair in chosen:
+    for k, rs in _by_sample(qp, kept).items():
         poly = rows.phases[k].polygon
-        e1 = int(rows.edge[first])
-        if pair < 0:
+        e1 = int(rows.edge[rs[0]])
+        if len(rs) == 1:
             Zf[k] = poly.midpoints[e1]
         else:  # the vertex the two edges share: the end of the earlier edge
-            e2 = int(rows.edge[pair])
+            e2 = int(rows.edge[rs[1]])
             Zf[k] = poly.ends[e1] if e2 == (e1 + 1) % len(poly.offsets) else poly.ends[e2]
     return Zf
 
@@ -62,8 +74,8 @@ def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list
     exactly, up to rounding.
     """
     seq, p, N = qp.seq, qp.n_pins, qp.seq.N
-    chosen = select_guess(qp, guess)
-    Zf = zmp_targets(qp, chosen)
+    kept = select_guess(qp, guess)
+    Zf = zmp_targets(qp, kept)
     rhs = Zf[p:] - qp.Zs2[p:]
     if p:
         rhs -= seq.prediction.Pu[p:, :p] @ qp.pins
@@ -71,4 +83,4 @@ def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list
     U = np.empty(qp.n)
     U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
     U[p:N], U[N + p:] = free[:, 0], free[:, 1]
-    return U, [r for _, first, pair in chosen for r in (first, pair) if r >= 0]
+    return U, kept

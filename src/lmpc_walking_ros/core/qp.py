@@ -121,6 +121,16 @@ class WindowQP:
         return self.Zs2.T.ravel()
 
     @cached_property
+    def E_interleaved(self) -> Array:
+        """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
+        rows, N = self.rows, self.seq.N
+        E = np.zeros((rows.m, 2 * N))
+        base = np.arange(rows.m) * (2 * N) + 2 * rows.sample
+        np.put(E, base, rows.nx)
+        np.put(E, base + 1, rows.ny)
+        return E
+
+    @cached_property
     def E_zmp(self) -> Array:
         """E of eq. 9, (m, 2N): the rows act on Z = [Z^x; Z^y]."""
         rows, N = self.rows, self.seq.N

@@ -80,6 +80,9 @@ class WalkLog:
     margin: list[float] = field(default_factory=list)  # signed distance to the polygon [m]
     steps: list[ControlStep] = field(default_factory=list)
 
+    def __repr__(self) -> str:
+        return f'WalkLog({len(self.t)} simulation steps, {len(self.steps)} control steps)'
+
     def arrays(self) -> dict[str, Array]:
         return {'t': np.array(self.t), 'com': np.array(self.com), 'zmp': np.array(self.zmp),
                 'margin': np.array(self.margin)}

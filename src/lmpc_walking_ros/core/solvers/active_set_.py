@@ -1,16 +1,19 @@
 """The paper's primal active-set solver with hot start (Sec. IV; Nocedal & Wright, Alg. 16.3).
 
-Range-space method on the walking QP's structure. With L L^T = H factorised once per sampling
-sequence and G = Pu H^-1 Pu^T precomputed, the equality-constrained QP on a working set W
+Range-space method on the walking QP's structure. With H factorised once per sampling sequence
+and G = Pu H^-1 Pu^T precomputed, the equality-constrained QP on a working set W
 
     min 1/2 U^T H U + g^T U   s.t.  a_w^T U + c_w = 0  (w in W)
 
-is solved through its Schur complement S = A_W H^-1 A_W^T, whose entries come from G
-(S_rs = (n_r . n_s) G[k_r, k_s] for two ZMP rows), and whose Cholesky factor is extended by
-one row per added constraint (O(|W|^2)) and refactorised only when a constraint is dropped.
-Every quantity is tracked through the ZMP Z (2N), so a step evaluates all m rows with one
-gather. Iterates stay feasible, so a solve stopped at an iteration or time cap returns a
-feasible U and its working set.
+is solved through its Schur complement S = A_W H^-1 A_W^T, whose entries are read off G
+(S_rs = (n_r . n_s) G[k_r, k_s] for two ZMP rows with unit normals n at samples k) and off
+H^-1 Pu^T for the pinned jerks (eq. 16c). The Cholesky factor of S is extended by one row per
+added constraint (O(|W|^2)) and rebuilt only when a constraint is dropped: no factorisation of
+H or of the full KKT system during a solve. Everything is tracked through the ZMP, as (N, 2)
+arrays (columns x, y), so that one step evaluates all m rows with one gather. Iterates stay
+feasible, so a solve stopped at an iteration or time cap returns a feasible U and its working
+set. U_0 of eq. 14 is formed only if the first step is blocked: when the guess is right, the
+step from any feasible U_0 ends at the minimiser on W.
 """
 
 from __future__ import annotations
@@ -37,134 +40,143 @@ class ActiveSetSettings:
 
 
 class _WorkingSet:
-    """Working set W (the 2p pins first, then ZMP rows) with S = A_W H^-1 A_W^T, its
-    Cholesky factor, and the columns H^-1 a_w and Pu_bar H^-1 a_w (their effect on Z)."""
+    """W = the 2P pins (U^x_0..U^x_{P-1}, then U^y) and ZMP rows; S, its factor L and the
+    right-hand side -(A_W U_unc + c_W) of the multipliers, in that order."""
 
-    def __init__(self, qp: WindowQP, capacity: int) -> None:
+    def __init__(self, qp: WindowQP, z_unc: Array, u_unc: Array) -> None:
         seq = qp.seq
-        self.N = N = seq.N
-        self.G = seq.G
-        self.HinvPuT = seq.HinvPuT
+        self.G, self.HinvPuT, self.Hinv = seq.G, seq.HinvPuT, seq.H_inv_axis
         rows = qp.rows
-        self.k, self.nx, self.ny = rows.sample, rows.nx, rows.ny
-        self.n_pins = qp.n_eq
-        cap = capacity + qp.n_eq
-        self.members: list[int] = []  # row indices; the pins are not listed
-        self.S = np.zeros((cap, cap))
-        self.L = np.zeros((cap, cap))
-        self.HA = np.zeros((2 * N, cap))
-        self.ZA = np.zeros((2 * N, cap))
-        P = qp.n_pins
-        if P:  # pins of U^x_0..U^x_{P-1}, then of U^y (eq. 16c): a = e_v
-            Hinv = seq.H_inv_axis
-            self.S[:P, :P] = Hinv[:P, :P]
-            self.S[P:2 * P, P:2 * P] = Hinv[:P, :P]
-            self.HA[:N, :P] = Hinv[:, :P]
-            self.HA[N:, P:2 * P] = Hinv[:, :P]
-            self.ZA[:N, :P] = self.HinvPuT[:P, :].T
-            self.ZA[N:, P:2 * P] = self.HinvPuT[:P, :].T
-            self.L[:2 * P, :2 * P] = np.linalg.cholesky(self.S[:2 * P, :2 * P])
-
-    def __len__(self) -> int:
-        return self.n_pins + len(self.members)
+        self.k, self.n2, self.e = rows.sample, rows.normals, rows.e
+        self.z_unc = z_unc
+        self.P = P = qp.n_pins
+        self.p = 2 * P
+        self.members: list[int] = []
+        self._set_rows(self.k[:0], self.n2[:0])
+        if P:
+            H = self.Hinv[:P, :P]
+            S = np.zeros((2 * P, 2 * P))
+            S[:P, :P] = H
+            S[P:, P:] = H
+            self.S = S
+            self.L = np.linalg.cholesky(S)
+            self.rhs = np.concatenate((u_unc[:P, 0] - qp.pins[:, 0],
+                                       u_unc[:P, 1] - qp.pins[:, 1]))
+        else:
+            self.S = self.L = np.zeros((0, 0))
+            self.rhs = np.zeros(0)
 
     @property
-    def capacity(self) -> int:
-        return self.S.shape[0]
+    def size(self) -> int:
+        return self.p + len(self.members)
 
-    def start(self, members: list[int], tol: float) -> list[int]:
-        """Add ``members`` at once (one small Cholesky); if one of them is dependent, add
-        them one by one instead. Returns the members kept."""
+    def _refresh(self) -> None:
+        r = np.array(self.members, dtype=np.intp)
+        self._set_rows(self.k.take(r), self.n2.take(r, 0))
+
+    def _set_rows(self, k: Array, n: Array) -> None:
+        self.kR, self.nR = k, n
+        self.GR = self.G.take(k, 1)  # (N, w): Pu H^-1 Pu^T at the members' samples
+        self.HR = self.HinvPuT.take(k, 1)  # (N, w): H^-1 Pu^T there
+
+    def _column(self, r: int) -> tuple[Array, float, float]:
+        """a_r^T H^-1 a_w for the members w, a_r^T H^-1 a_r, and c_r at U_unc."""
+        k, n = int(self.k[r]), self.n2[r]
+        parts = []
+        if self.P:
+            h = self.HinvPuT[:self.P, k]
+            parts += [n[0] * h, n[1] * h]
+        if self.members:
+            parts.append(np.dot(self.nR, n) * self.G[k].take(self.kR))
+        s = np.concatenate(parts) if parts else np.zeros(0)
+        c = float(n @ self.z_unc[k]) + float(self.e[r])
+        return s, float(self.G[k, k]), c
+
+    def start(self, members: list[int], tol: float) -> None:
+        """Add ``members`` at once (one small factorisation); if one of them is dependent,
+        add them one by one instead (the dependent ones are left out)."""
         if not members:
-            return []
-        p, N = self.n_pins, self.N
-        r = np.asarray(members)
-        k, nx, ny = self.k[r], self.nx[r], self.ny[r]
-        w = p + len(r)
-        S = self.S[:w, :w].copy()
-        S[p:, p:] = (nx[:, None] * nx + ny[:, None] * ny) * self.G[k][:, k]
-        if p:
-            cross = nx * self.ZA[k, :p].T + ny * self.ZA[N + k, :p].T  # (p, |r|)
-            S[:p, p:] = cross
-            S[p:, :p] = cross.T
+            return
+        r = np.array(members, dtype=np.intp)
+        k, n = self.k.take(r), self.n2.take(r, 0)
+        rows = np.dot(n, n.T) * self.G.take(k, 0).take(k, 1)
+        z = self.z_unc.take(k, 0)
+        c = n[:, 0] * z[:, 0] + n[:, 1] * z[:, 1] + self.e.take(r)
+        if self.P:
+            h = self.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
+            cross = np.concatenate((h * n[:, 0], h * n[:, 1]))
+            S = np.block([[self.S, cross], [cross.T, rows]])
+        else:
+            S = rows
         L, info = _lapack.dpotrf(S, lower=1, clean=1)
-        pivots = L.diagonal()
-        if info != 0 or (pivots * pivots <= tol * S.diagonal()).any():
-            return [m for m in members if self.add(m, tol)]
-        cols = self.HinvPuT[:, k]
-        gcols = self.G[:, k]
-        self.S[:w, :w] = S
-        self.L[:w, :w] = L
-        self.HA[:N, p:w] = cols * nx
-        self.HA[N:, p:w] = cols * ny
-        self.ZA[:N, p:w] = gcols * nx
-        self.ZA[N:, p:w] = gcols * ny
+        if info != 0 or min(L.diagonal().tolist()) ** 2 <= tol * max(S.diagonal().tolist()):
+            for m in members:
+                self.add(m, tol)
+            return
+        self.S, self.L = S, L
+        self.rhs = np.concatenate((self.rhs, c)) if self.p else c
         self.members = list(members)
-        return list(members)
+        self._set_rows(k, n)
 
     def add(self, r: int, tol: float) -> bool:
         """Append ZMP row r (O(|W|^2)); False, and no change, if it is dependent on W."""
-        w, N = len(self), self.N
-        k, nx, ny = self.k[r], self.nx[r], self.ny[r]
-        s = nx * self.ZA[k, :w] + ny * self.ZA[N + k, :w]  # a_r^T H^-1 a_w
-        d = float(self.G[k, k])  # unit normal: a_r^T H^-1 a_r = G[k, k]
+        s, d, c = self._column(r)
+        w = self.size
         if w:
-            l_row, _ = _lapack.dtrtrs(self.L[:w, :w], s, lower=1)
-            pivot = d - l_row @ l_row
+            l_row, _ = _lapack.dtrtrs(self.L, s, lower=1)
+            pivot = d - float(l_row @ l_row)
         else:
             l_row, pivot = s, d
         if pivot <= tol * d:
             return False
-        self.S[w, :w] = s
-        self.S[:w, w] = s
-        self.S[w, w] = d
-        self.L[w, :w] = l_row
-        self.L[w, w] = np.sqrt(pivot)
-        col, gcol = self.HinvPuT[:, k], self.G[:, k]
-        self.HA[:N, w] = nx * col
-        self.HA[N:, w] = ny * col
-        self.ZA[:N, w] = nx * gcol
-        self.ZA[N:, w] = ny * gcol
+        S = np.empty((w + 1, w + 1))
+        S[:w, :w] = self.S
+        S[w, :w] = S[:w, w] = s
+        S[w, w] = d
+        L = np.zeros((w + 1, w + 1))
+        L[:w, :w] = self.L
+        L[w, :w] = l_row
+        L[w, w] = np.sqrt(pivot)
+        self.S, self.L = S, L
+        self.rhs = np.append(self.rhs, c)
         self.members.append(r)
+        self._refresh()
         return True
 
     def remove(self, position: int) -> None:
         """Drop the ZMP row at ``position`` in ``members`` and refactorise S."""
-        w = len(self)
-        drop = self.n_pins + position
-        keep = np.array([i for i in range(w) if i != drop], dtype=np.intp)
-        S = self.S[np.ix_(keep, keep)]
-        self.S[:w - 1, :w - 1] = S
-        self.HA[:, :w - 1] = self.HA[:, keep]
-        self.ZA[:, :w - 1] = self.ZA[:, keep]
+        keep = np.delete(np.arange(self.size), self.p + position)
+        self.S = self.S[np.ix_(keep, keep)]
+        self.rhs = self.rhs[keep]
+        self.L = np.linalg.cholesky(self.S) if len(keep) else np.zeros((0, 0))
         del self.members[position]
-        if w - 1:
-            self.L[:w - 1, :w - 1] = np.linalg.cholesky(S)
+        self._refresh()
 
-    def solve(self, rhs: Array) -> Array:
-        """lam with S lam = rhs, from the factor."""
-        w = len(self)
-        lam, _ = _lapack.dpotrs(self.L[:w, :w], rhs, lower=1)
-        return lam
+    def multipliers(self) -> Array:
+        """lam of the minimiser on W: S lam = -(A_W U_unc + c_W)."""
+        lam, _ = _lapack.dpotrs(self.L, self.rhs, lower=1)
+        return -lam
 
-    def grown(self, qp: WindowQP) -> _WorkingSet:
-        """A copy with twice the capacity."""
-        w = len(self)
-        bigger = _WorkingSet(qp, capacity=2 * self.capacity)
-        bigger.members = list(self.members)
-        for name in ('S', 'L'):
-            getattr(bigger, name)[:w, :w] = getattr(self, name)[:w, :w]
-        bigger.HA[:, :w] = self.HA[:, :w]
-        bigger.ZA[:, :w] = self.ZA[:, :w]
-        return bigger
+    def effect(self, lam: Array) -> tuple[Array, Array]:
+        """(N, 2) each: Pu_bar H^-1 A_W^T lam and H^-1 A_W^T lam, the changes of Z and U
+        from the unconstrained minimiser."""
+        P, p = self.P, self.p
+        weighted = self.nR * lam[p:, None]  # (w, 2): n_r lam_r
+        dZ = np.dot(self.GR, weighted)
+        dU = np.dot(self.HR, weighted)
+        if P:
+            lam_p = np.stack((lam[:P], lam[P:p]), axis=1)  # (P, 2)
+            dZ += self.HinvPuT[:P].T @ lam_p
+            dU += self.Hinv[:, :P] @ lam_p
+        return dZ, dU
 
 
 class ActiveSetSolver:
     """Primal active-set QP solver, hot-started from a guessed working set (Sec. III-C, IV).
 
     ``solve(qp, warm)`` starts from the feasible point of eq. 14 with the rows of
-    ``warm.active_keys`` (that exist in ``qp``) active at it, or from the centres with an empty
-    working set when there is no guess ("cold").
+    ``warm.active_keys`` (those that exist in ``qp``) active at it, or from the polygons'
+    centres with an empty working set when there is no guess ("cold").
     """
 
     name = 'active-set'
@@ -173,34 +185,33 @@ class ActiveSetSolver:
         self.settings = settings or ActiveSetSettings()
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
-        E, e = qp.E_zmp, qp.rows.e  # problem data, like E_bar for the dense backends
+        rows = qp.rows
+        E, e = qp.E_interleaved, rows.e  # problem data, like E_bar for the dense backends
         t_start = time.perf_counter()
         cfg = self.settings
         guess: list[int] = []
         if warm is not None and warm.active_keys:
-            index = qp.rows.index
-            guess = [index[k] for k in warm.active_keys if k in index]
-        guess = [r for _, first, pair in select_guess(qp, guess) for r in (first, pair)
-                 if r >= 0]
+            index = rows.index
+            found = [index.get(k) for k in warm.active_keys]
+            guess = select_guess(qp, [r for r in found if r is not None])
         seq, p = qp.seq, qp.n_eq
-        # the unconstrained minimiser, and every quantity through the ZMP Z = [Z^x; Z^y]:
-        # the row values are c = E Z + e (eq. 9), one product for all m rows
-        U_unc = -(seq.H_inv @ qp.g)
-        Zs, Pu_bar = qp.Zs_flat, seq.Pu_bar
-        Z_unc = Zs + Pu_bar @ U_unc
-        c_unc = E @ Z_unc + e
-        # U_0 of eq. 14 (feasible, the guessed rows active) is formed only if the first step
-        # is blocked: when the guess is right, the step from any U_0 ends at the minimiser on W
-        U: Array | None = None
-        Z = c = Zs
-        pin_rhs = U_unc[qp.pinned_vars] - qp.b_eq  # pins' values at U_unc
-        ws = _WorkingSet(qp, capacity=max(8, 2 * len(guess) + 8))
+        N = seq.N
+        Pu = seq.prediction.Pu
+        # the unconstrained minimiser and its ZMP, as (N, 2) arrays
+        U_unc = -(seq.H_inv_axis @ qp.g.reshape(2, N).T)
+        Z_unc = qp.Zs2 + Pu @ U_unc
+
+        def values(Z: Array) -> Array:  # E Z + e (eq. 9), all rows at once
+            return np.dot(E, Z.ravel()) + e
+
+        ws = _WorkingSet(qp, Z_unc, U_unc)
         ws.start(guess, cfg.dependent_tol)
-        in_w = np.zeros(qp.m, dtype=bool)
-        in_w[ws.members] = True
-        dependent = np.zeros(qp.m, dtype=bool)  # rows found dependent on W: never block
-        changes = 0
-        iterations = 0
+        excluded = np.zeros(qp.m, dtype=bool)  # rows in W, or found dependent on W
+        excluded.put(ws.members, True)
+        tol = cfg.primal_tol
+        U: Array | None = None
+        Z = c = Z_unc
+        changes = iterations = 0
         status = SolverStatus.MAX_ITER
         lam = np.zeros(0)
         while iterations < cfg.max_iter:
@@ -208,22 +219,23 @@ class ActiveSetSolver:
                 status = SolverStatus.TIME_LIMIT
                 break
             iterations += 1
-            w = len(ws)
-            # minimiser on W: U_W = U_unc + H^-1 A_W^T lam, S lam = -(A_W U_unc + c_W)
-            if w:
-                lam = -ws.solve(np.concatenate((pin_rhs, c_unc[ws.members])))
-                Z_w = Z_unc + ws.ZA[:, :w] @ lam
+            if ws.size:  # the minimiser on W: U_W = U_unc + H^-1 A_W^T lam
+                lam = ws.multipliers()
+                dZ, dU = ws.effect(lam)
+                Z_w = Z_unc + dZ
             else:
                 lam = np.zeros(0)
-                Z_w = Z_unc
-            c_w = E @ Z_w + e
-            violated = (c_w < -cfg.primal_tol) & ~in_w & ~dependent
+                Z_w, dU = Z_unc, None
+            c_w = values(Z_w)
             r, alpha = -1, 1.0
-            if violated.any():  # the step towards U_W is blocked
+            # rows in W sit at zero, so one minimum tells whether the step is blocked
+            violated = None if c_w.min() >= -tol else (c_w < -tol) & ~excluded
+            if violated is not None and violated.any():  # the step towards U_W is blocked
                 if U is None:
-                    U, _ = feasible_point(qp, ws.members)  # eq. 14
-                    Z = Zs + Pu_bar @ U
-                    c = E @ Z + e
+                    U0, _ = feasible_point(qp, ws.members)  # eq. 14
+                    U = U0.reshape(2, N).T
+                    Z = qp.Zs2 + Pu @ U
+                    c = values(Z)
                 decrease = c - c_w
                 idx = np.flatnonzero(violated & (decrease > 0.0))
                 if len(idx):
@@ -232,40 +244,39 @@ class ActiveSetSolver:
                     alpha = min(1.0, max(0.0, float(ratios[j])))
                     r = int(idx[j])
             if alpha > 0.0:
-                U_w = U_unc + ws.HA[:, :w] @ lam if w else U_unc
+                U_w = U_unc if dU is None else U_unc + dU
                 if alpha == 1.0:
                     U, Z, c = U_w, Z_w, c_w
                 else:
                     U = U + alpha * (U_w - U)
                     Z = Z + alpha * (Z_w - Z)
                     c = c + alpha * (c_w - c)
-            if r >= 0:  # a blocking row joins W
-                if len(ws) >= ws.capacity:
-                    ws = ws.grown(qp)
-                if ws.add(r, cfg.dependent_tol):
-                    in_w[r] = True
-                    changes += 1
-                else:
-                    dependent[r] = True  # a combination of W's rows: it cannot block
+            if r >= 0:  # a blocking row joins W (or is dependent on it and cannot block)
+                changes += ws.add(r, cfg.dependent_tol)
+                excluded[r] = True
                 continue
-            lam_in = lam[p:]
-            if not len(lam_in):
+            lam_in = lam[p:].tolist()
+            if not lam_in:
                 status = SolverStatus.OPTIMAL
                 break
-            worst = int(lam_in.argmin())
-            low, high = float(lam_in[worst]), float(lam_in.max())
+            low, high = min(lam_in), max(lam_in)
+            worst = lam_in.index(low)
             if low >= -cfg.dual_tol * max(1.0, high, -low):
                 status = SolverStatus.OPTIMAL
                 break
-            in_w[ws.members[worst]] = False  # the most negative multiplier leaves W
+            excluded[ws.members[worst]] = False  # the most negative multiplier leaves W
             ws.remove(worst)
             changes += 1
+        if U is None:  # stopped before the first step: U_0 is the feasible iterate
+            U0, _ = feasible_point(qp, ws.members)
+            U = U0.reshape(2, N).T
+            lam = np.zeros(0)
         multipliers = np.zeros(qp.m)
         eq = np.zeros(p)
-        if len(lam) == len(ws):  # the multipliers of the last minimiser, for the final W
-            multipliers[ws.members] = lam[p:]
+        if len(lam) == ws.size:  # the multipliers of the last minimiser, for the final W
+            multipliers.put(ws.members, lam[p:])
             eq = lam[:p]
-        return QPSolution(U=U, multipliers=multipliers,
+        return QPSolution(U=U.T.ravel(), multipliers=multipliers,
                           active=np.array(sorted(ws.members), dtype=np.intp), status=status,
                           iterations=iterations, solve_time=time.perf_counter() - t_start,
                           solver=self.name, active_set_changes=changes, eq_multipliers=eq)

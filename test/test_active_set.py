@@ -1,0 +1,99 @@
+"""The primal active-set solver (Sec. IV) and the feasible start (Sec. III-D, eq. 14)."""
+
+import numpy as np
+import pytest
+
+from lmpc_walking_ros.core.feasible import feasible_point
+from lmpc_walking_ros.core.solvers import SolverStatus, WarmStart, make_solver
+from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings, ActiveSetSolver
+
+WALKS = ['oracle_walk', 'variable_oracle_walk']
+
+
+@pytest.mark.parametrize('walk', WALKS)
+def test_feasible_point_is_feasible_with_the_guess_active(walk, request):
+    log = request.getfixturevalue(walk)
+    for step in log.steps[::3]:
+        qp = step.qp
+        guess = list(step.solution.active)
+        U0, kept = feasible_point(qp, guess)
+        c = qp.constraint_values(U0)
+        assert c.min() > -1e-9
+        assert set(kept) == set(guess)  # the optimal active sets are all usable guesses
+        np.testing.assert_allclose(c[kept], 0.0, atol=1e-9)
+        if qp.n_eq:
+            np.testing.assert_allclose(U0[qp.pinned_vars], qp.b_eq, atol=1e-12)
+        # with no guess the ZMP goes to the polygons' centres
+        U_c, _ = feasible_point(qp)
+        Zx, Zy = qp.zmp(U_c)
+        k = np.arange(qp.n_pins, qp.seq.N)
+        np.testing.assert_allclose(np.stack((Zx, Zy), 1)[k], qp.rows.centres[k], atol=1e-9)
+
+
+def test_feasible_point_keeps_at_most_a_vertex_per_sample(oracle_walk):
+    qp = oracle_walk.steps[100].qp
+    rows = np.flatnonzero(qp.rows.sample == 10)  # all edges of one sample
+    U0, kept = feasible_point(qp, rows)
+    assert len(kept) == 2
+    c = qp.constraint_values(U0)
+    assert c.min() > -1e-9 and np.allclose(c[kept], 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize('walk', WALKS)
+def test_matches_the_oracle_cold_and_hot(walk, request):
+    log = request.getfixturevalue(walk)
+    solver = ActiveSetSolver()
+    worst_cold = worst_hot = worst_kkt = 0.0
+    for step in log.steps:
+        qp, ref = step.qp, step.solution
+        cold = solver.solve(qp)
+        hot = solver.solve(qp, WarmStart(active_keys=ref.active_keys(qp)))
+        for sol in (cold, hot):
+            assert sol.status is SolverStatus.OPTIMAL
+            worst_kkt = max(worst_kkt, sol.kkt_residuals(qp).max)
+        assert hot.active_set_changes == 0 and hot.iterations == 1
+        assert set(cold.active) == set(ref.active)
+        worst_cold = max(worst_cold, float(np.max(np.abs(cold.U - ref.U))))
+        worst_hot = max(worst_hot, float(np.max(np.abs(hot.U - ref.U))))
+    assert worst_cold < 1e-8 and worst_hot < 1e-8
+    assert worst_kkt < 1e-8
+
+
+def test_matches_proxsuite(oracle_walk):
+    a, p = make_solver('active-set'), make_solver('proxsuite')
+    for step in oracle_walk.steps[::4]:
+        assert np.max(np.abs(a.solve(step.qp).U - p.solve(step.qp).U)) < 1e-6
+
+
+def test_cold_start_changes_at_least_once_per_active_row(oracle_walk):
+    solver = ActiveSetSolver()
+    for step in oracle_walk.steps[::10]:
+        sol = solver.solve(step.qp)
+        assert sol.active_set_changes >= len(step.solution.active)
+
+
+def test_stopped_early_returns_a_feasible_iterate_and_its_working_set(oracle_walk):
+    # the window with the most active rows (after the push)
+    step = max(oracle_walk.steps, key=lambda s: len(s.solution.active))
+    assert len(step.solution.active) > 10
+    for settings, status in ((ActiveSetSettings(max_iter=4), SolverStatus.MAX_ITER),
+                             (ActiveSetSettings(time_limit=0.0), SolverStatus.TIME_LIMIT)):
+        sol = ActiveSetSolver(settings).solve(step.qp)
+        assert sol.status is status and not sol.ok and sol.status.stopped_early
+        assert step.qp.constraint_values(sol.U).min() > -1e-9  # primal: always feasible
+        # its working set is a subset of rows held as equalities at the iterate
+        np.testing.assert_allclose(step.qp.constraint_values(sol.U)[sol.active], 0.0,
+                                   atol=1e-9)
+    # resuming from that working set finishes the job
+    part = ActiveSetSolver(ActiveSetSettings(max_iter=4)).solve(step.qp)
+    full = ActiveSetSolver().solve(step.qp, WarmStart(active_keys=part.active_keys(step.qp)))
+    assert full.ok and np.max(np.abs(full.U - step.solution.U)) < 1e-8
+
+
+def test_a_wrong_guess_is_corrected(oracle_walk):
+    step = oracle_walk.steps[150]
+    qp = step.qp
+    wrong = frozenset(qp.rows.keys[r] for r in range(5, qp.m, 37))  # arbitrary rows
+    sol = ActiveSetSolver().solve(qp, WarmStart(active_keys=wrong))
+    assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-8
+    assert sol.active_set_changes > 0

@@ -1,0 +1,90 @@
+"""The guess of the active set (Sec. III-C) on real walks."""
+
+import numpy as np
+import pytest
+
+from lmpc_walking_ros.core.constraints import RowKey
+from lmpc_walking_ros.core.controller import RecedingHorizonController
+from lmpc_walking_ros.core.guess import ActiveSetGuess
+from lmpc_walking_ros.core.plans import default_plan
+from lmpc_walking_ros.core.simulation import Push, simulate
+from lmpc_walking_ros.core.solvers import make_solver
+from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings, ActiveSetSolver
+
+
+def walk(params, scheme, pushes=(), solver=None):
+    p = params.with_values(sampling_scheme=scheme)
+    plan = default_plan()
+    c = RecedingHorizonController(p, plan, solver or make_solver('active-set'))
+    return c, simulate(c, plan.last_touchdown + 1.0, pushes=pushes)
+
+
+@pytest.mark.parametrize('scheme', ['constant', 'variable'])
+def test_guess_is_exact_in_97_percent_of_unperturbed_windows(params, scheme):
+    c, log = walk(params, scheme)
+    stats = c.guess_stats
+    assert stats.windows == len(log.steps) > 600
+    assert stats.exact_share >= 0.97
+    # and the solver then needs at most one change in 99% of the windows (Sec. IV)
+    changes = np.array([s.solution.active_set_changes for s in log.steps[1:]])
+    assert np.mean(changes <= 1) >= 0.99
+
+
+def test_sliding_keeps_the_absolute_time(params):
+    c, log = walk(params, 'constant')
+    g = ActiveSetGuess(extrapolate=False)
+    slid = 0
+    for a, b in zip(log.steps[200:260], log.steps[201:261], strict=True):
+        g.update(a.qp, a.solution)
+        guess = g.guess(b.qp)
+        last = a.qp.rows.keys[-1].time_us
+        for key in a.solution.active_keys(a.qp):
+            if key.time_us > round(b.t0 * 1e6) and key.time_us != last:
+                assert key in guess  # o1: active at t, guessed active at t
+                slid += 1
+    assert slid > 100
+
+
+def test_a_new_single_support_brings_its_entry_corner(params):
+    c, log = walk(params, 'constant')
+    g = ActiveSetGuess(extrapolate=False)
+    entries = 0
+    for a, b in zip(log.steps, log.steps[1:], strict=False):
+        g.update(a.qp, a.solution)
+        last_new = b.qp.rows.phases[-1]
+        if last_new.kind == 'single' and last_new not in a.qp.rows.phases:
+            guess = g.guess(b.qp)
+            first = min(i for i, p in enumerate(b.qp.rows.phases) if p is last_new)
+            t = b.qp.rows.keys[int(np.searchsorted(b.qp.rows.sample, first))].time_us
+            at_entry = {k for k in guess if k.time_us == t and k.edge[0][0] == last_new.step}
+            assert len(at_entry) == 2  # o3: two edges meeting at a corner
+            (e1, e2) = sorted(at_entry)
+            assert {e1.edge[1], e1.edge[0]} & {e2.edge[0], e2.edge[1]}  # they share a vertex
+            assert at_entry <= b.solution.active_keys(b.qp)  # and the optimum agrees
+            entries += 1
+    assert entries >= 10
+
+
+def test_a_time_capped_solve_carries_its_working_set_into_the_next_guess(params):
+    """After a push, a solve stopped at a cap returns its working set, and the next window
+    starts from it (the last paragraph of Sec. III-C)."""
+    push_time = 4.71
+    capped = ActiveSetSolver(ActiveSetSettings(max_iter=6))
+    c, log = walk(params, 'constant', pushes=[Push(push_time, (0.0, -0.1))], solver=capped)
+    k = next(i for i, s in enumerate(log.steps) if s.t0 > push_time)
+    stopped = [i for i in range(k, k + 20) if log.steps[i].solution.status.stopped_early]
+    assert stopped, 'the push should need more than 6 iterations'
+    i = stopped[0]
+    a, b = log.steps[i], log.steps[i + 1]
+    working = {key for key in a.solution.active_keys(a.qp) if key in b.qp.rows.index}
+    g = ActiveSetGuess()
+    g.update(a.qp, a.solution)
+    assert working <= g.guess(b.qp)
+    # and the walk still never leaves the polygon: capped iterates are feasible
+    assert log.worst_margin > -1e-3
+
+
+def test_keys_are_compared_not_indices(params):
+    key = RowKey(1_000_000, ((3, 0), (3, 1)))
+    assert key == RowKey(1_000_000, ((3, 0), (3, 1)))
+    assert key != RowKey(1_020_000, ((3, 0), (3, 1)))
