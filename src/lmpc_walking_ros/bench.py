@@ -29,6 +29,7 @@ from .core.plans import default_plan, walking_plan
 from .core.qp import WindowQP
 from .core.simulation import Push, initial_state
 from .core.solvers import QPSolution, QPSolver, make_solver
+from .core.solvers.proxsuite_ import ProxsuiteSettings
 from .core.warm import WarmStarter
 
 ORACLE = 'quadprog'
@@ -58,6 +59,9 @@ def make_modes() -> list[Mode]:
         Mode('active-set-guess', make_solver('active-set'), WarmStarter()),
         Mode('active-set-cold', make_solver('active-set')),
         Mode('daqp', make_solver('daqp')),
+        # proxsuite stopped on residuals alone, to show why the backend checks the gap
+        Mode('proxsuite-no-gap', make_solver(
+            'proxsuite', settings=ProxsuiteSettings(check_duality_gap=False))),
     ]
 
 
@@ -203,9 +207,27 @@ def targets(rows: list[dict]) -> str:
     lines.append(f'- default ({DEFAULT_MODE}) median on the 64-variable scheme: {d:.0f} us = '
                  f'{d / p:.2f}x proxsuite cold (target <= 0.25x), {d / q:.2f}x daqp '
                  '(target <= 1x)')
-    worst = max(r['max_abs_dU'] for r in rows)
-    lines.append(f'- largest |dU| against quadprog over every mode and window: {worst:.1e}')
+    worst = max(r['max_abs_dU'] for r in rows if r['solver'] != 'proxsuite-no-gap')
+    lines.append(f'- largest |dU| against quadprog over every mode and window: {worst:.1e} '
+                 '(target <= 1e-6; proxsuite-no-gap, which stops on residuals alone, excluded: '
+                 f'{max(r["max_abs_dU"] for r in rows if r["solver"] == "proxsuite-no-gap"):.1e})')
     return '\n'.join(lines) + '\n'
+
+
+def write_windows(runs: list[Run], path: Path) -> None:
+    """Every window's figures, one line per scheme, scenario, solver and window."""
+    lines = ['scheme,scenario,solver,window,solve_us,iterations,active_set_changes,'
+             'active_constraints,guess_exact,max_abs_dU']
+    for r in runs:
+        for name, rec in r.records.items():
+            exact = rec.guess_exact or [None] * len(rec.solve_us)
+            for k, row in enumerate(zip(rec.solve_us, rec.iterations, rec.changes, rec.active,
+                                        exact, rec.du, strict=True)):
+                t, it, ch, act, ex, du = row
+                g = '' if ex is None else int(ex)
+                lines.append(f'{r.scheme},{r.scenario},{name},{k},{t:.1f},{it},{ch},{act},{g},'
+                             f'{du:.3e}')
+    path.write_text('\n'.join(lines) + '\n')
 
 
 def plots(runs: list[Run], out: Path) -> list[Path]:
@@ -277,6 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [summarise(r, name, rec) for r in runs for name, rec in r.records.items()]
     rows += [summarise(r, f'{ORACLE} (oracle)', r.oracle) for r in runs]
     args.out.mkdir(parents=True, exist_ok=True)
+    write_windows(runs, args.out / 'windows.csv')
     figures = plots(runs, args.out)
     header = (f'lmpc-walking-bench{" --quick" * args.quick}: {platform.machine()}, Python '
               f'{platform.python_version()}, {time.perf_counter() - started:.0f} s; solve '
@@ -284,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
     text = header + markdown(rows) + '\nTargets:\n\n' + targets(rows)
     (args.out / 'bench.md').write_text(text)
     print(text, end='')
-    print('plots: ' + ', '.join(str(p) for p in figures))
+    print('plots: ' + ', '.join(str(p) for p in figures) + f'; per window: {args.out}/windows.csv')
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2))

@@ -76,10 +76,11 @@ def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list
     seq, p, N = qp.seq, qp.n_pins, qp.seq.N
     kept = select_guess(qp, guess)
     Zf = zmp_targets(qp, kept)
-    rhs = Zf[p:] - qp.Zs2[p:]
-    if p:
-        rhs -= seq.prediction.Pu[p:, :p] @ qp.pins
-    free = seq.Pu_tail_inv(p) @ rhs  # (N - p, 2)
+    if p:  # Pu[p:, p:] U_free = Z^f - Ps x_hat - Pu[p:, :p] U_pinned
+        rhs = Zf[p:] - qp.Zs2[p:] - seq.prediction.Pu[p:, :p] @ qp.pins
+        free = seq.Pu_tail_inv(p) @ rhs  # (N - p, 2)
+    else:  # eq. 14 as printed, with Pu^-1 and Pu^-1 Ps precomputed
+        free = seq.Pu_inv @ Zf - seq.Pu_inv_Ps @ np.stack((qp.x_hat, qp.y_hat), axis=1)
     U = np.empty(qp.n)
     U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
     U[p:N], U[N + p:] = free[:, 0], free[:, 1]

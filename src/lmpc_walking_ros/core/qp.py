@@ -52,12 +52,9 @@ class SequenceQP:
         self.HinvPuT = H_inv @ p.Pu.T  # H^-1 Pu^T, (N, N)
         self.G = p.Pu @ self.HinvPuT  # Pu H^-1 Pu^T, (N, N)
         self.Pu_inv = scipy.linalg.solve_triangular(p.Pu, np.eye(N), lower=True)
-        self.Pu_inv_Ps = self.Pu_inv @ p.Ps
-        self.H_inv = scipy.linalg.block_diag(H_inv, H_inv)  # for both axes at once
-        self.Pu_bar = scipy.linalg.block_diag(p.Pu, p.Pu)  # Pu_bar of eq. 14
+        self.Pu_inv_Ps = self.Pu_inv @ p.Ps  # eq. 14: U_0 = Pu^-1 Z^f - Pu^-1 Ps x_hat
         for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.H_inv_axis,
-                    self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps, self.H_inv,
-                    self.Pu_bar):
+                    self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps):
             arr.setflags(write=False)
 
     @property
@@ -79,14 +76,6 @@ class SequenceQP:
         """g of eq. 12 for states x_hat, y_hat (3,) and CoM references s_ref (N, 2)."""
         return np.concatenate((self.Gs @ x_hat + self.Gr @ s_ref[:, 0],
                                self.Gs @ y_hat + self.Gr @ s_ref[:, 1]))
-
-    def solve_unconstrained(self, g: Array) -> Array:
-        """-H^-1 g with the cached factor."""
-        N = self.N
-        out = np.empty(self.n)
-        out[:N] = -scipy.linalg.cho_solve((self.L, True), g[:N])
-        out[N:] = -scipy.linalg.cho_solve((self.L, True), g[N:])
-        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,11 +105,6 @@ class WindowQP:
         return self.Zs2[:, 0], self.Zs2[:, 1]
 
     @cached_property
-    def Zs_flat(self) -> Array:
-        """[Ps x_hat; Ps y_hat] (2N,)."""
-        return self.Zs2.T.ravel()
-
-    @cached_property
     def E_interleaved(self) -> Array:
         """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
         rows, N = self.rows, self.seq.N
@@ -128,16 +112,6 @@ class WindowQP:
         base = np.arange(rows.m) * (2 * N) + 2 * rows.sample
         np.put(E, base, rows.nx)
         np.put(E, base + 1, rows.ny)
-        return E
-
-    @cached_property
-    def E_zmp(self) -> Array:
-        """E of eq. 9, (m, 2N): the rows act on Z = [Z^x; Z^y]."""
-        rows, N = self.rows, self.seq.N
-        E = np.zeros((rows.m, 2 * N))
-        r = np.arange(rows.m)
-        E[r, rows.sample] = rows.nx
-        E[r, N + rows.sample] = rows.ny
         return E
 
     @cached_property

@@ -38,6 +38,7 @@ _STATUS = {
 class ProxsuiteSettings:
     eps_abs: float = 1e-9  # residual tolerance (absolute; eps_rel = 0)
     eps_duality_gap: float = 1e-9  # duality-gap tolerance (absolute)
+    check_duality_gap: bool = True  # False: residuals only (inaccurate here, see above)
     max_iter: int = 1000
     active_tol: float = 1e-9  # a row is active when its multiplier exceeds this
     cold_mu_in: float = 1e-1  # proxsuite's default proximal parameter of the inequalities
@@ -53,7 +54,7 @@ class _Slot:
         s = self.qp.settings
         s.eps_abs = settings.eps_abs
         s.eps_rel = 0.0
-        s.check_duality_gap = True
+        s.check_duality_gap = settings.check_duality_gap
         s.eps_duality_gap_abs = settings.eps_duality_gap
         s.eps_duality_gap_rel = 0.0
         s.max_iter = settings.max_iter
