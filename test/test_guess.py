@@ -37,9 +37,9 @@ def test_sliding_keeps_the_absolute_time(params):
     for a, b in zip(log.steps[200:260], log.steps[201:261], strict=True):
         g.update(a.qp, a.solution)
         guess = g.guess(b.qp)
-        last = a.qp.rows.keys[-1].time_us
+        last = a.qp.rows.keys[-1][0]
         for key in a.solution.active_keys(a.qp):
-            if key.time_us > round(b.t0 * 1e6) and key.time_us != last:
+            if key[0] > round(b.t0 * 1e6) and key[0] != last:
                 assert key in guess  # o1: active at t, guessed active at t
                 slid += 1
     assert slid > 100
@@ -55,11 +55,11 @@ def test_a_new_single_support_brings_its_entry_corner(params):
         if last_new.kind == 'single' and last_new not in a.qp.rows.phases:
             guess = g.guess(b.qp)
             first = min(i for i, p in enumerate(b.qp.rows.phases) if p is last_new)
-            t = b.qp.rows.keys[int(np.searchsorted(b.qp.rows.sample, first))].time_us
-            at_entry = {k for k in guess if k.time_us == t and k.edge[0][0] == last_new.step}
+            t = b.qp.rows.keys[int(np.searchsorted(b.qp.rows.sample, first))][0]
+            at_entry = {k for k in guess if k[0] == t and k[1][0][0] == last_new.step}
             assert len(at_entry) == 2  # o3: two edges meeting at a corner
             (e1, e2) = sorted(at_entry)
-            assert {e1.edge[1], e1.edge[0]} & {e2.edge[0], e2.edge[1]}  # they share a vertex
+            assert {e1[1][1], e1[1][0]} & {e2[1][0], e2[1][1]}  # they share a vertex
             assert at_entry <= b.solution.active_keys(b.qp)  # and the optimum agrees
             entries += 1
     assert entries >= 10

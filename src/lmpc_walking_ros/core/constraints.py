@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from operator import itemgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -25,10 +26,17 @@ from .polygons import EdgeId
 
 
 class RowKey(NamedTuple):
-    """Identity of one inequality row across windows: which edge, at which absolute time."""
+    """Identity of one inequality row across windows: which edge, at which absolute time.
+
+    Windows store their keys as plain tuples ``(time_us, edge)`` (cheaper to build), which
+    compare and hash equal to RowKey; read them with ``key[TIME]`` and ``key[EDGE]``.
+    """
 
     time_us: int  # absolute sample time [us]
     edge: EdgeId  # ((footstep, corner), (footstep, corner)) of the edge's two vertices
+
+
+TIME, EDGE = 0, 1  # fields of a row key
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,7 +68,7 @@ class WindowConstraints:
     @cached_property
     def index(self) -> dict[RowKey, int]:
         """Row index of each key."""
-        return {k: i for i, k in enumerate(self.keys)}
+        return dict(zip(self.keys, range(len(self.keys)), strict=True))
 
     @property
     def m(self) -> int:
@@ -75,11 +83,11 @@ class WindowConstraints:
         pinned jerks, eq. 16c, and lies in the past)."""
         if first <= 0:
             return self
-        keep = self.sample >= first
+        r0 = int(np.searchsorted(self.sample, first))  # rows are ordered by sample
         return WindowConstraints(
-            sample=self.sample[keep], edge=self.edge[keep], normals=self.normals[keep],
-            e=self.e[keep], keys=tuple(k for k, f in zip(self.keys, keep, strict=True) if f),
-            phases=self.phases, centres=self.centres, fallback_samples=self.fallback_samples)
+            sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
+            e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
+            fallback_samples=self.fallback_samples)
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""
@@ -93,37 +101,39 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     ``neighbourhood=False`` uses the polygon at each sample time only (the plain rule, which
     lets the ZMP leave the foot between samples when phases change off the grid).
     """
-    t_abs = t0 + np.asarray(times)
-    t_ns = to_ns(t_abs)
-    N = len(t_ns)
-    lo = np.concatenate(([round(t0 * 1e9)], t_ns[:-1]))
-    hi = np.concatenate((t_ns[1:], [t_ns[-1] + 1]))
+    t_ns = to_ns(t0 + np.asarray(times))
     starts = schedule.starts_ns
-    first = np.maximum(np.searchsorted(starts, lo, side='right') - 1, 0)
-    last = np.maximum(np.searchsorted(starts, hi, side='left') - 1, 0)
     at = np.maximum(np.searchsorted(starts, t_ns, side='right') - 1, 0)
-    chosen = np.empty(N, dtype=np.intp)
     fallback = 0
-    for j in range(N):
-        a, b = first[j], last[j]
-        if a == b or not neighbourhood:
-            chosen[j] = a if neighbourhood else at[j]
-            continue
-        singles = [p for p in range(a, b + 1) if schedule.phases[p].kind == 'single']
-        if len(singles) == 1:
-            chosen[j] = singles[0]
-        else:
-            chosen[j] = at[j]
-            fallback += 1
-    phases = tuple(schedule.phases[p] for p in chosen)
-    counts = np.array([len(p.polygon.offsets) for p in phases])
-    sample = np.repeat(np.arange(N), counts)
-    edge = np.concatenate([np.arange(c) for c in counts])
-    normals = np.concatenate([p.polygon.normals for p in phases])
-    offsets = np.concatenate([p.polygon.offsets for p in phases])
-    t_us = (t_ns + 500) // 1000
-    keys = tuple(RowKey(int(t_us[j]), edge)
-                 for j, p in enumerate(phases) for edge in p.polygon.edge_ids)
-    return WindowConstraints(sample=sample, edge=edge, normals=normals, e=offsets, keys=keys,
-                             phases=phases, centres=np.array([p.centre for p in phases]),
+    if neighbourhood:
+        lo = np.concatenate(([round(t0 * 1e9)], t_ns[:-1]))
+        hi = np.append(t_ns[1:], t_ns[-1] + 1)
+        first = np.maximum(np.searchsorted(starts, lo, side='right') - 1, 0)
+        last = np.maximum(np.searchsorted(starts, hi, side='left') - 1, 0)
+        chosen = first.copy()
+        for j in np.flatnonzero(first != last).tolist():  # a phase change nearby
+            singles = [p for p in range(first[j], last[j] + 1)
+                       if schedule.phases[p].kind == 'single']
+            if len(singles) == 1:
+                chosen[j] = singles[0]
+            else:
+                chosen[j] = at[j]
+                fallback += 1
+    else:
+        chosen = at
+    # rows: the chosen phases' edges, gathered from the schedule's stacked arrays
+    counts = schedule.edge_counts.take(chosen)
+    m = int(counts.sum())
+    sample = np.repeat(np.arange(len(chosen)), counts)
+    first_row = np.cumsum(counts) - counts
+    edge = np.arange(m) - np.repeat(first_row, counts)
+    rows = schedule.row_start.take(chosen).repeat(counts) + edge
+    phases = tuple(schedule.phases[p] for p in chosen.tolist())
+    t_us = ((t_ns + 500) // 1000).repeat(counts).tolist()
+    edges = itemgetter(*rows.tolist())(schedule.edge_ids) if m > 1 else (
+        tuple(schedule.edge_ids[i] for i in rows.tolist()))
+    keys = tuple(zip(t_us, edges, strict=True))
+    return WindowConstraints(sample=sample, edge=edge, normals=schedule.normals.take(rows, 0),
+                             e=schedule.offsets.take(rows), keys=keys, phases=phases,
+                             centres=schedule.centres.take(chosen, 0),
                              fallback_samples=fallback)

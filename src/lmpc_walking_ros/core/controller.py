@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -32,11 +33,6 @@ class ControlStep:
     jerk: Array  # (2,) jerk [m/s^3] to apply over ``interval``
     interval: float  # [s]
     next_state: Array  # (3, 2) state it leads to at t + interval
-    times: Array  # (N,) absolute sample times [s] of the window
-    com: Array  # (N, 2) previewed CoM position
-    com_velocity: Array  # (N, 2)
-    com_acceleration: Array  # (N, 2)
-    zmp: Array  # (N, 2) previewed ZMP
     solution: QPSolution
     qp: WindowQP
     U: Array  # (2N,) the jerks used: the solution's, or the fallback's
@@ -47,6 +43,40 @@ class ControlStep:
     def __repr__(self) -> str:
         return (f'ControlStep(t={self.t:.4f}, tick={self.tick}, jerk={self.jerk.tolist()}, '
                 f'{self.solution!r})')
+
+    # the previews, from the window start (eq. 7, 8), computed when first read
+    @cached_property
+    def times(self) -> Array:
+        """(N,) absolute sample times [s] of the window."""
+        return self.qp.t0 + self.qp.seq.prediction.times
+
+    def _preview(self, Ps: Array, Pu: Array) -> Array:
+        N = self.qp.seq.N
+        return Ps @ self.window_state + Pu @ self.U.reshape(2, N).T
+
+    @cached_property
+    def com(self) -> Array:
+        """(N, 2) previewed CoM position."""
+        p = self.qp.seq.prediction
+        return self._preview(p.Pps, p.Ppu)
+
+    @cached_property
+    def com_velocity(self) -> Array:
+        """(N, 2) previewed CoM velocity."""
+        p = self.qp.seq.prediction
+        return self._preview(p.Pvs, p.Pvu)
+
+    @cached_property
+    def com_acceleration(self) -> Array:
+        """(N, 2) previewed CoM acceleration."""
+        p = self.qp.seq.prediction
+        return self._preview(p.Pas, p.Pau)
+
+    @cached_property
+    def zmp(self) -> Array:
+        """(N, 2) previewed ZMP."""
+        p = self.qp.seq.prediction
+        return self._preview(p.Ps, p.Pu)
 
 
 def check_state(state: object) -> Array:
@@ -184,19 +214,11 @@ class RecedingHorizonController:
                  state: Array, window_state: Array, exact: bool | None,
                  fallback: str) -> ControlStep:
         seq, N = qp.seq, qp.seq.N
-        p = seq.prediction
-        Ux, Uy = U[:N], U[N:]
-        jerk = np.array([Ux[j], Uy[j]])
+        jerk = np.array([U[j], U[N + j]])
         tau = seq.intervals[j]
-
-        def both(Ps: Array, Pu: Array) -> Array:
-            return np.stack((Ps @ qp.x_hat + Pu @ Ux, Ps @ qp.y_hat + Pu @ Uy), axis=1)
-
         return ControlStep(
             t=t, t0=qp.t0, tick=j, state=state, window_state=window_state, jerk=jerk,
-            interval=tau, next_state=integrate(state, jerk, tau), times=qp.t0 + p.times,
-            com=both(p.Pps, p.Ppu), com_velocity=both(p.Pvs, p.Pvu),
-            com_acceleration=both(p.Pas, p.Pau), zmp=both(p.Ps, p.Pu), solution=sol, qp=qp, U=U,
+            interval=tau, next_state=integrate(state, jerk, tau), solution=sol, qp=qp, U=U,
             guess_exact=exact, fallback=fallback, sequence=seq.label)
 
 

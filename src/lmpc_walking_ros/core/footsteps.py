@@ -123,6 +123,13 @@ class SupportSchedule:
         self.phases: tuple[SupportPhase, ...] = tuple(phases)
         self.starts = [p.start for p in phases]
         self.starts_ns = np.array([_ns(p.start) for p in phases], dtype=np.int64)
+        # every phase's edges stacked, for gathering a window's rows at once
+        self.edge_counts = np.array([len(p.polygon.offsets) for p in phases])
+        self.row_start = np.cumsum(self.edge_counts) - self.edge_counts
+        self.normals = np.concatenate([p.polygon.normals for p in phases])
+        self.offsets = np.concatenate([p.polygon.offsets for p in phases])
+        self.centres = np.array([p.centre for p in phases])
+        self.edge_ids = tuple(e for p in phases for e in p.polygon.edge_ids)
 
     def index_at(self, t: float) -> int:
         """Index of the phase holding at time t (phases are half-open [start, end))."""

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constraints import RowKey, WindowConstraints
+from .constraints import EDGE, TIME, RowKey, WindowConstraints
 from .footsteps import SupportPhase
 from .qp import WindowQP
 from .solvers.base import QPSolution
@@ -117,18 +117,18 @@ class ActiveSetGuess:
         t0_us = round(qp.t0 * 1e6)
         for a in self._previous:
             if a.tail:
-                key = RowKey(t_last, a.key.edge)
+                key = RowKey(t_last, a.key[EDGE])
                 if key in index:
                     out.add(key)
                 continue
             if a.key in index:
                 out.add(a.key)
                 continue
-            if a.key.time_us <= t0_us:  # it has left the window
+            if a.key[TIME] <= t0_us:  # it has left the window
                 continue
             if by_edge is None:
                 by_edge = _keys_by_edge(rows)
-            near = _nearest(by_edge.get(a.key.edge, ()), a.key.time_us, a.phase, rows)
+            near = _nearest(by_edge.get(a.key[EDGE], ()), a.key[TIME], a.phase, rows)
             if near is not None:
                 out.add(near)
         if self._previous:
@@ -143,7 +143,7 @@ class ActiveSetGuess:
         before, last = self._values
 
         def predicted(key: RowKey) -> float | None:
-            tracked = ('tail', key.edge) if key.time_us == t_last else key
+            tracked = ('tail', key[EDGE]) if key[TIME] == t_last else key
             v1, v0 = last.get(tracked), before.get(tracked)
             if v1 is None or v0 is None or (v1 > 0) != (v0 > 0):
                 return None
@@ -151,12 +151,12 @@ class ActiveSetGuess:
 
         for key in list(out):
             v = predicted(key)
-            if v is not None and v <= 0.0 and last.get(key, last.get(('tail', key.edge), 0)) > 0:
+            if v is not None and v <= 0.0 and last.get(key, last.get(('tail', key[EDGE]), 0)) > 0:
                 out.discard(key)
         for key in rows.keys:
             if key in out:
                 continue
-            tracked = ('tail', key.edge) if key.time_us == t_last else key
+            tracked = ('tail', key[EDGE]) if key[TIME] == t_last else key
             v1 = last.get(tracked)
             if v1 is None or v1 > 0:
                 continue
@@ -205,14 +205,14 @@ def _row_values(qp: WindowQP, solution: QPSolution, near: float) -> dict:
     active = np.zeros(qp.m, dtype=bool)
     active[solution.active] = True
     followed = np.flatnonzero(active | (c < near))
-    t_last = rows.keys[-1].time_us if rows.m else -1
+    t_last = rows.keys[-1][TIME] if rows.m else -1
     out: dict = {}
     for r in followed:
         key = rows.keys[r]
         v = float(lam[r]) if active[r] and lam[r] > 0 else -max(float(c[r]), 1e-12)
         out[key] = v
-        if key.time_us == t_last:
-            out[('tail', key.edge)] = v
+        if key[TIME] == t_last:
+            out[('tail', key[EDGE])] = v
     return out
 
 
@@ -221,13 +221,13 @@ def _sample_time_us(rows: WindowConstraints, k: int) -> int:
     r = int(np.searchsorted(rows.sample, k))
     if r >= rows.m or rows.sample[r] != k:
         return -1
-    return rows.keys[r].time_us
+    return rows.keys[r][TIME]
 
 
 def _keys_by_edge(rows: WindowConstraints) -> dict:
     out: dict = {}
     for r, key in enumerate(rows.keys):
-        out.setdefault(key.edge, []).append((key.time_us, r))
+        out.setdefault(key[EDGE], []).append((key[TIME], r))
     return out
 
 

@@ -5,6 +5,8 @@ One axis: state x_hat = [x, x_dot, x_ddot], input the piecewise-constant jerk ov
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -25,6 +27,15 @@ def B_k(T: float) -> Array:
     return np.array([T ** 3 / 6.0, T * T / 2.0, T])
 
 
+@lru_cache(maxsize=64)
+def _AB(T: float) -> tuple[Array, Array]:
+    """(A_k, B_k) of one interval length, read-only (the loop uses a handful of lengths)."""
+    A, B = A_k(T), B_k(T)
+    A.setflags(write=False)
+    B.setflags(write=False)
+    return A, B
+
+
 def C_zmp(lip: LipParams) -> Array:
     """ZMP output row z = C x_hat (eq. 1, 4)."""
     return np.array([1.0, 0.0, -lip.zeta])
@@ -35,7 +46,8 @@ def integrate(state: Array, jerk: Array | float, T: float) -> Array:
 
     ``state`` is (3,) or (3, k) for k axes at once, ``jerk`` a scalar or (k,).
     """
-    return A_k(T) @ state + np.multiply.outer(B_k(T), np.asarray(jerk, dtype=float))
+    A, B = _AB(float(T))
+    return A @ state + np.multiply.outer(B, jerk)
 
 
 def zmp(state: Array, lip: LipParams) -> Array:

@@ -43,7 +43,7 @@ class Polygon:
             a.setflags(write=False)
         return cls(vertices=v, vertex_ids=tuple(vertex_ids), normals=n, offsets=e)
 
-    @property
+    @cached_property
     def edge_ids(self) -> tuple[EdgeId, ...]:
         ids = self.vertex_ids
         return tuple((ids[i], ids[(i + 1) % len(ids)]) for i in range(len(ids)))

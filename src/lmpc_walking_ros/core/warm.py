@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constraints import RowKey
+from .constraints import EDGE, TIME
 from .guess import ActiveSetGuess
 from .lip import Array
 from .qp import WindowQP
@@ -50,14 +50,18 @@ class WarmStarter:
         if prev is None or sol is None:
             self._guess = self.guesser.guess(qp)
             return WarmStart(active_keys=self._guess)
-        if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq:
-            # a later tick of the same window: the previous working set, as it is
-            keys = frozenset(k for k in sol.active_keys(prev) if k in qp.rows.index)
+        if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq and qp.n_pins >= prev.n_pins:
+            # a later tick of the same window: the previous working set, as it is; the rows
+            # are the previous ones without those of the newly pinned samples
             self._guess = None
+            shift = prev.m - qp.m
+            kept = sol.active[sol.active >= shift]
+            keys = frozenset(prev.rows.keys[r] for r in kept.tolist())
             U = sol.U.copy()
             U[qp.pinned_vars] = qp.b_eq
-            return WarmStart(active_keys=keys, U=U,
-                             multipliers=_carry(sol, prev, qp, keys))
+            lam = np.zeros(qp.m)
+            lam[kept - shift] = sol.multipliers[kept]
+            return WarmStart(active_keys=keys, U=U, multipliers=lam)
         self.guesser.update(prev, sol)
         keys = self.guesser.guess(qp)
         self._guess = keys
@@ -82,7 +86,7 @@ def _carry(sol: QPSolution, prev: WindowQP, qp: WindowQP, keys: frozenset) -> Ar
     for key in keys:
         i = old.get(key)
         if i is None:
-            i = old.get(RowKey(prev.rows.keys[-1].time_us, key.edge))  # end of the preview
+            i = old.get((prev.rows.keys[-1][TIME], key[EDGE]))  # end of the preview
         if i is not None:
             lam[new[key]] = sol.multipliers[i]
     return lam

@@ -102,10 +102,15 @@ class _WorkingSet:
         rows = np.dot(n, n.T) * self.G.take(k, 0).take(k, 1)
         z = self.z_unc.take(k, 0)
         c = n[:, 0] * z[:, 0] + n[:, 1] * z[:, 1] + self.e.take(r)
-        if self.P:
+        if self.p:
+            p, w = self.p, self.p + len(members)
             h = self.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
-            cross = np.concatenate((h * n[:, 0], h * n[:, 1]))
-            S = np.block([[self.S, cross], [cross.T, rows]])
+            S = np.empty((w, w))
+            S[:p, :p] = self.S
+            S[:self.P, p:] = h * n[:, 0]
+            S[self.P:p, p:] = h * n[:, 1]
+            S[p:, :p] = S[:p, p:].T
+            S[p:, p:] = rows
         else:
             S = rows
         L, info = _lapack.dpotrf(S, lower=1, clean=1)
