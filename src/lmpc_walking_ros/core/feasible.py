@@ -1,0 +1,87 @@
+"""A cheap feasible initial point (Sec. III-D, eq. 14).
+
+    U_0 = Pu_bar^-1 (Z^f - Ps_bar [x_hat; y_hat])
+
+with Z^f inside every polygon: the polygon's centre, or on a guessed edge (its midpoint), or
+at the vertex two adjacent guessed edges share, so the guessed rows are active at U_0. Since
+Pu is lower-triangular and invertible, any Z^f is reached exactly; with pinned jerks
+(eq. 16c) only the samples after them are free, through inv(Pu[p:, p:]).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from .lip import Array
+from .qp import WindowQP
+
+
+def _by_sample(qp: WindowQP, rows: Iterable[int]) -> dict[int, list[int]]:
+    sample = qp.rows.sample
+    out: dict[int, list[int]] = {}
+    for r in sorted(set(rows)):
+        out.setdefault(int(sample[r]), []).append(r)
+    return out
+
+
+def select_guess(qp: WindowQP, guess: Iterable[int]) -> list[int]:
+    """The guessed rows that can be active together: per sample one row, or two rows on
+    adjacent edges (a vertex); the first ones are kept."""
+    guess = sorted(set(guess))
+    rows = qp.rows
+    samples = rows.sample.take(guess).tolist()
+    if len(set(samples)) == len(guess):  # one row per sample
+        return guess
+    edges = rows.edge.take(guess).tolist()
+    sizes = rows.sizes
+    kept: list[int] = []
+    first_at: dict[int, tuple[int, int]] = {}  # sample -> (row, edge) kept first
+    paired: set[int] = set()
+    for r, k, e1 in zip(guess, samples, edges, strict=True):
+        if k not in first_at:
+            first_at[k] = (r, e1)
+            kept.append(r)
+        elif k not in paired:
+            e0, p = first_at[k][1], sizes[k]
+            if e1 in ((e0 + 1) % p, (e0 - 1) % p):
+                kept.append(r)
+                paired.add(k)
+    return kept
+
+
+def zmp_targets(qp: WindowQP, kept: Iterable[int]) -> Array:
+    """Z^f (N, 2): the centre of every polygon, moved onto the kept guessed edge (its
+    midpoint) or onto the vertex two kept edges share (see ``select_guess``)."""
+    rows = qp.rows
+    Zf = rows.centres.copy()
+    for k, rs in _by_sample(qp, kept).items():
+        poly = rows.phases[k].polygon
+        e1 = int(rows.edge[rs[0]])
+        if len(rs) == 1:
+            Zf[k] = poly.midpoints[e1]
+        else:  # the vertex the two edges share: the end of the earlier edge
+            e2 = int(rows.edge[rs[1]])
+            Zf[k] = poly.ends[e1] if e2 == (e1 + 1) % len(poly.offsets) else poly.ends[e2]
+    return Zf
+
+
+def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list[int]]:
+    """U_0 of eq. 14 and the guessed rows active at it.
+
+    Z^f is always reachable (Pu is invertible), so U_0 satisfies every row and the pins
+    exactly, up to rounding.
+    """
+    seq, p, N = qp.seq, qp.n_pins, qp.seq.N
+    kept = select_guess(qp, guess)
+    Zf = zmp_targets(qp, kept)
+    if p:  # Pu[p:, p:] U_free = Z^f - Ps x_hat - Pu[p:, :p] U_pinned
+        rhs = Zf[p:] - qp.Zs2[p:] - seq.prediction.Pu[p:, :p] @ qp.pins
+        free = seq.Pu_tail_inv(p) @ rhs  # (N - p, 2)
+    else:  # eq. 14 as printed, with Pu^-1 and Pu^-1 Ps precomputed
+        free = seq.Pu_inv @ Zf - seq.Pu_inv_Ps @ np.stack((qp.x_hat, qp.y_hat), axis=1)
+    U = np.empty(qp.n)
+    U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
+    U[p:N], U[N + p:] = free[:, 0], free[:, 1]
+    return U, kept
