@@ -15,6 +15,7 @@ from lmpc_walking_ros.core.plans import default_plan, walking_plan
 from lmpc_walking_ros.core.simulation import initial_state
 from lmpc_walking_ros.core.solvers import SolverStatus
 from lmpc_walking_ros.ros import conversions as cv
+from lmpc_walking_ros.ros.fallback import LastGoodPreview
 from lmpc_walking_ros.ros.sim_robot import SimulatedRobot
 from ros_harness import EPOCH, Harness, finite_reference, reference_state
 
@@ -242,38 +243,42 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
     assert all(np.isfinite(v) for r in h.records() for v in r.values())
 
 
-def test_solver_failure_follows_last_good_preview(harness, monkeypatch):
+def test_solver_failures_keep_finite_references_on_the_last_good_plan(harness, monkeypatch):
     h = harness
     h.send_plan(default_plan())
     for k in range(10):
         h.tick(k)
     solver = h.node.engine.solver
     real = solver.solve
-    good = h.node.last_step
 
     def failing(qp, warm=None):
         sol = real(qp, warm)
         return dataclasses.replace(sol, status=SolverStatus.INFEASIBLE,
                                    U=np.full_like(sol.U, np.nan))
 
+    # an infeasible status: the core replaces the jerks by a feasible plan (the shifted
+    # previous one, or the point of eq. 14), which the node publishes and reports
     monkeypatch.setattr(solver, 'solve', failing)
     refs = [h.tick(k) for k in range(10, 15)]
     assert all(finite_reference(r) for r in refs)
-    assert h.node.last_step is good
     recs = h.records()[-5:]
-    assert all(r['fallback'] == 1.0 and r['status'] == -1 for r in recs)
-    # the fallback follows the last good window's previewed CoM
-    j = int(np.argmin(np.abs(good.times - 15 * h.period_ns * 1e-9)))  # point 0 of tick 14
-    assert np.allclose(reference_state(refs[-1])[0], good.com[j], atol=1e-9)
+    assert all(r['fallback'] == 1.0 and r['status'] == 3 for r in recs)  # infeasible
+    assert min(zmp_margin(h, m) for m in h.got['zmp_reference'][-5:]) >= -1e-4
     status = h.diagnostics()
-    assert status.level == DiagnosticStatus.ERROR and 'last good preview' in status.message
+    assert status.level == DiagnosticStatus.ERROR and 'solver failed on 5 ticks' in status.message
+    assert 'solver infeasible' in status.message
+
+    # an exception in the backend: nothing from the core, the node follows its last preview
     def raising(qp, warm=None):
         raise ZeroDivisionError('a bug in a backend')
 
+    last = LastGoodPreview(h.node.last_step)
     monkeypatch.setattr(solver, 'solve', raising)
-    assert finite_reference(h.tick(15))
-    assert h.records()[-1]['fallback'] == 1.0
-    assert h.diagnostics().level == DiagnosticStatus.ERROR
+    ref = h.tick(15)
+    assert finite_reference(ref)
+    assert h.records()[-1]['fallback'] == 1.0 and h.records()[-1]['status'] == -1
+    assert np.allclose(reference_state(ref)[0], last.at(16 * h.period_ns * 1e-9)[0][0])
+    assert 'ZeroDivisionError' in h.diagnostics().message
     monkeypatch.setattr(solver, 'solve', real)
     h.tick(16)
     assert h.records()[-1]['fallback'] == 0.0

@@ -274,13 +274,10 @@ def path_cdr(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> bytes
 def active_edges(qp: WindowQP, active: Sequence[int]) -> list[tuple[Array, Array]]:
     """End points of the polygon edge of every active row of ``qp``."""
     rows = qp.rows
-    first = np.concatenate(([0], np.cumsum(rows.edges_per_sample())))
     segments = []
     for r in active:
-        k = int(rows.sample[r])
-        poly = rows.phases[k].polygon
-        e = int(r - first[k])
-        v = poly.vertices
+        v = rows.phases[int(rows.sample[r])].polygon.vertices
+        e = int(rows.edge[r])
         segments.append((v[e], v[(e + 1) % len(v)]))
     return segments
 

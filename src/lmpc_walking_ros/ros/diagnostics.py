@@ -30,7 +30,7 @@ class TickRecord:
     guess_exact: bool | None
     deadline_miss: bool
     over_budget: bool
-    fallback: bool  # references from the last good preview
+    fallback: str  # why the solver's jerks were not used ('' when they were)
     mode: str  # 'closed loop' or an 'open loop (...)' reason
     state_age: float | None  # [s]
     sequence: str
@@ -57,7 +57,7 @@ class TickStats:
         self.ticks += 1
         self.deadline_misses += rec.deadline_miss
         self.over_budget += rec.over_budget
-        self.fallbacks += rec.fallback
+        self.fallbacks += bool(rec.fallback)
 
     def refuse(self, reason: str) -> None:
         """Count a refused input (plan, state or parameter change)."""
@@ -81,10 +81,10 @@ class TickStats:
         if problem:
             level = ERROR
             why.append(problem)
-        fallbacks = sum(r.fallback for r in w)
-        if fallbacks:
+        failed = [r.fallback for r in w if r.fallback]
+        if failed:
             level = ERROR
-            why.append(f'solver failed on {fallbacks} ticks: running on the last good preview')
+            why.append(f'solver failed on {len(failed)} ticks (last: {failed[-1]})')
         if self.errors_window:
             level = ERROR
             why.extend(self.errors_window)
@@ -173,7 +173,7 @@ def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
     hi = min(round(prev.times[-1] * 1e6), round(step.times[-1] * 1e6))
 
     def keys(s: ControlStep) -> set:
-        return {k for k in s.solution.active_keys(s.qp) if lo <= k.time_us <= hi}
+        return {k for k in s.solution.active_keys(s.qp) if lo <= k[0] <= hi}  # (time_us, edge)
 
     return len(keys(prev) ^ keys(step))
 

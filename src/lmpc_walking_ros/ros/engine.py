@@ -5,6 +5,7 @@ between ticks.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,18 +35,29 @@ class Engine:
     def control_period(self) -> float:
         return self.control_period_ns * 1e-9
 
+    @property
+    def window_period_ns(self) -> int:
+        """T_1 [ns]: windows start on its multiples (a swap waits for one)."""
+        return round(self.scheme.period * 1e9)
+
     def controller(self, plan: FootstepPlan) -> RecedingHorizonController:
         """A controller on ``plan`` sharing this engine's scheme and solver (cheap)."""
         return RecedingHorizonController(self.params, plan, self.solver, self.scheme)
 
 
-def make_backend(name: str, tolerance: float, max_iterations: int) -> QPSolver:
-    """A QP backend with the node's tolerance and iteration cap where it takes them.
+def make_backend(name: str, tolerance: float, max_iterations: int,
+                 time_limit: float) -> QPSolver:
+    """A QP backend with the node's tolerance, iteration cap and time limit where it takes
+    them.
 
-    The core's factories take backend-specific options; proxsuite's are mapped here, other
-    backends get their own defaults (see the README: a common options type is requested
-    from the core).
+    The core's factories take backend-specific settings: active-set's (``dual_tol``,
+    ``max_iter``, ``time_limit``) and proxsuite's (``eps_abs``, ``eps_duality_gap``,
+    ``max_iter``; it has no time limit) are mapped here; other backends get their defaults.
     """
+    if name == 'active-set':
+        from ..core.solvers.active_set_ import ActiveSetSettings
+        return make_solver(name, settings=ActiveSetSettings(
+            max_iter=max_iterations, time_limit=time_limit, dual_tol=tolerance))
     if name == 'proxsuite':
         from ..core.solvers.proxsuite_ import ProxsuiteSettings
         return make_solver(name, settings=ProxsuiteSettings(
@@ -75,7 +87,8 @@ def build_engine(values: dict[str, Any], plan: FootstepPlan | None = None,
     params = walking_params(values)
     scheme = make_scheme(params)
     solver = make_backend(values['solver'], values['solver_tolerance'],
-                          values['solver_max_iterations'])
+                          values['solver_max_iterations'],
+                          values['time_budget'] or values['control_period'])
     engine = Engine(params=params, scheme=scheme, solver=solver, solver_name=values['solver'],
                     control_period_ns=round(values['control_period'] * 1e9),
                     values=dict(values))
@@ -85,5 +98,7 @@ def build_engine(values: dict[str, Any], plan: FootstepPlan | None = None,
         controller = engine.controller(walking_plan(1, timing=params.timing))
         warm_up = (0.0, initial_state(controller.schedule))
     if warm_up is not None:
-        controller.step(*warm_up)
+        t, state = warm_up
+        T1 = engine.scheme.period  # a window start on the new grid, at or before t
+        controller.step(math.floor(t / T1 + 1e-9) * T1, state)
     return engine

@@ -15,10 +15,10 @@ class LastGoodPreview:
     def __init__(self, step: ControlStep) -> None:
         intervals = step.qp.seq.intervals
         N = len(intervals)
-        U = step.solution.U
+        U = step.U  # the jerks used (pinned sub-intervals included), from the window start
         self.jerks = np.stack((U[:N], U[N:]), axis=1)
-        self.bounds = step.t0 + np.concatenate(([0.0], np.cumsum(intervals)))
-        states = [np.array(step.state, dtype=float)]
+        self.bounds = step.qp.t0 + np.concatenate(([0.0], np.cumsum(intervals)))
+        states = [np.array(step.window_state, dtype=float)]
         for j, T in enumerate(intervals):
             states.append(integrate(states[-1], self.jerks[j], T))
         self.states = states

@@ -57,7 +57,6 @@ RECORD_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
-FEASIBILITY_TOL = 1e-6  # [m] an early-stopped iterate is used if the ZMP is this far inside
 
 
 class WalkingPatternGenerator(LifecycleNode):
@@ -303,8 +302,8 @@ class WalkingPatternGenerator(LifecycleNode):
             self.stats.error(reason)
             self._revert(self._rebuild_names)
             return
-        if t_ns % engine.control_period_ns:
-            return  # wait for an instant on the new grid
+        if t_ns % engine.window_period_ns:
+            return  # wait for the start of a window (T_1) on the new grid
         old = self._engine
         self._rebuild = None
         self._engine = engine
@@ -475,13 +474,15 @@ class WalkingPatternGenerator(LifecycleNode):
         state, age, mode = self._state_at(t_ns)
         t = t_ns * 1e-9
         step, reason = self._solve(t, state)
-        fallback = step is None
-        delta = 0 if fallback else active_set_delta(self._last_good, step)
-        if fallback:
+        delta = 0 if step is None else active_set_delta(self._last_good, step)
+        if step is None:
             self.get_logger().error(f'solve at t = {t:.3f} s failed: {reason}; following the '
                                     'last good preview', throttle_duration_sec=1.0)
             ok = self._publish_fallback(t_ns, state)
         else:
+            if reason:  # the core replaced the solver's jerks by a feasible plan
+                self.get_logger().error(f'solve at t = {t:.3f} s: {reason}',
+                                        throttle_duration_sec=1.0)
             ok = self._publish(t_ns, state, step)
         compute = time.perf_counter() - started
         self._last_t = t_ns
@@ -497,37 +498,32 @@ class WalkingPatternGenerator(LifecycleNode):
             status=sol.status.value if sol else 'not solved',
             guess_exact=step.guess_exact if step else None,
             deadline_miss=compute > self._engine.control_period,
-            over_budget=bool(sol and sol.solve_time > budget), fallback=fallback, mode=mode,
+            over_budget=bool(sol and sol.solve_time > budget), fallback=reason, mode=mode,
             state_age=age, sequence=step.sequence if step else 'n/a')
         self.stats.add(rec)
         self._publish_record(t, rec, step)
         return True
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
+        """(step, '') when the solver's jerks are used; (step, why) when the core replaced
+        them by a feasible plan (the shifted previous plan or the point of eq. 14); (None, why)
+        when there is nothing usable (the node then follows its last good preview)."""
         try:
             step = self._controller.step(t, state)
         except LmpcError as exc:
             return None, str(exc)
         except Exception as exc:  # noqa: BLE001 - an unexpected core failure: fall back too
             return None, f'{type(exc).__name__} in the core: {exc}'
-        sol = step.solution
-        if not cv.all_finite(sol.U):
-            return None, f'{sol.solver} returned a non-finite solution ({sol.status.value})'
-        if sol.ok:
-            return step, ''
-        if sol.status.stopped_early:
-            worst = float(np.min(step.qp.constraint_values(sol.U), initial=0.0))
-            if worst >= -FEASIBILITY_TOL:
-                return step, ''
-            return None, (f'{sol.solver} stopped early ({sol.status.value}) at an infeasible '
-                          f'iterate ({worst * 1e3:.2f} mm outside)')
-        return None, f'{sol.solver}: {sol.status.value}'
+        if not cv.all_finite(step.U, step.jerk):
+            return None, f'{step.solution.solver} gave non-finite jerks'
+        # an early-stopped iterate is used by the core only if it is feasible
+        return step, step.fallback
 
     def _publish(self, t_ns: int, state: Array, step: ControlStep) -> bool:
         period = self._engine.control_period_ns
         ref = integrate(state, step.jerk, period * 1e-9)
         n_prev = self._cfg['reference_preview_points']
-        offsets = np.rint((step.times - step.t0) * 1e9).astype(np.int64)
+        offsets = np.rint((step.times - step.t) * 1e9).astype(np.int64)  # from this tick
         keep = np.flatnonzero(offsets > period)[:n_prev]
         previews = np.stack((step.com[keep], step.com_velocity[keep],
                              step.com_acceleration[keep]), axis=1)  # (k, 3, 2)
@@ -586,7 +582,7 @@ class WalkingPatternGenerator(LifecycleNode):
             'deadline_miss': float(rec.deadline_miss),
             'state_age': -1.0 if rec.state_age is None or rec.mode != 'closed loop'
             else rec.state_age,
-            'open_loop': float(rec.mode != 'closed loop'), 'fallback': float(rec.fallback),
+            'open_loop': float(rec.mode != 'closed loop'), 'fallback': float(bool(rec.fallback)),
             'rows': step.qp.m if step else 0, 'variables': step.qp.n if step else 0,
             'jerk_x': float(self._jerk[0]), 'jerk_y': float(self._jerk[1]),
         }

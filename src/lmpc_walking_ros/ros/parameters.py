@@ -57,6 +57,8 @@ SPECS: dict[str, Spec] = {
                   True),
     'beta': Spec(_D, 'beta: weight of the CoM-to-reference distance (eq. 11)', *_r('beta'),
                  True),
+    'time_weighted': Spec(_B, "weight each sample's terms by T_k / T_1 (the same integral "
+                          'for any sampling; no effect with constant T_k)', rebuild=True),
     'foot_length': Spec(_D, 'sole length along the foot x axis [m]', *_r('foot_length'), True),
     'foot_width': Spec(_D, 'sole width along the foot y axis [m]', *_r('foot_width'), True),
     'single_support_duration': Spec(_D, 'T_s [s], used by the variable sampling pattern',
@@ -71,18 +73,23 @@ SPECS: dict[str, Spec] = {
                             rebuild=True, choices='one of: constant, variable'),
     'variable_intervals': Spec(_DA, 'allowed T_k of the variable scheme [s]; the smallest '
                                'equals sampling_period', rebuild=True),
+    'variable_horizon': Spec(_I, 'N of the variable scheme (paper: 32 samples)',
+                             *_r('variable_horizon'), True),
     'sub_intervals': Spec(_I, 'the first interval split into this many control periods '
                           '(Sec. III-E-1)', *_r('sub_intervals'), True),
     # the node's own
     'control_period': Spec(_D, 'time between two ticks [s]; must equal sampling_period / '
                            'sub_intervals', 0.001, 0.2, True),
-    'solver': Spec(_S, 'QP backend (core.solvers registry): proxsuite, or active-set once '
-                   'available', rebuild=True, choices='a name in core.solvers.SOLVERS'),
-    'solver_tolerance': Spec(_D, 'absolute residual and duality-gap tolerance of the backend',
-                             1e-12, 1e-3, True),
+    'solver': Spec(_S, "QP backend (core.solvers registry): active-set (the paper's primal "
+                   'active-set, hot-started) or proxsuite', rebuild=True,
+                   choices='a name in core.solvers.SOLVERS'),
+    'solver_tolerance': Spec(_D, 'optimality tolerance of the backend: proxsuite residual and '
+                             'duality gap (absolute), active-set dual (relative)', 1e-12, 1e-3,
+                             True),
     'solver_max_iterations': Spec(_I, 'iteration cap of the backend', 1, 100000, True),
-    'time_budget': Spec(_D, 'compute budget of one solve [s]; 0 means control_period. A solve '
-                        'over budget is counted and reported (WARN)', 0.0, 1.0),
+    'time_budget': Spec(_D, 'compute budget of one solve [s]; 0 means control_period. The '
+                        'active-set solver stops there with a feasible iterate; a solve over '
+                        'budget is counted and reported (WARN)', 0.0, 1.0, True),
     'state_feedback': Spec(_B, 'close the loop on com_state; false: open loop on the '
                            "node's own model"),
     'state_timeout': Spec(_D, 'a com_state older than this [s] is stale: open loop with a '
@@ -104,9 +111,21 @@ SPECS: dict[str, Spec] = {
 
 WALKING_NAMES = frozenset(WalkingParams().flat())
 
+
+def _core_spec(name: str, value: Any) -> Spec:
+    """A spec for a core parameter the node does not describe yet (see core/params.py)."""
+    kind = (_B if isinstance(value, bool) else _I if isinstance(value, int)
+            else _D if isinstance(value, float) else _DA if isinstance(value, tuple) else _S)
+    low, high = RANGES.get(name, (None, None))
+    return Spec(kind, f'{name}: a parameter of the core (core/params.py)', low, high, True)
+
+
+for _name, _value in WalkingParams().flat().items():  # every core parameter is declared
+    SPECS.setdefault(_name, _core_spec(_name, _value))
+
 NODE_DEFAULTS: dict[str, Any] = {
     'control_period': 0.02,
-    'solver': 'proxsuite',
+    'solver': 'active-set',
     'solver_tolerance': 1e-9,
     'solver_max_iterations': 1000,
     'time_budget': 0.0,
