@@ -30,6 +30,8 @@ from lmpc_walking_ros.ros.node import (
 
 EPOCH = 5 * cv.NS  # ROS time [ns] of the plans' time 0 in the tests
 MAX_SPINS = 2000  # generous cap for spin_until
+LOOP_20MS = {'sampling_period': 0.02, 'sub_intervals': 1, 'control_period': 0.02,
+             'sampling_scheme': 'constant', 'preview_duration': 1.5}
 
 
 class Harness:
@@ -37,7 +39,9 @@ class Harness:
                  sim_time: bool = True, executor: str = 'single') -> None:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
-        params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
+        # the tests' loop: 20 ms, whatever config/hrp2.yaml ships (the solver is the file's)
+        values = dict(LOOP_20MS) | (overrides or {})
+        params = [Parameter(k, value=v) for k, v in values.items()]
         if sim_time:
             params.append(Parameter('use_sim_time', value=True))
         self.node = WalkingPatternGenerator(context=self.ctx, parameter_overrides=params)

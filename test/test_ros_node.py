@@ -12,7 +12,7 @@ from rclpy.parameter import Parameter
 
 from lmpc_walking_ros.core.footsteps import FootstepPlan
 from lmpc_walking_ros.core.plans import default_plan, walking_plan
-from lmpc_walking_ros.core.simulation import initial_state
+from lmpc_walking_ros.core.simulation import Push, initial_state
 from lmpc_walking_ros.core.solvers import SolverStatus
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros.fallback import LastGoodPreview
@@ -80,6 +80,40 @@ def test_closed_loop_references_inside_support(harness):
     assert len(ref.points) == 1 + h.node.get_parameter('reference_preview_points').value
     offsets = [cv.duration_ns(p.time_from_start) for p in ref.points]
     assert offsets[0] == h.period_ns and np.all(np.diff(offsets) > 0)
+
+
+def test_the_5ms_loop_closed_on_a_pushed_robot():
+    """The paper's loop: 20 ms sampling, 4 sub-intervals, a tick every 5 ms with the newest
+    state; a push at 0.605 s, mid-window, is answered by that tick; the ZMP stays inside."""
+    h = Harness({'sub_intervals': 4, 'control_period': 0.005})
+    try:
+        assert h.period_ns == 5_000_000
+        h.send_plan(default_plan())
+        schedule = h.node.engine.controller(default_plan()).schedule
+        robot = SimulatedRobot(h.node.engine.params.lip, initial_state(schedule), t0_ns=EPOCH,
+                               pushes=[Push(0.605, (0.0, -0.1))], context=h.ctx)
+        h.executor.add_node(robot)
+        try:
+            for k in range(240):  # 1.2 s
+                h.send_state(robot.state, robot.now_ns)
+                n = robot.references
+                h.tick(k)
+                assert h.spin_until(lambda n=n: robot.references > n)
+                for _ in range(5):
+                    robot.advance()
+        finally:
+            h.executor.remove_node(robot)
+            robot.destroy_node()
+        recs = h.records()
+        assert len(recs) == 240 and all(r['fallback'] == 0.0 for r in recs)
+        assert all(r['open_loop'] == 0.0 for r in recs)
+        assert min(zmp_margin(h, m) for m in h.got['zmp_reference']) >= -1e-4
+        # the tick of the push (t = 0.605 s, sub-interval 1 of a window) pulls the jerk sideways
+        jerk_y = {round(r['t'], 3): r['jerk_y'] for r in recs}
+        assert abs(jerk_y[0.605] - jerk_y[0.6]) > 1.0
+        assert {r['variables'] for r in recs} == {2 * (75 + 3)}  # T_1 split in 4: N = 78
+    finally:
+        h.close()
 
 
 def test_open_loop_integrates_its_own_model(harness):
