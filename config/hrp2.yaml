@@ -30,11 +30,12 @@
     # Loop (Sec. III-E-1): one QP every control_period = sampling_period / sub_intervals.
     # The paper's 5 ms loop: sub_intervals: 4 and control_period: 0.005.
     control_period: 0.02       # [s]
-    # QP backend: proxsuite, or active-set (the paper's primal active-set) once the core has it
-    solver: proxsuite
-    solver_tolerance: 1.0e-9   # absolute residual / duality-gap tolerance (proxsuite)
+    # QP backend: active-set (the paper's primal active-set, hot-started) or proxsuite
+    solver: active-set
+    solver_tolerance: 1.0e-9   # active-set: dual (relative); proxsuite: residual, duality gap
     solver_max_iterations: 1000
-    time_budget: 0.0           # [s] per solve, 0 = control_period; over budget -> WARN
+    time_budget: 0.0           # [s] per solve, 0 = control_period: active-set stops there with
+                               # a feasible iterate; over budget -> WARN
     # State feedback: com_state closes the loop; none, or older than state_timeout -> open loop
     state_feedback: true
     state_timeout: 0.05        # [s]
