@@ -6,7 +6,7 @@ from lmpc_walking_ros import bench_node
 
 
 def test_rate_benchmark_measures_a_short_run():
-    row = bench_node.measure('single', 50.0, 1.0, 'proxsuite')
+    row = bench_node.measure('single', 50.0, 1.0, None)
     assert row['ticks'] >= 2  # no rate is asserted: it depends on the machine
     for key in ('period_ms', 'compute_ms', 'solve_ms', 'tick_cpu_ms', 'core_window_ms',
                 'node_share_ms'):

@@ -187,3 +187,23 @@ def test_markers_of_a_span_keep_the_window():
     assert feet == [1, 2, 3]  # SS1 at 1.0 s ... DS2-3 on [2.4, 2.5)
     hulls = sorted(m.id for m in markers if m.ns == 'double_support')
     assert hulls == [2, 3]
+
+
+def test_small_messages_cdr_deserialise_to_the_messages():
+    from geometry_msgs.msg import PointStamped
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    for frame in ('world', 'ab', ''):
+        raw = cv.zmp_cdr(np.array([0.1, -0.2]), EPOCH, frame)
+        assert deserialize_message(raw, PointStamped) == cv.zmp_msg(np.array([0.1, -0.2]),
+                                                                    EPOCH, frame)
+    values = {name: float(i) + 0.5 for i, name in enumerate(cv.RECORD_FIELDS)}
+    raw = cv.record_cdr(values)
+    assert deserialize_message(raw, Float64MultiArray) == cv.record_msg(values)
+
+
+def test_all_finite():
+    assert cv.all_finite(np.zeros(3), np.ones((2, 2)))
+    assert not cv.all_finite(np.zeros(3), np.array([1.0, np.nan]))
+    assert not cv.all_finite(np.array([np.inf, -np.inf]))

@@ -35,7 +35,7 @@ def _busy() -> None:  # pragma: no cover - runs in the load process
         pass
 
 
-def measure(executor_name: str, rate: float, duration: float, solver: str) -> dict:
+def measure(executor_name: str, rate: float, duration: float, solver: str | None) -> dict:
     """One run in this process: the node ticking at ``rate`` for ``duration`` seconds."""
     import rclpy
     from nav_msgs.msg import Path as PathMsg
@@ -55,9 +55,12 @@ def measure(executor_name: str, rate: float, duration: float, solver: str) -> di
     cpus: list[float] = []
     qps: list[float] = []  # controller.step (core: window + solve) per tick
     try:
-        node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
-            Parameter('sub_intervals', value=sub), Parameter('control_period', value=period),
-            Parameter('solver', value=solver)])
+        overrides = [Parameter('sub_intervals', value=sub),
+                     Parameter('control_period', value=period)]
+        if solver:
+            overrides.append(Parameter('solver', value=solver))
+        node = WalkingPatternGenerator(context=ctx, parameter_overrides=overrides)
+        solver = node.get_parameter('solver').value
         original = node.tick
 
         def timed_tick(now_ns: int | None = None) -> bool:
@@ -158,7 +161,8 @@ def wait_idle(limit: float, patience: float) -> float:
     return idle
 
 
-def run_one(executor: str, rate: float, duration: float, load: str, solver: str) -> dict:
+def run_one(executor: str, rate: float, duration: float, load: str,
+            solver: str | None) -> dict:
     """A fresh process for the run; a busy-loop process beside it when ``load == 'busy'``."""
     busy = None
     if load == 'busy':
@@ -167,7 +171,8 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str)
     try:
         out = subprocess.run(
             [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
-             '--rate', str(rate), '--duration', str(duration), '--solver', solver],
+             '--rate', str(rate), '--duration', str(duration)]
+            + (['--solver', solver] if solver else []),
             capture_output=True, text=True, timeout=duration + 120,
             env=dict(os.environ, RCUTILS_LOGGING_SEVERITY='WARN'))
     finally:
@@ -206,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--rate', type=float, default=200.0, help='control rate [Hz]')
     parser.add_argument('--executors', default='single,events')
     parser.add_argument('--loads', default='idle,busy')
-    parser.add_argument('--solver', default='proxsuite')
+    parser.add_argument('--solver', default=None,
+                        help="QP backend (default: config/hrp2.yaml's solver)")
     parser.add_argument('--json', type=Path, default=None)
     parser.add_argument('--patience', type=float, default=600.0,
                         help='wait up to this long [s] for an idle machine before each run')
@@ -223,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
             rows[-1]['idle_before'] = idle
             print(markdown(rows[-1:]).splitlines()[-1], flush=True)
     header = (f'Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, '
-              f'Python {platform.python_version()}; solver {args.solver}, '
+              f'Python {platform.python_version()}; solver {rows[0]["solver"]}, '
               f'{args.duration:g} s per run.\n\n')
     print('\n' + header + markdown(rows), end='')
     if args.json:

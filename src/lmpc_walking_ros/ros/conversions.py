@@ -15,6 +15,7 @@ import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, Quaternion, Transform, Twist
 from nav_msgs.msg import Path
+from numpy.typing import NDArray
 from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
@@ -174,6 +175,11 @@ def trajectory_msg(stamp: int, frame_id: str, joint: str, height: float,
 # doubles (and ends on a boundary).
 _POINT_ON_8 = struct.Struct('<I4x7dI4x6dI4x6diI')
 _POINT_OFF_8 = struct.Struct('<I7dI4x6dI4x6diI')
+_POINT_DTYPE = np.dtype([  # the same point as a numpy record (184 bytes, on 8)
+    ('n_tr', '<u4'), ('pad_tr', 'V4'), ('tr', '<f8', (7,)),
+    ('n_vel', '<u4'), ('pad_vel', 'V4'), ('vel', '<f8', (6,)),
+    ('n_acc', '<u4'), ('pad_acc', 'V4'), ('acc', '<f8', (6,)),
+    ('sec', '<i4'), ('nanosec', '<u4')])
 _CDR_LE = b'\x00\x01\x00\x00'
 
 
@@ -188,10 +194,23 @@ def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
                    points: Sequence[tuple[int, Array]]) -> bytes:
     """The serialized (CDR) ``MultiDOFJointTrajectory`` of :func:`trajectory_msg`.
 
-    Publishing these bytes costs about a tenth of building and converting the message object
-    (about 5 us a point instead of 50), which matters at 200 Hz. Equal to rclpy's own
-    serialization except in padding bytes (checked by the tests through deserialisation).
+    Publishing these bytes costs a small part of building and converting the message object
+    (about 50 us a point), which matters at 200 Hz. Equal to rclpy's own serialization
+    except in padding bytes (checked by the tests through deserialisation).
     """
+    if not points:
+        return trajectory_cdr_arrays(stamp, frame_id, joint, height, np.zeros(0, np.int64),
+                                     np.zeros((0, 3, 2)))
+    return trajectory_cdr_arrays(stamp, frame_id, joint, height,
+                                 np.array([int(o) for o, _ in points], dtype=np.int64),
+                                 np.array([s for _, s in points], dtype=float))
+
+
+def trajectory_cdr_arrays(stamp: int, frame_id: str, joint: str, height: float,
+                          offsets: NDArray[np.int64], states: Array) -> bytes:
+    """:func:`trajectory_cdr` from arrays: ``offsets`` (k,) time_from_start [ns] and
+    ``states`` (k, 3, 2); the points after the first one are written as one numpy block."""
+    points = list(zip(offsets[:1].tolist(), states[:1], strict=True))
     buf = bytearray(_CDR_LE)
     sec, nanosec = divmod(int(stamp), NS)
     buf += struct.pack('<iI', sec, nanosec)
@@ -200,7 +219,7 @@ def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
     buf += struct.pack('<I', 1)
     _cdr_string(buf, joint)
     buf += bytes((-(len(buf) - 4)) % 4)
-    buf += struct.pack('<I', len(points))
+    buf += struct.pack('<I', len(offsets))
     h = float(height)
     for off, st in points:
         sec, nanosec = divmod(int(off), NS)
@@ -209,6 +228,18 @@ def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
                            1, float(st[1, 0]), float(st[1, 1]), 0.0, 0.0, 0.0, 0.0,
                            1, float(st[2, 0]), float(st[2, 1]), 0.0, 0.0, 0.0, 0.0,
                            sec, nanosec)
+    rest = len(offsets) - 1
+    if rest > 0:  # the first point ends on an 8-byte boundary: the others are 184 bytes each
+        block = np.zeros(rest, dtype=_POINT_DTYPE)
+        block['n_tr'] = block['n_vel'] = block['n_acc'] = 1
+        block['tr'][:, 0:2] = states[1:, 0]
+        block['tr'][:, 2] = h
+        block['tr'][:, 6] = 1.0
+        block['vel'][:, 0:2] = states[1:, 1]
+        block['acc'][:, 0:2] = states[1:, 2]
+        sec, nanosec = np.divmod(offsets[1:], NS)
+        block['sec'], block['nanosec'] = sec, nanosec
+        buf += block.tobytes()
     return bytes(buf)
 
 
@@ -228,7 +259,19 @@ def zmp_msg(zmp: Array, stamp: int, frame_id: str) -> PointStamped:
 
 
 def all_finite(*arrays: Array) -> bool:
-    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+    """Whether every value of every array is finite."""
+    return all(np.isfinite(a).all() for a in arrays)
+
+
+def zmp_cdr(zmp: Array, stamp: int, frame_id: str) -> bytes:
+    """The serialized (CDR) ``PointStamped`` of :func:`zmp_msg`."""
+    buf = bytearray(_CDR_LE)
+    sec, nanosec = divmod(int(stamp), NS)
+    buf += struct.pack('<iI', sec, nanosec)
+    _cdr_string(buf, frame_id)
+    buf += bytes((-(len(buf) - 4)) % 8)
+    buf += struct.pack('<3d', float(zmp[0]), float(zmp[1]), 0.0)
+    return bytes(buf)
 
 
 # -- visualisation ---------------------------------------------------------------------------
@@ -367,6 +410,28 @@ def record_msg(values: dict[str, float]) -> Float64MultiArray:
     msg.layout.data_offset = 0
     msg.data = [float(values.get(name, -1.0)) for name in RECORD_FIELDS]
     return msg
+
+
+def _record_head() -> bytes:
+    buf = bytearray(_CDR_LE)
+    buf += struct.pack('<I', 1)  # layout.dim: one dimension
+    _cdr_string(buf, ','.join(RECORD_FIELDS))
+    buf += bytes((-(len(buf) - 4)) % 4)
+    n = len(RECORD_FIELDS)
+    buf += struct.pack('<III', n, n, 0)  # size, stride, data_offset
+    buf += struct.pack('<I', n)  # data: n doubles
+    return bytes(buf)
+
+
+_RECORD_HEAD = _record_head()
+_RECORD_PAD = bytes((-(len(_RECORD_HEAD) - 4)) % 8)
+_RECORD_DATA = struct.Struct(f'<{len(RECORD_FIELDS)}d')
+
+
+def record_cdr(values: dict[str, float]) -> bytes:
+    """The serialized (CDR) ``Float64MultiArray`` of :func:`record_msg`."""
+    return _RECORD_HEAD + _RECORD_PAD + _RECORD_DATA.pack(
+        *(float(values.get(name, -1.0)) for name in RECORD_FIELDS))
 
 
 def record_from_msg(msg: Float64MultiArray) -> dict[str, float]:

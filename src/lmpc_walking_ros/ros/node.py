@@ -525,10 +525,12 @@ class WalkingPatternGenerator(LifecycleNode):
         n_prev = self._cfg['reference_preview_points']
         offsets = np.rint((step.times - step.t) * 1e9).astype(np.int64)  # from this tick
         keep = np.flatnonzero(offsets > period)[:n_prev]
-        previews = np.stack((step.com[keep], step.com_velocity[keep],
-                             step.com_acceleration[keep]), axis=1)  # (k, 3, 2)
-        points = [(period, ref)] + list(zip(offsets[keep].tolist(), previews, strict=True))
-        if not self._send(t_ns, step.jerk, points):
+        previews = preview_states(step, keep)  # (k, 3, 2)
+        if not cv.all_finite(previews):
+            return False
+        offs = np.concatenate(([period], offsets[keep]))
+        states = np.concatenate((ref[None], previews))
+        if not self._send(t_ns, step.jerk, offs, states):
             return False
         self._last_good = step
         self._fallback = None
@@ -540,34 +542,34 @@ class WalkingPatternGenerator(LifecycleNode):
             # nothing solved yet: hold the current state, zero jerk
             ref = state.copy()
             ref[1:] = 0.0
-            return self._send(t_ns, np.zeros(2), [(period, ref)])
+            return self._send(t_ns, np.zeros(2), np.array([period]), ref[None])
         if self._fallback is None:
             self._fallback = LastGoodPreview(self._last_good)
         t = t_ns * 1e-9
         _, jerk = self._fallback.at(t)
         ref, _ = self._fallback.at(t + period * 1e-9)
-        return self._send(t_ns, jerk, [(period, ref)])
+        return self._send(t_ns, jerk, np.array([period]), ref[None])
 
-    def _send(self, t_ns: int, jerk: Array, points: list[tuple[int, Array]]) -> bool:
-        """Publish com_reference and zmp_reference unless something is non-finite; update
-        the node's model to the next control instant."""
-        ref = points[0][1]
+    def _send(self, t_ns: int, jerk: Array, offsets: np.ndarray, states: Array) -> bool:
+        """Publish com_reference (points at ``offsets`` [ns] after t_ns, ``states`` (k, 3,
+        2), point 0 the next control instant) and zmp_reference unless something is
+        non-finite; update the node's model to the next control instant."""
+        ref = states[0]
         zeta = self._engine.params.lip.zeta
         zmp = ref[0] - zeta * ref[2]
-        if not (cv.all_finite(jerk, zmp) and
-                np.isfinite(np.array([s for _, s in points])).all()):
+        if not cv.all_finite(jerk, ref):  # (the previews were checked by the caller)
             return False
         stamp = self._epoch + t_ns
         cfg = self._cfg
-        self._pubs['com_reference'].publish(cv.trajectory_cdr(
+        self._pubs['com_reference'].publish(cv.trajectory_cdr_arrays(
             stamp, cfg['world_frame'], cfg['com_joint_name'],
-            self._engine.params.lip.com_height, points))
-        self._pubs['zmp_reference'].publish(cv.zmp_msg(zmp, stamp + points[0][0],
-                                                       cfg['world_frame']))
+            self._engine.params.lip.com_height, offsets, states))
+        first = int(offsets[0])
+        self._pubs['zmp_reference'].publish(cv.zmp_cdr(zmp, stamp + first, cfg['world_frame']))
         self._jerk = np.asarray(jerk, dtype=float).copy()
         self._model = ref.copy()
-        self._model_t = t_ns + points[0][0]
-        self._last_refs = (t_ns + points[0][0], zmp)
+        self._model_t = t_ns + first
+        self._last_refs = (t_ns + first, zmp)
         return True
 
     def _publish_record(self, t: float, rec: TickRecord, step: ControlStep | None) -> None:
@@ -591,7 +593,7 @@ class WalkingPatternGenerator(LifecycleNode):
             values['zmp_x'], values['zmp_y'] = float(zmp[0]), float(zmp[1])
             poly = self._controller.schedule.phase_at(t_ref * 1e-9).polygon
             values['zmp_margin'] = float(poly.margin(zmp))
-        self._pubs['solver_record'].publish(cv.record_msg(values))
+        self._pubs['solver_record'].publish(cv.record_cdr(values))
 
     # -- visualisation and diagnostics -------------------------------------------------------
 
@@ -645,6 +647,16 @@ class WalkingPatternGenerator(LifecycleNode):
         if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
+
+
+def preview_states(step: ControlStep, samples: np.ndarray) -> Array:
+    """(k, 3, 2) previewed CoM position, velocity and acceleration at ``samples`` of the
+    window (eq. 6-8 restricted to those rows: a few of N, each tick)."""
+    p, N = step.qp.seq.prediction, step.qp.seq.N
+    U = step.U.reshape(2, N).T
+    ws = step.window_state
+    return np.stack([Ps[samples] @ ws + Pu[samples] @ U
+                     for Ps, Pu in ((p.Pps, p.Ppu), (p.Pvs, p.Pvu), (p.Pas, p.Pau))], axis=1)
 
 
 def spin(executor: Executor, node: Node, stop: Callable[[], bool] = lambda: False,
