@@ -36,7 +36,7 @@ def test_sliding_keeps_the_absolute_time(params):
     slid = 0
     for a, b in zip(log.steps[200:260], log.steps[201:261], strict=True):
         g.update(a.qp, a.solution)
-        guess = g.guess(b.qp)
+        guess = g.guess(b.qp.rows, b.qp.t0)
         last = a.qp.rows.keys[-1][0]
         for key in a.solution.active_keys(a.qp):
             if key[0] > round(b.t0 * 1e6) and key[0] != last:
@@ -53,7 +53,7 @@ def test_a_new_single_support_brings_its_entry_corner(params):
         g.update(a.qp, a.solution)
         last_new = b.qp.rows.phases[-1]
         if last_new.kind == 'single' and last_new not in a.qp.rows.phases:
-            guess = g.guess(b.qp)
+            guess = g.guess(b.qp.rows, b.qp.t0)
             first = min(i for i, p in enumerate(b.qp.rows.phases) if p is last_new)
             t = b.qp.rows.keys[int(np.searchsorted(b.qp.rows.sample, first))][0]
             at_entry = {k for k in guess if k[0] == t and k[1][0][0] == last_new.step}
@@ -79,7 +79,7 @@ def test_a_time_capped_solve_carries_its_working_set_into_the_next_guess(params)
     working = {key for key in a.solution.active_keys(a.qp) if key in b.qp.rows.index}
     g = ActiveSetGuess()
     g.update(a.qp, a.solution)
-    assert working <= g.guess(b.qp)
+    assert working <= g.guess(b.qp.rows, b.qp.t0)
     # and the walk still never leaves the polygon: capped iterates are feasible
     assert log.worst_margin > -1e-3
 

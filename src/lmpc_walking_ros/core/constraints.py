@@ -84,10 +84,22 @@ class WindowConstraints:
         if first <= 0:
             return self
         r0 = int(np.searchsorted(self.sample, first))  # rows are ordered by sample
-        return WindowConstraints(
+        tail = WindowConstraints(
             sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
             e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
             fallback_samples=self.fallback_samples)
+        tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]  # the same rows of E
+        return tail
+
+    @cached_property
+    def E_interleaved(self) -> Array:
+        """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
+        N = len(self.phases)
+        E = np.zeros((self.m, 2 * N))
+        base = np.arange(self.m) * (2 * N) + 2 * self.sample
+        np.put(E, base, self.normals[:, 0])
+        np.put(E, base + 1, self.normals[:, 1])
+        return E
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""

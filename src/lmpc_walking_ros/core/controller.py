@@ -116,6 +116,7 @@ class RecedingHorizonController:
         self._window_t0: float | None = None
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
+        self._rows: tuple | None = None  # (t0, sequence, schedule, rows) of the last window
 
     @property
     def plan(self) -> FootstepPlan:
@@ -141,13 +142,34 @@ class RecedingHorizonController:
         """The QP of the window starting at t0 from ``state`` (3, 2), with the first
         ``len(pins)`` jerks pinned (eq. 16c)."""
         seq = self.scheme.sequence_at(t0, self.schedule)
-        rows = window_constraints(self.schedule, t0, seq.prediction.times)
+        cached = self._rows
+        if cached is not None and cached[:3] == (t0, seq, self.schedule):
+            rows = cached[3]  # a later tick of the same window
+        else:
+            rows = window_constraints(self.schedule, t0, seq.prediction.times)
+            self._rows = (t0, seq, self.schedule, rows)
         s_ref = np.array([p.reference for p in rows.phases])
         x_hat, y_hat = state[:, 0].copy(), state[:, 1].copy()
-        g = seq.gradient(x_hat, y_hat, s_ref)
+        g = seq.gradient(state, s_ref)
         pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
         return WindowQP(seq=seq, t0=t0, x_hat=x_hat, y_hat=y_hat, s_ref=s_ref, g=g,
                         rows=rows.after(len(pins)), pins=pins)
+
+    def prepare_next(self) -> None:
+        """After the last tick of a window, build what the next window needs that does not
+        depend on its state: its rows, and its warm start from the latest solution. Its first
+        tick then only assembles the QP and solves it. Call it once the references are out;
+        it does nothing at other ticks."""
+        last = self._last
+        if last is None or last.tick != self.sub_intervals - 1 or last.t0 != self._window_t0:
+            return
+        t0 = last.t0 + self.scheme.period
+        seq = self.scheme.sequence_at(t0, self.schedule)
+        rows = window_constraints(self.schedule, t0, seq.prediction.times)
+        rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
+        self._rows = (t0, seq, self.schedule, rows)
+        if self.warm_starter:
+            self.warm_starter.prepare(t0, seq, rows)
 
     def _clock(self, t: float) -> tuple[float, int]:
         """(window start, sub-interval index) of a tick at t."""

@@ -106,15 +106,15 @@ class ActiveSetGuess:
                     rows.phases[int(rows.sample[r])]) for r in solution.active]
         self._previous_singles = singles
 
-    def guess(self, qp: WindowQP) -> frozenset:
-        """The guessed active keys for ``qp`` (all of them rows of ``qp``)."""
-        rows = qp.rows
+    def guess(self, rows: WindowConstraints, t0: float) -> frozenset:
+        """The guessed active keys of the window starting at t0 with these rows (all of them
+        keys of ``rows``)."""
         index = rows.index
         last = len(rows.phases) - 1
         t_last = _sample_time_us(rows, last)
         out: set[RowKey] = set()
         by_edge: dict | None = None
-        t0_us = round(qp.t0 * 1e6)
+        t0_us = round(t0 * 1e6)
         for a in self._previous:
             if a.tail:
                 key = RowKey(t_last, a.key[EDGE])
@@ -153,12 +153,12 @@ class ActiveSetGuess:
             v = predicted(key)
             if v is not None and v <= 0.0 and last.get(key, last.get(('tail', key[EDGE]), 0)) > 0:
                 out.discard(key)
-        for key in rows.keys:
-            if key in out:
+        index = rows.index
+        for tracked, v1 in last.items():  # the rows followed while inactive
+            if v1 > 0:
                 continue
-            tracked = ('tail', key[EDGE]) if key[TIME] == t_last else key
-            v1 = last.get(tracked)
-            if v1 is None or v1 > 0:
+            key = (t_last, tracked[1]) if tracked[0] == 'tail' else tracked
+            if key in out or key not in index:
                 continue
             v = predicted(key)
             if v is not None and v >= 0.0:

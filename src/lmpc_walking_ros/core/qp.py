@@ -62,6 +62,17 @@ class SequenceQP:
         return self.prediction.intervals
 
     @lru_cache(maxsize=16)  # noqa: B019 (one entry per pin count, lives with the sequence)
+    def pin_block(self, P: int) -> tuple[Array, Array]:
+        """S = A H^-1 A^T of the pins of U^x_0..U^x_{P-1} and U^y_0..U^y_{P-1} (eq. 16c),
+        and its Cholesky factor."""
+        S = np.zeros((2 * P, 2 * P))
+        S[:P, :P] = S[P:, P:] = self.H_inv_axis[:P, :P]
+        L = np.linalg.cholesky(S)
+        S.setflags(write=False)
+        L.setflags(write=False)
+        return S, L
+
+    @lru_cache(maxsize=16)  # noqa: B019 (one entry per pin count, lives with the sequence)
     def Pu_tail_inv(self, p: int) -> Array:
         """inv(Pu[p:, p:]): the ZMP of samples p.. to the free jerks when U_0..U_{p-1} are
         pinned (eq. 14 with eq. 16c)."""
@@ -72,10 +83,9 @@ class SequenceQP:
         out.setflags(write=False)
         return out
 
-    def gradient(self, x_hat: Array, y_hat: Array, s_ref: Array) -> Array:
-        """g of eq. 12 for states x_hat, y_hat (3,) and CoM references s_ref (N, 2)."""
-        return np.concatenate((self.Gs @ x_hat + self.Gr @ s_ref[:, 0],
-                               self.Gs @ y_hat + self.Gr @ s_ref[:, 1]))
+    def gradient(self, state: Array, s_ref: Array) -> Array:
+        """g of eq. 12 (2N,) for the state (3, 2) and the CoM references s_ref (N, 2)."""
+        return (self.Gs @ state + self.Gr @ s_ref).T.ravel()
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,15 +114,10 @@ class WindowQP:
     def Zs(self) -> tuple[Array, Array]:
         return self.Zs2[:, 0], self.Zs2[:, 1]
 
-    @cached_property
+    @property
     def E_interleaved(self) -> Array:
-        """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
-        rows, N = self.rows, self.seq.N
-        E = np.zeros((rows.m, 2 * N))
-        base = np.arange(rows.m) * (2 * N) + 2 * rows.sample
-        np.put(E, base, rows.nx)
-        np.put(E, base + 1, rows.ny)
-        return E
+        """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled."""
+        return self.rows.E_interleaved
 
     @cached_property
     def E_bar(self) -> Array:

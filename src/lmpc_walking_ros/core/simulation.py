@@ -128,5 +128,8 @@ def simulate(controller, duration: float, pushes: Sequence[Push] = (),
         step = controller.step(t, sim.measure())
         if keep_steps:
             log.steps.append(step)
+        prepare = getattr(controller, 'prepare_next', None)
+        if prepare is not None:
+            prepare()
         sim.advance(step.jerk, step.interval, record)
     return log

@@ -14,41 +14,61 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constraints import EDGE, TIME
+from .constraints import EDGE, TIME, WindowConstraints
 from .guess import ActiveSetGuess
 from .lip import Array
-from .qp import WindowQP
+from .qp import SequenceQP, WindowQP
 from .solvers.base import QPSolution, WarmStart
 
 
-def shift_jerks(U: Array, t0: float, intervals: tuple[float, ...], qp: WindowQP) -> Array:
-    """The jerks U (2N,) of a window starting at t0, resampled on ``qp``'s intervals: each new
-    interval takes the jerk in force at its middle (the last one beyond the old horizon)."""
+def shift_jerks(U: Array, t0: float, intervals: tuple[float, ...], t0_new: float,
+                seq: SequenceQP) -> Array:
+    """The jerks U (2N,) of a window starting at t0, resampled on the intervals of ``seq``
+    starting at ``t0_new``: each new interval takes the jerk in force at its middle (the last
+    one beyond the old horizon)."""
     N_old = len(intervals)
     ends = t0 + np.cumsum(intervals)
-    times = qp.t0 + qp.seq.prediction.times - np.asarray(qp.seq.intervals) / 2.0
+    times = t0_new + seq.prediction.times - np.asarray(seq.intervals) / 2.0
     j = np.minimum(np.searchsorted(ends, times, side='right'), N_old - 1)
     return np.concatenate((U[:N_old][j], U[N_old:][j]))
 
 
 @dataclass
 class WarmStarter:
-    """Remembers the last solve and forms the warm start of the next one."""
+    """Remembers the last solve and forms the warm start of the next one.
+
+    ``prepare`` forms a new window's warm start ahead of time (it needs the window's rows,
+    not its state), so that the window's first tick only assembles and solves the QP.
+    """
 
     guesser: ActiveSetGuess = field(default_factory=ActiveSetGuess)
     _qp: WindowQP | None = None
     _sol: QPSolution | None = None
     _guess: frozenset | None = None  # the guess given to the last solve (None: same window)
+    _prepared: tuple | None = None  # (rows, solution it came from, warm start)
 
     def reset(self) -> None:
-        self._qp = self._sol = self._guess = None
+        self._qp = self._sol = self._guess = self._prepared = None
         self.guesser.reset()
+
+    def prepare(self, t0: float, seq: SequenceQP, rows: WindowConstraints) -> None:
+        """Form the warm start of the window (t0, seq) with these rows, from the last solve."""
+        if self._qp is None or self._sol is None:
+            return
+        self._prepared = (rows, self._sol, self._new_window(t0, seq, rows))
+
+    def _new_window(self, t0: float, seq: SequenceQP, rows: WindowConstraints) -> WarmStart:
+        prev, sol = self._qp, self._sol
+        self.guesser.update(prev, sol)
+        keys = self.guesser.guess(rows, t0)
+        U = shift_jerks(sol.U, prev.t0, prev.seq.intervals, t0, seq)
+        return WarmStart(active_keys=keys, U=U, multipliers=_carry(sol, prev, rows, keys))
 
     def warm(self, qp: WindowQP) -> WarmStart:
         """The warm start for ``qp``."""
         prev, sol = self._qp, self._sol
         if prev is None or sol is None:
-            self._guess = self.guesser.guess(qp)
+            self._guess = self.guesser.guess(qp.rows, qp.t0)
             return WarmStart(active_keys=self._guess)
         if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq and qp.n_pins >= prev.n_pins:
             # a later tick of the same window: the previous working set, as it is; the rows
@@ -56,18 +76,21 @@ class WarmStarter:
             self._guess = None
             shift = prev.m - qp.m
             kept = sol.active[sol.active >= shift]
-            keys = frozenset(prev.rows.keys[r] for r in kept.tolist())
             U = sol.U.copy()
             U[qp.pinned_vars] = qp.b_eq
             lam = np.zeros(qp.m)
             lam[kept - shift] = sol.multipliers[kept]
-            return WarmStart(active_keys=keys, U=U, multipliers=lam)
-        self.guesser.update(prev, sol)
-        keys = self.guesser.guess(qp)
-        self._guess = keys
-        U = shift_jerks(sol.U, prev.t0, prev.seq.intervals, qp)
-        U[qp.pinned_vars] = qp.b_eq
-        return WarmStart(active_keys=keys, U=U, multipliers=_carry(sol, prev, qp, keys))
+            return WarmStart(U=U, multipliers=lam, active_rows=kept - shift)
+        prepared = self._prepared
+        if prepared is not None and prepared[0] is qp.rows and prepared[1] is sol:
+            warm = prepared[2]
+        else:
+            warm = self._new_window(qp.t0, qp.seq, qp.rows)
+        self._prepared = None
+        self._guess = warm.active_keys
+        if qp.n_pins:  # a window entered without its first tick
+            warm.U[qp.pinned_vars] = qp.b_eq
+        return warm
 
     def update(self, qp: WindowQP, sol: QPSolution) -> bool | None:
         """Remember the solve; returns whether the window's guess was exact (None for a
@@ -78,11 +101,12 @@ class WarmStarter:
         return self.guesser.stats.record(self._guess, sol.active_keys(qp))
 
 
-def _carry(sol: QPSolution, prev: WindowQP, qp: WindowQP, keys: frozenset) -> Array:
-    """Multipliers of ``qp``'s rows: the previous ones by key for guessed rows, else zero."""
-    lam = np.zeros(qp.m)
+def _carry(sol: QPSolution, prev: WindowQP, rows: WindowConstraints,
+           keys: frozenset) -> Array:
+    """Multipliers of the new rows: the previous ones by key for guessed rows, else zero."""
+    lam = np.zeros(rows.m)
     old = prev.rows.index
-    new = qp.rows.index
+    new = rows.index
     for key in keys:
         i = old.get(key)
         if i is None:

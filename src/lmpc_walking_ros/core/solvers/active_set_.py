@@ -54,14 +54,8 @@ class _WorkingSet:
         self.members: list[int] = []
         self._set_rows(self.k[:0], self.n2[:0])
         if P:
-            H = self.Hinv[:P, :P]
-            S = np.zeros((2 * P, 2 * P))
-            S[:P, :P] = H
-            S[P:, P:] = H
-            self.S = S
-            self.L = np.linalg.cholesky(S)
-            self.rhs = np.concatenate((u_unc[:P, 0] - qp.pins[:, 0],
-                                       u_unc[:P, 1] - qp.pins[:, 1]))
+            self.S, self.L = seq.pin_block(P)
+            self.rhs = (u_unc[:P] - qp.pins).T.ravel()  # x pins, then y pins
         else:
             self.S = self.L = np.zeros((0, 0))
             self.rhs = np.zeros(0)
@@ -170,7 +164,7 @@ class _WorkingSet:
         dZ = np.dot(self.GR, weighted)
         dU = np.dot(self.HR, weighted)
         if P:
-            lam_p = np.stack((lam[:P], lam[P:p]), axis=1)  # (P, 2)
+            lam_p = lam[:p].reshape(2, P).T  # (P, 2): x pins, y pins
             dZ += self.HinvPuT[:P].T @ lam_p
             dU += self.Hinv[:, :P] @ lam_p
         return dZ, dU
@@ -195,7 +189,9 @@ class ActiveSetSolver:
         t_start = time.perf_counter()
         cfg = self.settings
         guess: list[int] = []
-        if warm is not None and warm.active_keys:
+        if warm is not None and warm.active_rows is not None:
+            guess = warm.active_rows.tolist()  # a working set of this window: usable as it is
+        elif warm is not None and warm.active_keys:
             index = rows.index
             found = [index.get(k) for k in warm.active_keys]
             guess = select_guess(qp, [r for r in found if r is not None])

@@ -90,6 +90,7 @@ class WarmStart:
     active_keys: frozenset = frozenset()
     U: Array | None = None
     multipliers: Array | None = None  # (m,) for the rows of the new window
+    active_rows: NDArray[np.intp] | None = None  # the same working set as row indices
 
 
 class QPSolver(Protocol):
