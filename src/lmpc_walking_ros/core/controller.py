@@ -163,7 +163,8 @@ class RecedingHorizonController:
         last = self._last
         if last is None or last.tick != self.sub_intervals - 1 or last.t0 != self._window_t0:
             return
-        t0 = last.t0 + self.scheme.period
+        T1 = self.scheme.period
+        t0 = (round(last.t0 / T1) + 1) * T1  # the same float as _clock gives
         seq = self.scheme.sequence_at(t0, self.schedule)
         rows = window_constraints(self.schedule, t0, seq.prediction.times)
         rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
