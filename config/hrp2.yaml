@@ -1,6 +1,9 @@
 # Default parameters of lmpc_walking_ros: HRP-2 values from Dimitrov, Wieber, Ferreau and
 # Diehl, "On the Implementation of Model Predictive Control for On-line Walking Pattern
-# Generation", ICRA 2008 (Sec. III-A, III-E). Load with
+# Generation", ICRA 2008 (Sec. III-A, III-E), with the paper's fast configuration: variable
+# sampling (64 variables), the 5 ms loop with pinned sub-intervals, and the hot-started primal
+# active-set solver. The plain LMPC of Sec. II is sampling_scheme: constant, sub_intervals: 1,
+# control_period: 0.02. Load with
 #   ros2 run lmpc_walking_ros walking_pattern_generator --ros-args --params-file <this file>
 /**:
   ros__parameters:
@@ -21,15 +24,14 @@
     # Preview window (Sec. III-A, III-E)
     preview_duration: 1.5      # T_p [s]
     sampling_period: 0.02      # T_k of the constant scheme, T_1 of every scheme [s]
-    sampling_scheme: constant  # constant (N = 75) or variable (Sec. III-E-2)
+    sampling_scheme: variable  # constant (N = 75) or variable (N = 32, Sec. III-E-2)
     variable_intervals: [0.02, 0.04, 0.06]   # allowed T_k of the variable scheme [s]
     variable_horizon: 32       # N of the variable scheme (paper: 32 samples, 64 variables)
-    sub_intervals: 1           # split of the first interval (Sec. III-E-1)
+    sub_intervals: 4           # the first 20 ms split in four 5 ms ticks (Sec. III-E-1)
 
     # ---- the ROS node (walking_pattern_generator); the core ignores these keys ----
-    # Loop (Sec. III-E-1): one QP every control_period = sampling_period / sub_intervals.
-    # The paper's 5 ms loop: sub_intervals: 4 and control_period: 0.005.
-    control_period: 0.02       # [s]
+    # Loop (Sec. III-E-1): one QP every control_period = sampling_period / sub_intervals
+    control_period: 0.005      # [s]
     # QP backend: active-set (the paper's primal active-set, hot-started) or proxsuite
     solver: active-set
     solver_tolerance: 1.0e-9   # active-set: dual (relative); proxsuite: residual, duality gap

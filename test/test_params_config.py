@@ -18,10 +18,14 @@ def test_defaults_are_the_papers_hrp2_values():
     assert p.lip.omega == pytest.approx(math.sqrt(9.81 / 0.814))
 
 
-def test_default_yaml_matches_the_dataclass_defaults():
+def test_default_yaml_is_the_papers_fast_configuration():
+    """The YAML has the dataclass defaults (the paper's HRP-2 values), with the speed-ups of
+    Sec. III on: variable sampling and the 5 ms loop."""
     path = default_params_file()
     assert path.name == 'hrp2.yaml'
-    assert load_walking_params(path).flat() == WalkingParams().flat()
+    loaded = load_walking_params(path).flat()
+    expected = WalkingParams().with_values(sampling_scheme='variable', sub_intervals=4).flat()
+    assert loaded == expected
 
 
 def test_with_values_changes_one_value_and_validates():

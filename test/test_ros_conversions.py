@@ -138,7 +138,7 @@ def test_every_numeric_parameter_has_a_range_and_a_description():
 
 
 @pytest.mark.parametrize('change, match', [
-    ({'sub_intervals': 4}, 'control_period'),
+    ({'sub_intervals': 2}, 'control_period'),
     ({'preview_duration': 1.51}, 'multiple'),
     ({'solver': 'cplex'}, 'not available'),
     ({'time_budget': 0.5}, 'exceeds control_period'),

@@ -19,14 +19,14 @@ def test_ros_demo_writes_pictures_and_a_bag(tmp_path):
     bag = tmp_path / 'bag'
     assert (bag / 'metadata.yaml').is_file() and list(bag.glob('*.mcap'))
     counts = bag_counts(bag)
-    assert counts['/com_reference'] == counts['/solver_record'] == 60
+    assert counts['/com_reference'] == counts['/solver_record'] == 240  # 1.2 s at 5 ms
     assert counts['/footstep_plan'] == 1 and counts['/diagnostics'] >= 1
-    assert counts['/support_polygons'] >= 5 and counts['/com_state'] == 60
+    assert counts['/support_polygons'] >= 5 and counts['/com_state'] == 240
     msgs = list(read_bag(bag, {'/com_reference': MultiDOFJointTrajectory,
                                '/solver_record': Float64MultiArray}))
     refs = [m for topic, _, m in msgs if topic == '/com_reference']
     stamps = [cv.stamp_ns(m.header.stamp) for m in refs]
-    assert np.all(np.diff(stamps) == 20_000_000)
+    assert np.all(np.diff(stamps) == 5_000_000)
     recs = [cv.record_from_msg(m) for topic, _, m in msgs if topic == '/solver_record']
     assert all(r['open_loop'] == 0.0 and r['fallback'] == 0.0 for r in recs)
     assert min(r['zmp_margin'] for r in recs) >= -1e-4

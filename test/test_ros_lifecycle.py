@@ -227,7 +227,9 @@ def test_console_script_autostarts_and_stops_on_sigint():
             if '[robot.walking_pattern_generator]: active' in line:
                 break
         assert any(': active' in x for x in lines), ''.join(lines)
-        assert any('configured: constant 20 ms x 75' in x for x in lines)
+        assert any('configured: variable sampling, 40 sequences of 35 intervals (70 variables), '
+                   'first interval split in 4, solver active-set, control period 0.005 s' in x
+                   for x in lines), ''.join(lines)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=60) == 0
     finally:

@@ -11,7 +11,7 @@ import numpy as np
 
 from .constraints import window_constraints
 from .errors import InputError
-from .feasible import feasible_point
+from .feasible import feasible_point, into_polygons, reach
 from .footsteps import FootstepPlan, SupportSchedule
 from .lip import Array, integrate
 from .params import WalkingParams
@@ -53,6 +53,35 @@ class ControlStep:
     def _preview(self, Ps: Array, Pu: Array) -> Array:
         N = self.qp.seq.N
         return Ps @ self.window_state + Pu @ self.U.reshape(2, N).T
+
+    def states_at(self, samples: Array) -> Array:
+        """(k, 3, 2): previewed CoM position, velocity and acceleration at the window's
+        ``samples`` (indices), eq. 6-8 restricted to those rows."""
+        p, N = self.qp.seq.prediction, self.qp.seq.N
+        U = self.U.reshape(2, N).T
+        out = np.empty((len(samples), 3, 2))
+        for i, (Ps, Pu) in enumerate(((p.Pps, p.Ppu), (p.Pvs, p.Pvu), (p.Pas, p.Pau))):
+            out[:, i] = Ps.take(samples, 0) @ self.window_state + Pu.take(samples, 0) @ U
+        return out
+
+    def zmp_at(self, t: Array) -> Array:
+        """(k, 2): the planned ZMP at absolute times t (the cubic of eq. 1-3 inside each
+        interval; held at the last sample beyond the window)."""
+        N = self.qp.seq.N
+        t = np.asarray(t, dtype=float)
+        ends = self.times
+        j = np.minimum(np.searchsorted(ends, t - 1e-12), N - 1)
+        beyond = t > ends[-1]
+        start = np.concatenate(([self.qp.t0], ends[:-1]))[j]
+        dt = np.where(beyond, ends[-1] - start, t - start)[:, None]
+        first = np.concatenate((self.window_state[None],
+                                np.stack((self.com, self.com_velocity,
+                                          self.com_acceleration), axis=1)[:-1]))[j]
+        jerk = self.U.reshape(2, N).T[j]
+        x, v, a = first[:, 0], first[:, 1], first[:, 2]
+        zeta = self.qp.seq.zeta
+        return (x + v * dt + a * dt ** 2 / 2 + jerk * dt ** 3 / 6
+                - zeta * (a + jerk * dt))
 
     @cached_property
     def com(self) -> Array:
@@ -211,25 +240,31 @@ class RecedingHorizonController:
         qp = self.window(t0, window_state, pins)
         warm = self.warm_starter.warm(qp) if self.warm_starter else None
         sol = self.solver.solve(qp, warm)
-        exact = self.warm_starter.update(qp, sol) if self.warm_starter else None
-        U, fallback = self._usable(qp, sol, warm)
+        U, fallback = self._usable(qp, sol)
+        exact = self.warm_starter.update(qp, sol, U) if self.warm_starter else None
         out = self._outcome(t, j, qp, sol, U, state, window_state, exact, fallback)
         if self._window_t0 is not None:
             self._applied = self._applied[:j] + [out.jerk]
         self._last = out
         return out
 
-    def _usable(self, qp: WindowQP, sol: QPSolution, warm) -> tuple[Array, str]:
+    def _usable(self, qp: WindowQP, sol: QPSolution) -> tuple[Array, str]:
         """The jerks to use: the solver's when they are finite and feasible (an optimal
-        solution, or a primal iterate stopped at a cap), else the shifted previous plan if it
-        is feasible, else the feasible point of eq. 14."""
+        solution, or a primal iterate stopped at a cap), else the previous plan's ZMP path
+        reached from the current state, else the feasible point of eq. 14."""
         tol = 1e-6
         if np.all(np.isfinite(sol.U)) and (
                 sol.ok or (sol.status.stopped_early and _feasible(qp, sol.U, tol))):
             return sol.U, ''
         reason = f'solver {sol.status.value}'
-        if warm is not None and warm.U is not None and _feasible(qp, warm.U, tol):
-            return warm.U, reason + ': shifted previous plan'
+        last = self._last
+        if last is not None:
+            # the previous plan's ZMP path at this window's samples, kept inside the polygons,
+            # reached from the current state (eq. 14)
+            Z = last.zmp_at(qp.t0 + qp.seq.prediction.times)
+            U = reach(qp, into_polygons(qp, Z))
+            if _feasible(qp, U, tol):
+                return U, reason + ': shifted previous plan'
         U0, _ = feasible_point(qp)
         return U0, reason + ': feasible point (eq. 14)'
 

@@ -73,15 +73,36 @@ def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list
     Z^f is always reachable (Pu is invertible), so U_0 satisfies every row and the pins
     exactly, up to rounding.
     """
-    seq, p, N = qp.seq, qp.n_pins, qp.seq.N
     kept = select_guess(qp, guess)
-    Zf = zmp_targets(qp, kept)
-    if p:  # Pu[p:, p:] U_free = Z^f - Ps x_hat - Pu[p:, :p] U_pinned
-        rhs = Zf[p:] - qp.Zs2[p:] - seq.prediction.Pu[p:, :p] @ qp.pins
-        free = seq.Pu_tail_inv(p) @ rhs  # (N - p, 2)
+    return reach(qp, zmp_targets(qp, kept)), kept
+
+
+def into_polygons(qp: WindowQP, Z: Array) -> Array:
+    """Z (N, 2) with every sample's point moved towards its polygon's centre until inside
+    (unchanged where it already is)."""
+    rows = qp.rows
+    out = np.array(Z, dtype=float)
+    c = rows.centres
+    d = out - c  # from the centre
+    k = rows.sample
+    nd = np.einsum('ij,ij->i', rows.normals, d.take(k, 0))  # n . (z - c), < 0 towards out
+    room = np.einsum('ij,ij->i', rows.normals, c.take(k, 0)) + rows.e  # > 0: centre inside
+    with np.errstate(divide='ignore', invalid='ignore'):
+        s = np.where(nd < 0.0, room / -nd, np.inf)
+    scale = np.ones(len(out))
+    np.minimum.at(scale, k, s)
+    return c + np.minimum(scale, 1.0)[:, None] * d
+
+
+def reach(qp: WindowQP, Z: Array) -> Array:
+    """U (2N,) whose ZMP is Z (N, 2) at the samples after the pins (eq. 14, pins kept)."""
+    seq, p, N = qp.seq, qp.n_pins, qp.seq.N
+    if p:  # Pu[p:, p:] U_free = Z - Ps x_hat - Pu[p:, :p] U_pinned
+        rhs = Z[p:] - qp.Zs2[p:] - seq.prediction.Pu[p:, :p] @ qp.pins
+        free = seq.Pu_tail_inv(p) @ rhs
     else:  # eq. 14 as printed, with Pu^-1 and Pu^-1 Ps precomputed
-        free = seq.Pu_inv @ Zf - seq.Pu_inv_Ps @ np.stack((qp.x_hat, qp.y_hat), axis=1)
+        free = seq.Pu_inv @ Z - seq.Pu_inv_Ps @ np.stack((qp.x_hat, qp.y_hat), axis=1)
     U = np.empty(qp.n)
     U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
     U[p:N], U[N + p:] = free[:, 0], free[:, 1]
-    return U, kept
+    return U

@@ -30,6 +30,7 @@ class SequenceQP:
         self.label = label or f'N={prediction.N}'
         self.prediction = p
         self.weights = weights
+        self.zeta = float(-p.Ps[0, 2] + p.Pps[0, 2])  # h / g, read off eq. 4
         N = p.N
         self.N = N
         self.n = 2 * N

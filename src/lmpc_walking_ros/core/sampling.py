@@ -28,6 +28,9 @@ class SamplingScheme(Protocol):
     @property
     def sequences(self) -> tuple[SequenceQP, ...]: ...
 
+    @property
+    def description(self) -> str: ...
+
 
 def split_first(intervals: list[float], sub_intervals: int) -> list[float]:
     """T_1 split into ``sub_intervals`` equal parts (eq. 15-16)."""
@@ -54,6 +57,17 @@ class ConstantSampling:
     @property
     def sequences(self) -> tuple[SequenceQP, ...]:
         return (self._seq,)
+
+    @property
+    def description(self) -> str:
+        return _describe('constant', self.sequences, self.sub_intervals)
+
+
+def _describe(kind: str, seqs: tuple[SequenceQP, ...], sub: int) -> str:
+    s = seqs[0]
+    split = f', first interval split in {sub}' if sub > 1 else ''
+    many = f'{len(seqs)} sequences of ' if len(seqs) > 1 else ''
+    return f'{kind} sampling, {many}{s.N} intervals ({s.n} variables){split}'
 
 
 def _time_weights(intervals: list[float], base: float, params: WalkingParams):
@@ -174,6 +188,10 @@ class VariableSampling:
     @property
     def sequences(self) -> tuple[SequenceQP, ...]:
         return self._seqs
+
+    @property
+    def description(self) -> str:
+        return _describe('variable', self.sequences, self.sub_intervals)
 
 
 def make_scheme(params: WalkingParams) -> SamplingScheme:

@@ -10,7 +10,7 @@ as they are.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -92,9 +92,13 @@ class WarmStarter:
             warm.U[qp.pinned_vars] = qp.b_eq
         return warm
 
-    def update(self, qp: WindowQP, sol: QPSolution) -> bool | None:
-        """Remember the solve; returns whether the window's guess was exact (None for a
-        later tick of a window, or a solve that did not reach optimality)."""
+    def update(self, qp: WindowQP, sol: QPSolution, used: Array | None = None) -> bool | None:
+        """Remember the solve, and the jerks ``used`` if they are not the solution's (a
+        fallback): the next warm start shifts those. Returns whether the window's guess was
+        exact (None for a later tick of a window, or a solve that did not reach
+        optimality)."""
+        if used is not None and used is not sol.U:
+            sol = replace(sol, U=used)
         self._qp, self._sol = qp, sol
         if self._guess is None or not sol.ok:
             return None

@@ -16,7 +16,7 @@ from ..core.params import WalkingParams
 from ..core.plans import walking_plan
 from ..core.sampling import SamplingScheme, make_scheme
 from ..core.simulation import initial_state
-from ..core.solvers import QPSolver, make_solver
+from ..core.solvers import QPSolver, SolverOptions, make_solver
 from .parameters import walking_params
 
 
@@ -47,22 +47,10 @@ class Engine:
 
 def make_backend(name: str, tolerance: float, max_iterations: int,
                  time_limit: float) -> QPSolver:
-    """A QP backend with the node's tolerance, iteration cap and time limit where it takes
-    them.
-
-    The core's factories take backend-specific settings: active-set's (``dual_tol``,
-    ``max_iter``, ``time_limit``) and proxsuite's (``eps_abs``, ``eps_duality_gap``,
-    ``max_iter``; it has no time limit) are mapped here; other backends get their defaults.
-    """
-    if name == 'active-set':
-        from ..core.solvers.active_set_ import ActiveSetSettings
-        return make_solver(name, settings=ActiveSetSettings(
-            max_iter=max_iterations, time_limit=time_limit, dual_tol=tolerance))
-    if name == 'proxsuite':
-        from ..core.solvers.proxsuite_ import ProxsuiteSettings
-        return make_solver(name, settings=ProxsuiteSettings(
-            eps_abs=tolerance, eps_duality_gap=tolerance, max_iter=max_iterations))
-    return make_solver(name)
+    """A QP backend with the node's tolerance, iteration cap and time limit (each backend
+    takes what it has of them: ``core.solvers.SolverOptions``)."""
+    return make_solver(name, SolverOptions(tolerance=tolerance, max_iterations=max_iterations,
+                                           time_limit=time_limit))
 
 
 def build_engine(values: dict[str, Any], plan: FootstepPlan | None = None,

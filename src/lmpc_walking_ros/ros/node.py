@@ -155,7 +155,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self._make_timer('diagnostics', 1.0 / self._cfg['diagnostics_rate'],
                          self.publish_diagnostics)
         self.get_logger().info(
-            f'configured: {self._engine.scheme.sequences[0].label}, solver '
+            f'configured: {self._engine.scheme.description}, solver '
             f'{self._engine.solver_name}, control period {self._engine.control_period:g} s')
         return TransitionCallbackReturn.SUCCESS
 
@@ -502,6 +502,7 @@ class WalkingPatternGenerator(LifecycleNode):
             state_age=age, sequence=step.sequence if step else 'n/a')
         self.stats.add(rec)
         self._publish_record(t, rec, step)
+        self._controller.prepare_next()  # the next window's rows and warm start, off the path
         return True
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
@@ -525,7 +526,7 @@ class WalkingPatternGenerator(LifecycleNode):
         n_prev = self._cfg['reference_preview_points']
         offsets = np.rint((step.times - step.t) * 1e9).astype(np.int64)  # from this tick
         keep = np.flatnonzero(offsets > period)[:n_prev]
-        previews = preview_states(step, keep)  # (k, 3, 2)
+        previews = step.states_at(keep)  # (k, 3, 2)
         if not cv.all_finite(previews):
             return False
         offs = np.concatenate(([period], offsets[keep]))
@@ -647,16 +648,6 @@ class WalkingPatternGenerator(LifecycleNode):
         if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
-
-
-def preview_states(step: ControlStep, samples: np.ndarray) -> Array:
-    """(k, 3, 2) previewed CoM position, velocity and acceleration at ``samples`` of the
-    window (eq. 6-8 restricted to those rows: a few of N, each tick)."""
-    p, N = step.qp.seq.prediction, step.qp.seq.N
-    U = step.U.reshape(2, N).T
-    ws = step.window_state
-    return np.stack([Ps[samples] @ ws + Pu[samples] @ U
-                     for Ps, Pu in ((p.Pps, p.Ppu), (p.Pvs, p.Pvu), (p.Pas, p.Pau))], axis=1)
 
 
 def spin(executor: Executor, node: Node, stop: Callable[[], bool] = lambda: False,

@@ -5,10 +5,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from importlib import import_module
 
-from .base import KKTResiduals, QPSolution, QPSolver, SolverStatus, WarmStart
+from .base import KKTResiduals, QPSolution, QPSolver, SolverOptions, SolverStatus, WarmStart
 
-__all__ = ['KKTResiduals', 'QPSolution', 'QPSolver', 'SOLVERS', 'SolverStatus', 'WarmStart',
-           'make_solver']
+__all__ = ['KKTResiduals', 'QPSolution', 'QPSolver', 'SOLVERS', 'SolverOptions', 'SolverStatus',
+           'WarmStart', 'make_solver']
 
 _BACKENDS = {
     'active-set': ('.active_set_', 'ActiveSetSolver'),
@@ -25,11 +25,12 @@ for _name, (_module, _cls) in _BACKENDS.items():
         pass
 
 
-def make_solver(name: str, **options) -> QPSolver:
-    """A backend by name; KeyError lists the available ones."""
+def make_solver(name: str, options: SolverOptions | None = None, **backend) -> QPSolver:
+    """A backend by name, with the common ``options`` and its own keyword arguments
+    (``settings=...``, ``warm_start=...``); KeyError lists the available ones."""
     try:
         factory = SOLVERS[name]
     except KeyError:
         raise KeyError(f'unknown or unavailable QP solver {name!r}; available: '
                        f'{sorted(SOLVERS)}') from None
-    return factory(**options)
+    return factory(options=options, **backend)

@@ -19,7 +19,7 @@ step from any feasible U_0 ends at the minimiser on W.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.linalg import lapack as _lapack
@@ -27,7 +27,7 @@ from scipy.linalg import lapack as _lapack
 from ..feasible import feasible_point, select_guess
 from ..lip import Array
 from ..qp import WindowQP
-from .base import QPSolution, SolverStatus, WarmStart
+from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 
 
 @dataclass(frozen=True)
@@ -180,8 +180,19 @@ class ActiveSetSolver:
 
     name = 'active-set'
 
-    def __init__(self, settings: ActiveSetSettings | None = None) -> None:
-        self.settings = settings or ActiveSetSettings()
+    def __init__(self, settings: ActiveSetSettings | None = None,
+                 options: SolverOptions | None = None) -> None:
+        settings = settings or ActiveSetSettings()
+        if options is not None:
+            changes = {}
+            if options.tolerance is not None:
+                changes.update(primal_tol=options.tolerance, dual_tol=options.tolerance)
+            if options.max_iterations is not None:
+                changes['max_iter'] = options.max_iterations
+            if options.time_limit is not None:
+                changes['time_limit'] = options.time_limit
+            settings = replace(settings, **changes)
+        self.settings = settings
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
         rows = qp.rows

@@ -93,6 +93,21 @@ class WarmStart:
     active_rows: NDArray[np.intp] | None = None  # the same working set as row indices
 
 
+@dataclass(frozen=True)
+class SolverOptions:
+    """Options every backend takes, each mapped onto its own settings (None: its default).
+
+    ``tolerance``: primal feasibility [m] and optimality (active set: relative multipliers;
+    proxsuite: residuals and duality gap; daqp: primal and dual); ``max_iterations``;
+    ``time_limit`` [s]: the active-set solver stops there with its feasible iterate; proxsuite,
+    daqp and quadprog have no time limit and ignore it.
+    """
+
+    tolerance: float | None = None
+    max_iterations: int | None = None
+    time_limit: float | None = None
+
+
 class QPSolver(Protocol):
     """A backend: ``solve`` one window, keeping whatever state it likes across ticks."""
 

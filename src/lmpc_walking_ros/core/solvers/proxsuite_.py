@@ -15,14 +15,14 @@ parameter ``mu_in``: with proxsuite's default the warm start saves little.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import proxsuite
 
 from ..errors import SolverError
 from ..qp import WindowQP
-from .base import QPSolution, SolverStatus, WarmStart
+from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 
 _INF = 1e20
 _STATUS = {
@@ -71,9 +71,17 @@ class _Slot:
 class ProxsuiteSolver:
     """ProxQP dense; cold-started, or warm-started from the shifted previous solution."""
 
-    def __init__(self, settings: ProxsuiteSettings | None = None,
-                 warm_start: bool = False) -> None:
-        self.settings = settings or ProxsuiteSettings()
+    def __init__(self, settings: ProxsuiteSettings | None = None, warm_start: bool = False,
+                 options: SolverOptions | None = None) -> None:
+        settings = settings or ProxsuiteSettings()
+        if options is not None:  # (no time limit in proxsuite)
+            changes = {}
+            if options.tolerance is not None:
+                changes.update(eps_abs=options.tolerance, eps_duality_gap=options.tolerance)
+            if options.max_iterations is not None:
+                changes['max_iter'] = options.max_iterations
+            settings = replace(settings, **changes)
+        self.settings = settings
         self.warm_start = warm_start
         self.name = 'proxsuite-shifted' if warm_start else 'proxsuite'
         self._slots: dict[tuple[int, int], _Slot] = {}

@@ -10,14 +10,14 @@ import quadprog
 
 from ..errors import SolverError
 from ..qp import WindowQP
-from .base import QPSolution, SolverStatus, WarmStart
+from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 
 
 class QuadprogSolver:
     name = 'quadprog'
 
-    def __init__(self, active_tol: float = 1e-10) -> None:
-        self.active_tol = active_tol
+    def __init__(self, active_tol: float = 1e-10, options: SolverOptions | None = None) -> None:
+        self.active_tol = active_tol  # (quadprog has no tolerance, cap or time limit to set)
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
         p = qp.n_eq
