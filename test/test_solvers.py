@@ -66,3 +66,16 @@ def test_proxsuite_warm_started_from_the_shifted_solution(walk, request):
             iters[name].append(sol.iterations)
         starter.update(step.qp, step.solution)
     assert np.median(iters['warm']) <= np.median(iters['cold']) / 3
+
+
+def test_proxsuite_recovers_from_a_bad_warm_start(oracle_walk):
+    """A warm start far from the solution (as after a push) may end in a false
+    infeasibility; the backend then solves cold, and the answer is still exact."""
+    from lmpc_walking_ros.core.solvers import WarmStart
+
+    step = oracle_walk.steps[120]
+    rng = np.random.default_rng(0)
+    bad = WarmStart(U=rng.normal(scale=1e3, size=step.qp.n),
+                    multipliers=np.abs(rng.normal(scale=1e4, size=step.qp.m)))
+    sol = make_solver('proxsuite', warm_start=True).solve(step.qp, bad)
+    assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-6

@@ -93,12 +93,12 @@ def plan_for(quick: bool):
 
 
 def push_for(scenario: str, plan) -> list[Push]:
-    """A lateral push late in the single support on footstep 4, towards the right of its
-    heading (0.1 m/s, as in the demo)."""
+    """A lateral push late in the single support on footstep 5 (a right foot), outwards, to
+    the right of its heading: 0.1 m/s, as in the demo (t = 4.7 s on the default plan)."""
     if scenario == 'nominal':
         return []
-    t = plan[4].time + 0.7
-    yaw = plan[4].yaw
+    t = plan[5].time + 0.7
+    yaw = plan[5].yaw
     return [Push(t, (0.1 * math.sin(yaw), -0.1 * math.cos(yaw)))]
 
 

@@ -79,8 +79,13 @@ class QPSolution:
         return self.kkt_residuals(qp).max <= eps
 
     def active_keys(self, qp: WindowQP) -> frozenset:
-        keys = qp.rows.keys
-        return frozenset(keys[i] for i in self.active)
+        """The keys of the active rows (computed once per solution and window)."""
+        cached = self.__dict__.get('_keys')
+        if cached is None or cached[0] is not qp.rows:
+            keys = qp.rows.keys
+            cached = (qp.rows, frozenset(keys[i] for i in self.active.tolist()))
+            self.__dict__['_keys'] = cached
+        return cached[1]
 
 
 @dataclass(frozen=True)

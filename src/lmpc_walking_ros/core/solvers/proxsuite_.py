@@ -9,7 +9,10 @@ multipliers reach about 3000.
 
 ``warm_start=True`` starts from the warm start's primal point and multipliers (the shifted
 previous solution; zero multipliers outside the guessed active set) with a small proximal
-parameter ``mu_in``: with proxsuite's default the warm start saves little.
+parameter ``mu_in``: with proxsuite's default the warm start saves little. After a push, a
+warm start far from the solution can end in a false PRIMAL_INFEASIBLE (seen in the
+benchmark); any warm solve that does not end SOLVED is then redone cold, and the result
+counts both solves' iterations and time.
 """
 
 from __future__ import annotations
@@ -110,20 +113,27 @@ class ProxsuiteSolver:
             slot.z[:] = 0.0
             if warm.multipliers is not None:
                 slot.z[:m] = warm.multipliers / scale
-        mu_in = self.settings.warm_mu_in if use_warm else self.settings.cold_mu_in
         t = time.perf_counter()
+        iterations = 0
         try:
-            if slot.H_owner is not qp.seq:
-                slot.qp.init(qp.seq.H, qp.g, A, b, slot.C, slot.l, slot.u, mu_in=mu_in)
-                slot.H_owner = qp.seq
-            else:
-                slot.qp.update(g=qp.g, A=A, b=b, C=slot.C, l=slot.l, u=slot.u, mu_in=mu_in)
-            if use_warm:
-                slot.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
-                slot.qp.solve(warm.U, None, slot.z)
-            else:
-                slot.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
-                slot.qp.solve()
+            for warm_now in ((True, False) if use_warm else (False,)):
+                mu_in = self.settings.warm_mu_in if warm_now else self.settings.cold_mu_in
+                if slot.H_owner is not qp.seq:
+                    slot.qp.init(qp.seq.H, qp.g, A, b, slot.C, slot.l, slot.u, mu_in=mu_in)
+                    slot.H_owner = qp.seq
+                else:
+                    slot.qp.update(g=qp.g, A=A, b=b, C=slot.C, l=slot.l, u=slot.u,
+                                   mu_in=mu_in)
+                if warm_now:
+                    slot.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
+                    slot.qp.solve(warm.U, None, slot.z)
+                else:
+                    slot.qp.settings.initial_guess = (
+                        proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS)
+                    slot.qp.solve()
+                iterations += int(slot.qp.results.info.iter)
+                if slot.qp.results.info.status == proxsuite.proxqp.PROXQP_SOLVED:
+                    break
         except (RuntimeError, ValueError) as exc:
             raise SolverError(f'proxsuite failed: {exc}') from exc
         elapsed = time.perf_counter() - t
@@ -133,5 +143,5 @@ class ProxsuiteSolver:
         return QPSolution(
             U=np.array(res.x), multipliers=lam,
             active=np.flatnonzero(lam > self.settings.active_tol), status=status,
-            iterations=int(res.info.iter), solve_time=elapsed, solver=self.name,
+            iterations=iterations, solve_time=elapsed, solver=self.name,
             eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0))
