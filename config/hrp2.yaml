@@ -44,7 +44,7 @@
     # Frames and names
     world_frame: world         # frame of footstep_plan, com_state and every output
     com_joint_name: com        # joint name in com_reference
-    reference_preview_points: 16  # previewed points after point 0 in com_reference
+    reference_preview_points: 8   # previewed points after point 0 in com_reference
     # A new plan must keep the footsteps on the ground where they are
     plan_position_tolerance: 0.01   # [m]
     plan_yaw_tolerance: 0.05        # [rad]

@@ -20,6 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
 from matplotlib.figure import Figure
 from nav_msgs.msg import Path as PathMsg
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -110,11 +111,17 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         node = WalkingPatternGenerator(
             context=ctx, cli_args=['--ros-args', '--params-file', str(params_file)],
             parameter_overrides=overrides)
-        planner = PlanPublisher(context=ctx, parameter_overrides=sim)
-        driver = rclpy.create_node('sim_clock', context=ctx)
-        recorder = BagRecorder(bag, TOPICS, context=ctx, parameter_overrides=sim)
+        # only the node under test follows /clock; the others are stepped by this driver
+        sim_now = [START_NS]
+        # (the helpers need no parameter services: fewer entities, cheaper executor waits)
+        lean = {'context': ctx, 'start_parameter_services': False}
+        planner = PlanPublisher(**lean)
+        driver = rclpy.create_node('sim_clock', **lean)
+        recorder = BagRecorder(bag, TOPICS, now_ns=lambda: sim_now[0], **lean)
         nodes = [node, planner, driver, recorder]
-        clock = driver.create_publisher(Clock, '/clock', 10)
+        clock = driver.create_publisher(
+            Clock, '/clock', 10,
+            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         executor = SingleThreadedExecutor(context=ctx)
         for n in nodes:
             executor.add_node(n)
@@ -127,20 +134,20 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
             raise RuntimeError('the demo stalled (a node did not answer)')
 
         def set_clock(ns: int) -> None:
+            sim_now[0] = ns
             clock.publish(Clock(clock=cv.time_msg(ns)))
             spin_until(lambda: node.get_clock().now().nanoseconds == ns)
 
         set_clock(START_NS)
         plan = default_plan(node.engine.params.timing if node.engine else None)
-        planner.publish_plan(plan, START_NS)
+        planner.publish_plan(plan, START_NS, stamp_ns=START_NS)
         if not node.start():
             raise RuntimeError('the node did not start (see its log)')
         spin_until(lambda: node.received['footstep_plan'] > 0)
         schedule = node.engine.controller(plan).schedule
         push = lateral_push(schedule, push_time, push_speed) if push_time >= 0 else None
         robot = SimulatedRobot(node.engine.params.lip, initial_state(schedule),
-                               t0_ns=START_NS, pushes=[push] if push else [], context=ctx,
-                               parameter_overrides=sim)
+                               t0_ns=START_NS, pushes=[push] if push else [], **lean)
         nodes.append(robot)
         executor.add_node(robot)
         period = node.engine.control_period_ns

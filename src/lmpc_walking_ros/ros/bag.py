@@ -11,6 +11,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
@@ -24,12 +25,18 @@ def type_name(msg_type: type) -> str:
     return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
 
 
+QUIET = SubscriptionEventCallbacks(use_default_callbacks=False)  # cheaper executor waits
+
+
 class BagRecorder(Node):
     """Writes every message of ``topics`` [(name, type, QoS)] to an MCAP bag at ``path``."""
 
     def __init__(self, path: Path, topics: Sequence[tuple[str, type, QoSProfile]],
-                 node_name: str = 'bag_recorder', **kwargs: Any) -> None:
+                 node_name: str = 'bag_recorder', now_ns: Callable[[], int] | None = None,
+                 **kwargs: Any) -> None:
+        """``now_ns`` gives the log time of a message (default: the node's clock)."""
         super().__init__(node_name, **kwargs)
+        self.now_ns = now_ns or (lambda: self.get_clock().now().nanoseconds)
         self.path = Path(path)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
@@ -38,11 +45,12 @@ class BagRecorder(Node):
         for name, msg_type, qos in topics:
             conn = self.writer.add_connection(name, type_name(msg_type), typestore=store)
             self.counts[name] = 0
-            self.create_subscription(msg_type, name, self._writer_for(name, conn), qos, raw=True)
+            self.create_subscription(msg_type, name, self._writer_for(name, conn), qos, raw=True,
+                                     event_callbacks=QUIET)
 
     def _writer_for(self, name: str, conn: Connection) -> Callable[[bytes], None]:
         def write(data: bytes) -> None:
-            self.writer.write(conn, self.get_clock().now().nanoseconds, data)
+            self.writer.write(conn, self.now_ns(), data)
             self.counts[name] += 1
         return write
 

@@ -21,6 +21,7 @@ from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.context import Context
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
@@ -57,6 +58,7 @@ RECORD_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
+QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
 
 
 class WalkingPatternGenerator(LifecycleNode):
@@ -137,7 +139,12 @@ class WalkingPatternGenerator(LifecycleNode):
         except (LmpcError, NotImplementedError, KeyError, ValueError) as exc:
             self.get_logger().error(f'configure failed building the QP: {exc}')
             return TransitionCallbackReturn.FAILURE
-        pub = self.create_lifecycle_publisher
+        def pub(msg_type: type, topic: str, qos: QoSProfile) -> Any:
+            # no default QoS-event handler on the outputs: each costs every executor wait
+            # (about 20 us here); the inputs keep theirs (a mismatch there is the user's)
+            return self.create_lifecycle_publisher(msg_type, topic, qos,
+                                                   event_callbacks=QUIET_PUBLISHER)
+
         self._pubs = {
             'com_reference': pub(MultiDOFJointTrajectory, 'com_reference', REFERENCE_QOS),
             'zmp_reference': pub(PointStamped, 'zmp_reference', REFERENCE_QOS),
@@ -146,7 +153,8 @@ class WalkingPatternGenerator(LifecycleNode):
             'zmp_path': pub(Path, 'preview/zmp_path', REFERENCE_QOS),
             'markers': pub(MarkerArray, 'support_polygons', REFERENCE_QOS),
         }
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
+                                               event_callbacks=QUIET_PUBLISHER)
         self._subs = [
             self.create_subscription(Path, 'footstep_plan', self._on_plan, PLAN_QOS),
             self.create_subscription(MultiDOFJointTrajectory, 'com_state', self._on_state,

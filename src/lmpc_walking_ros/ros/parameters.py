@@ -124,7 +124,7 @@ for _name, _value in WalkingParams().flat().items():  # every core parameter is 
     SPECS.setdefault(_name, _core_spec(_name, _value))
 
 NODE_DEFAULTS: dict[str, Any] = {
-    'control_period': 0.02,
+    'control_period': 0.02,  # with the core's defaults (the YAML ships the 5 ms loop)
     'solver': 'active-set',
     'solver_tolerance': 1e-9,
     'solver_max_iterations': 1000,
@@ -133,7 +133,7 @@ NODE_DEFAULTS: dict[str, Any] = {
     'state_timeout': 0.05,
     'world_frame': 'world',
     'com_joint_name': 'com',
-    'reference_preview_points': 16,
+    'reference_preview_points': 8,
     'plan_position_tolerance': 0.01,
     'plan_yaw_tolerance': 0.05,
     'visualization_rate': 5.0,

@@ -30,11 +30,14 @@ class PlanPublisher(Node):
                 FloatingPointRange(from_value=0.0, to_value=3600.0, step=0.0)]))
         self.pub = self.create_publisher(Path, 'footstep_plan', PLAN_QOS)
 
-    def publish_plan(self, plan: FootstepPlan, start_ns: int) -> Path:
-        """Publish ``plan`` with footstep times counted from ``start_ns``; returns the message."""
+    def publish_plan(self, plan: FootstepPlan, start_ns: int,
+                     stamp_ns: int | None = None) -> Path:
+        """Publish ``plan`` with footstep times counted from ``start_ns``, stamped
+        ``stamp_ns`` (default: now); returns the message."""
         frame = self.get_parameter('frame_id').value
         msg = cv.path_from_plan(plan, start_ns, frame)
-        msg.header.stamp = self.get_clock().now().to_msg()
+        stamp = self.get_clock().now().nanoseconds if stamp_ns is None else stamp_ns
+        msg.header.stamp = cv.time_msg(stamp)
         self.pub.publish(msg)
         self.get_logger().info(f'published a plan of {len(plan)} footsteps starting at '
                                f'{start_ns * 1e-9:.3f} s')

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -42,9 +43,13 @@ class SimulatedRobot(Node):
         self.references = 0
         self.last_reference_ns: int | None = None
         self.refused = 0
-        self.pub = self.create_publisher(MultiDOFJointTrajectory, 'com_state', STATE_QOS)
-        self.create_subscription(MultiDOFJointTrajectory, 'com_reference', self._on_reference,
-                                 REFERENCE_QOS)
+        # no default QoS-event handlers: each one costs every executor wait
+        self.pub = self.create_publisher(
+            MultiDOFJointTrajectory, 'com_state', STATE_QOS,
+            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        self.create_subscription(
+            MultiDOFJointTrajectory, 'com_reference', self._on_reference, REFERENCE_QOS,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.steps = 0
 
     @property
