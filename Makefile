@@ -11,10 +11,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= OFF
 
 .PHONY: demo test lint bench clean
 
-$(STAMP): requirements.txt setup.py setup.cfg
+$(STAMP): requirements.txt constraints.txt setup.py setup.cfg
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet -c constraints.txt -r requirements.txt
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 

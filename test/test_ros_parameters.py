@@ -11,6 +11,7 @@ from rclpy.parameter import Parameter
 from lmpc_walking_ros.core.lip import integrate
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.ros import node as node_module
+from lmpc_walking_ros.ros import parameters
 from ros_harness import Harness, reference_state
 
 
@@ -134,3 +135,14 @@ def test_non_rebuild_parameters_apply_at_once(walking):
     assert len(h.tick(40).points) == 4
     assert h.node.set_parameters([Parameter('world_frame', value='map')])[0].successful
     assert h.tick(41).header.frame_id == 'map'
+
+
+def test_readme_lists_every_parameter_as_declared():
+    """The README's table is ``parameters.markdown_table()``: names, types, defaults (from
+    config/hrp2.yaml), ranges and meanings cannot drift from the code."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
+    assert parameters.markdown_table() in readme, (
+        'regenerate the table: python -c "from lmpc_walking_ros.ros.parameters import '
+        'markdown_table; print(markdown_table())"')

@@ -86,6 +86,7 @@ class Run:
     oracle: Record
     active_rows: list[list[int]]  # the oracle's active row indices per window (Fig. 2)
     push_window: int | None
+    max_multiplier: float  # the largest multiplier at the optimum over the walk
 
 
 def plan_for(quick: bool):
@@ -116,6 +117,7 @@ def run(scheme: str, scenario: str, quick: bool) -> Run:
     windows = round((plan.last_touchdown + 1.0) / period)
     active_rows: list[list[int]] = []
     push_window = None
+    max_multiplier = 0.0
     for k in range(windows):
         t0 = k * period
         for p in pushes:  # the push lands between two windows
@@ -141,9 +143,11 @@ def run(scheme: str, scenario: str, quick: bool) -> Run:
         ref_record.active.append(len(ref.active))
         ref_record.du.append(0.0)
         active_rows.append(ref.active.tolist())
+        max_multiplier = max(max_multiplier, float(ref.multipliers.max(initial=0.0)))
         N = qp.seq.N
         state = integrate(state, np.array([ref.U[0], ref.U[N]]), qp.seq.intervals[0])
-    return Run(scheme, scenario, qp.n, records, ref_record, active_rows, push_window)
+    return Run(scheme, scenario, qp.n, records, ref_record, active_rows, push_window,
+               max_multiplier)
 
 
 def summarise(run_: Run, name: str, rec: Record) -> dict:
@@ -304,7 +308,9 @@ def main(argv: list[str] | None = None) -> int:
     header = (f'lmpc-walking-bench{" --quick" * args.quick}: {platform.machine()}, Python '
               f'{platform.python_version()}, {time.perf_counter() - started:.0f} s; solve '
               "times are the backends' own calls, interleaved in one process.\n\n")
-    text = header + markdown(rows) + '\nTargets:\n\n' + targets(rows)
+    lam = max(r.max_multiplier for r in runs)
+    text = (header + markdown(rows) + '\nTargets:\n\n' + targets(rows)
+            + f'- largest multiplier at the optimum (quadprog): {lam:.0f}\n')
     (args.out / 'bench.md').write_text(text)
     print(text, end='')
     print('plots: ' + ', '.join(str(p) for p in figures) + f'; per window: {args.out}/windows.csv')

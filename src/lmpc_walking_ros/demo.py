@@ -34,7 +34,8 @@ def summary(log: WalkLog, push: Push | None) -> str:
     lines = [
         '# lmpc_walking_ros demo walk',
         '',
-        f'- windows: {len(log.steps)}, QP: {log.steps[0].qp.n} variables, '
+        f'- ticks: {len(log.steps)} every {log.steps[0].interval * 1e3:g} ms, QP: '
+        f'{log.steps[0].qp.n} variables, '
         f'{min(m)}-{max(m)} inequality rows',
         f'- push: {push}' if push else '- push: none',
         f'- worst ZMP margin over {len(log.t)} simulation steps (1 ms): '

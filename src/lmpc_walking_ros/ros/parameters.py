@@ -83,9 +83,9 @@ SPECS: dict[str, Spec] = {
     'solver': Spec(_S, "QP backend (core.solvers registry): active-set (the paper's primal "
                    'active-set, hot-started) or proxsuite', rebuild=True,
                    choices='a name in core.solvers.SOLVERS'),
-    'solver_tolerance': Spec(_D, 'optimality tolerance of the backend: proxsuite residual and '
-                             'duality gap (absolute), active-set dual (relative)', 1e-12, 1e-3,
-                             True),
+    'solver_tolerance': Spec(_D, 'tolerance of the backend (core.solvers.SolverOptions): '
+                             'active-set primal [m] and dual (relative), proxsuite residuals '
+                             'and duality gap', 1e-12, 1e-3, True),
     'solver_max_iterations': Spec(_I, 'iteration cap of the backend', 1, 100000, True),
     'time_budget': Spec(_D, 'compute budget of one solve [s]; 0 means control_period. The '
                         'active-set solver stops there with a feasible iterate; a solve over '
@@ -97,8 +97,8 @@ SPECS: dict[str, Spec] = {
     'world_frame': Spec(_S, 'frame of the plan, the state and every output; inputs in '
                         'another (non-empty) frame are refused'),
     'com_joint_name': Spec(_S, 'joint name of the CoM in com_reference'),
-    'reference_preview_points': Spec(_I, 'previewed points after point 0 in com_reference '
-                                     '(about 3 us each to serialize)', 0, 400),
+    'reference_preview_points': Spec(_I, 'previewed points after point 0 in com_reference',
+                                     0, 400),
     'plan_position_tolerance': Spec(_D, 'a new plan must place the footsteps on the ground '
                                     'within this distance [m] of the current ones', 1e-6, 0.5),
     'plan_yaw_tolerance': Spec(_D, 'same, for their yaw [rad]', 1e-6, math.pi),
@@ -241,3 +241,26 @@ def cross_check(values: dict[str, Any]) -> str | None:
     if values['time_budget'] > period:
         return f'time_budget {values["time_budget"]} s exceeds control_period {period} s'
     return None
+
+
+_TYPE_NAMES = {_D: 'double', _I: 'int', _S: 'string', _B: 'bool', _DA: 'double[]'}
+
+
+def markdown_table(path=None) -> str:
+    """The README's table of parameters: name, type, default (the YAML's), range, whether a
+    change rebuilds the QP, meaning."""
+    defaults = default_values(path)
+    lines = ['| name | type | default | range | rebuilds the QP | meaning |',
+             '|---|---|---|---|---|---|']
+    for name, spec in SPECS.items():
+        value = defaults[name]
+        if spec.low is not None:
+            span = f'[{spec.low:g}, {spec.high:g}]'
+        elif spec.choices:
+            span = spec.choices
+        else:
+            span = '-'
+        meaning = spec.description.replace('|', '\\|') + (' (read-only)' * spec.read_only)
+        lines.append(f'| `{name}` | {_TYPE_NAMES[spec.type]} | `{value}` | {span} '
+                     f'| {"yes" if spec.rebuild else "no"} | {meaning} |')
+    return '\n'.join(lines) + '\n'
