@@ -44,3 +44,10 @@ def test_with_values_changes_one_value_and_validates():
 def test_bad_values_are_refused_with_their_name(name, value, message):
     with pytest.raises(InputError, match=message):
         WalkingParams().with_values(**{name: value})
+
+
+def test_plain_configuration_is_the_papers_lmpc():
+    """config/hrp2_plain.yaml: the LMPC of Sec. II as printed (constant 20 ms, one QP every
+    20 ms), i.e. the dataclass defaults."""
+    path = default_params_file('hrp2_plain.yaml')
+    assert load_walking_params(path).flat() == WalkingParams().flat()

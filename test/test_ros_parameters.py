@@ -146,3 +146,11 @@ def test_readme_lists_every_parameter_as_declared():
     assert parameters.markdown_table() in readme, (
         'regenerate the table: python -c "from lmpc_walking_ros.ros.parameters import '
         'markdown_table; print(markdown_table())"')
+
+
+@pytest.mark.parametrize('name', ['hrp2.yaml', 'hrp2_plain.yaml'])
+def test_shipped_parameter_files_pass_the_cross_check(name):
+    from lmpc_walking_ros.core.config import default_params_file
+
+    values = parameters.default_values(default_params_file(name))
+    assert parameters.cross_check(values) is None
