@@ -15,7 +15,6 @@ from lmpc_walking_ros.core.plans import default_plan, walking_plan
 from lmpc_walking_ros.core.simulation import Push, initial_state
 from lmpc_walking_ros.core.solvers import SolverStatus
 from lmpc_walking_ros.ros import conversions as cv
-from lmpc_walking_ros.ros.fallback import LastGoodPreview
 from lmpc_walking_ros.ros.sim_robot import SimulatedRobot
 from ros_harness import EPOCH, Harness, finite_reference, reference_state
 
@@ -306,12 +305,12 @@ def test_solver_failures_keep_finite_references_on_the_last_good_plan(harness, m
     def raising(qp, warm=None):
         raise ZeroDivisionError('a bug in a backend')
 
-    last = LastGoodPreview(h.node.last_step)
+    last = h.node.last_step
     monkeypatch.setattr(solver, 'solve', raising)
     ref = h.tick(15)
     assert finite_reference(ref)
     assert h.records()[-1]['fallback'] == 1.0 and h.records()[-1]['status'] == -1
-    assert np.allclose(reference_state(ref)[0], last.at(16 * h.period_ns * 1e-9)[0][0])
+    assert np.allclose(reference_state(ref)[0], last.state_at(16 * h.period_ns * 1e-9)[0][0, 0])
     assert 'ZeroDivisionError' in h.diagnostics().message
     monkeypatch.setattr(solver, 'solve', real)
     h.tick(16)

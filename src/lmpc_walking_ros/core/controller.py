@@ -64,24 +64,35 @@ class ControlStep:
             out[:, i] = Ps.take(samples, 0) @ self.window_state + Pu.take(samples, 0) @ U
         return out
 
-    def zmp_at(self, t: Array) -> Array:
-        """(k, 2): the planned ZMP at absolute times t (the cubic of eq. 1-3 inside each
-        interval; held at the last sample beyond the window)."""
+    def state_at(self, t: Array) -> tuple[Array, Array]:
+        """The planned trajectory at absolute times t (k,): states (k, 3, 2) and the jerks
+        in force (k, 2) (eq. 3 inside each interval); past the window, at rest at its last
+        position with zero jerk."""
         N = self.qp.seq.N
-        t = np.asarray(t, dtype=float)
+        t = np.atleast_1d(np.asarray(t, dtype=float))
         ends = self.times
         j = np.minimum(np.searchsorted(ends, t - 1e-12), N - 1)
-        beyond = t > ends[-1]
         start = np.concatenate(([self.qp.t0], ends[:-1]))[j]
-        dt = np.where(beyond, ends[-1] - start, t - start)[:, None]
         first = np.concatenate((self.window_state[None],
                                 np.stack((self.com, self.com_velocity,
                                           self.com_acceleration), axis=1)[:-1]))[j]
         jerk = self.U.reshape(2, N).T[j]
+        dt = (t - start)[:, None]
         x, v, a = first[:, 0], first[:, 1], first[:, 2]
-        zeta = self.qp.seq.zeta
-        return (x + v * dt + a * dt ** 2 / 2 + jerk * dt ** 3 / 6
-                - zeta * (a + jerk * dt))
+        states = np.stack((x + v * dt + a * dt ** 2 / 2 + jerk * dt ** 3 / 6,
+                           v + a * dt + jerk * dt ** 2 / 2, a + jerk * dt), axis=1)
+        beyond = t > ends[-1]
+        if beyond.any():
+            states[beyond] = 0.0
+            states[beyond, 0] = self.com[-1]
+            jerk = jerk.copy()
+            jerk[beyond] = 0.0
+        return states, jerk
+
+    def zmp_at(self, t: Array) -> Array:
+        """(k, 2): the planned ZMP at absolute times t (see ``state_at``)."""
+        states, _ = self.state_at(t)
+        return states[:, 0] - self.qp.seq.zeta * states[:, 2]
 
     @cached_property
     def com(self) -> Array:
@@ -178,10 +189,10 @@ class RecedingHorizonController:
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
             self._rows = (t0, seq, self.schedule, rows)
         s_ref = np.array([p.reference for p in rows.phases])
-        x_hat, y_hat = state[:, 0].copy(), state[:, 1].copy()
+        state = np.array(state, dtype=float)  # the window's own copy
         g = seq.gradient(state, s_ref)
         pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
-        return WindowQP(seq=seq, t0=t0, x_hat=x_hat, y_hat=y_hat, s_ref=s_ref, g=g,
+        return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
                         rows=rows.after(len(pins)), pins=pins)
 
     def prepare_next(self) -> None:
@@ -228,13 +239,12 @@ class RecedingHorizonController:
                 break
             N = last.qp.seq.N
             self._applied.append(np.array([last.U[i], last.U[N + i]]))
+        window_state = state
         if len(self._applied) < j:  # no earlier tick in this window: solve (15) from here
             t0, j, pins = t, 0, None
-            window_state = state
             self._window_t0, self._applied = None, []
         else:
             pins = np.array(self._applied[:j]) if j else None
-            window_state = state
             for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
                 window_state = integrate(window_state, jerk, -tau)
         qp = self.window(t0, window_state, pins)

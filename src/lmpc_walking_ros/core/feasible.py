@@ -101,7 +101,7 @@ def reach(qp: WindowQP, Z: Array) -> Array:
         rhs = Z[p:] - qp.Zs2[p:] - seq.prediction.Pu[p:, :p] @ qp.pins
         free = seq.Pu_tail_inv(p) @ rhs
     else:  # eq. 14 as printed, with Pu^-1 and Pu^-1 Ps precomputed
-        free = seq.Pu_inv @ Z - seq.Pu_inv_Ps @ np.stack((qp.x_hat, qp.y_hat), axis=1)
+        free = seq.Pu_inv @ Z - seq.Pu_inv_Ps @ qp.state
     U = np.empty(qp.n)
     U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
     U[p:N], U[N + p:] = free[:, 0], free[:, 1]

@@ -95,8 +95,7 @@ class WindowQP:
 
     seq: SequenceQP
     t0: float  # absolute window start [s]
-    x_hat: Array  # (3,)
-    y_hat: Array  # (3,)
+    state: Array  # (3, 2): x_hat and y_hat, the state at t0, as columns
     s_ref: Array  # (N, 2)
     g: Array  # (2N,)
     rows: WindowConstraints  # rows of samples >= n_pins only
@@ -106,10 +105,18 @@ class WindowQP:
         return (f'WindowQP(t0={self.t0:.4f}, n={self.n}, m={self.m}, '
                 f'pins={self.n_pins})')
 
+    @property
+    def x_hat(self) -> Array:
+        return self.state[:, 0]
+
+    @property
+    def y_hat(self) -> Array:
+        return self.state[:, 1]
+
     @cached_property
     def Zs2(self) -> Array:
         """(N, 2): Ps x_hat and Ps y_hat, the ZMP with zero jerk (eq. 7, 8)."""
-        return self.seq.prediction.Ps @ np.stack((self.x_hat, self.y_hat), axis=1)
+        return self.seq.prediction.Ps @ self.state
 
     @property
     def Zs(self) -> tuple[Array, Array]:

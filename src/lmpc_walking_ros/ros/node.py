@@ -40,7 +40,6 @@ from . import conversions as cv
 from . import parameters
 from .diagnostics import TickRecord, TickStats, active_set_delta, diagnostic_array
 from .engine import Engine, build_engine
-from .fallback import LastGoodPreview
 from .handover import handover_error
 
 NODE_NAME = 'walking_pattern_generator'
@@ -98,7 +97,6 @@ class WalkingPatternGenerator(LifecycleNode):
         self._jerk = np.zeros(2)  # jerk applied since the last control instant
         self._last_t: int | None = None  # last control instant [ns on the axis]
         self._last_good: ControlStep | None = None
-        self._fallback: LastGoodPreview | None = None
         self._last_refs: tuple[int, Array] | None = None
         self._stale_reported = False
         self.active = False
@@ -542,7 +540,6 @@ class WalkingPatternGenerator(LifecycleNode):
         if not self._send(t_ns, step.jerk, offs, states):
             return False
         self._last_good = step
-        self._fallback = None
         return True
 
     def _publish_fallback(self, t_ns: int, state: Array) -> bool:
@@ -552,12 +549,10 @@ class WalkingPatternGenerator(LifecycleNode):
             ref = state.copy()
             ref[1:] = 0.0
             return self._send(t_ns, np.zeros(2), np.array([period]), ref[None])
-        if self._fallback is None:
-            self._fallback = LastGoodPreview(self._last_good)
+        # the last good window's trajectory: its jerk now, its state a period later
         t = t_ns * 1e-9
-        _, jerk = self._fallback.at(t)
-        ref, _ = self._fallback.at(t + period * 1e-9)
-        return self._send(t_ns, jerk, np.array([period]), ref[None])
+        states, jerks = self._last_good.state_at([t, t + period * 1e-9])
+        return self._send(t_ns, jerks[0], np.array([period]), states[1:])
 
     def _send(self, t_ns: int, jerk: Array, offsets: np.ndarray, states: Array) -> bool:
         """Publish com_reference (points at ``offsets`` [ns] after t_ns, ``states`` (k, 3,
