@@ -28,7 +28,7 @@ from .core.params import WalkingParams
 from .core.plans import default_plan, walking_plan
 from .core.qp import WindowQP
 from .core.simulation import Push, initial_state
-from .core.solvers import QPSolution, QPSolver, make_solver
+from .core.solvers import QPSolution, QPSolver, make_solver, prepare_solver
 from .core.solvers.proxsuite_ import ProxsuiteSettings
 from .core.warm import WarmStarter
 
@@ -109,6 +109,8 @@ def run(scheme: str, scenario: str, quick: bool) -> Run:
     oracle = make_solver(ORACLE)
     controller = RecedingHorizonController(params, plan, oracle, warm_start=False)
     modes = make_modes()
+    for mode in modes:  # as the node does at configure (proxsuite: one QP per sequence)
+        prepare_solver(mode.solver, controller.scheme)
     records = {m.name: Record() for m in modes}
     ref_record = Record()
     period = controller.scheme.period

@@ -17,6 +17,7 @@ from .lip import Array, integrate
 from .params import WalkingParams
 from .qp import WindowQP
 from .sampling import SamplingScheme, make_scheme
+from .solvers import prepare_solver
 from .solvers.base import QPSolution, QPSolver
 from .warm import WarmStarter
 
@@ -151,6 +152,7 @@ class RecedingHorizonController:
         self.solver = solver
         self.scheme = scheme or make_scheme(params)
         self.sub_intervals = self.scheme.sub_intervals
+        prepare_solver(solver, self.scheme)  # once per solver and scheme (configure pays)
         self.schedule = SupportSchedule(plan, params.timing.double_support_duration, params.foot)
         self.warm_starter = WarmStarter() if warm_start else None
         self._window_t0: float | None = None

@@ -8,7 +8,7 @@ from importlib import import_module
 from .base import KKTResiduals, QPSolution, QPSolver, SolverOptions, SolverStatus, WarmStart
 
 __all__ = ['KKTResiduals', 'QPSolution', 'QPSolver', 'SOLVERS', 'SolverOptions', 'SolverStatus',
-           'WarmStart', 'make_solver']
+           'WarmStart', 'make_solver', 'prepare_solver']
 
 _BACKENDS = {
     'active-set': ('.active_set_', 'ActiveSetSolver'),
@@ -34,3 +34,12 @@ def make_solver(name: str, options: SolverOptions | None = None, **backend) -> Q
         raise KeyError(f'unknown or unavailable QP solver {name!r}; available: '
                        f'{sorted(SOLVERS)}') from None
     return factory(options=options, **backend)
+
+
+def prepare_solver(solver: QPSolver, scheme) -> None:
+    """Let ``solver`` set itself up for every sampling sequence of ``scheme`` ahead of the
+    first tick (proxsuite initialises one QP object per sequence and pin count); a backend
+    without a ``prepare(scheme)`` method needs nothing. Idempotent."""
+    prepare = getattr(solver, 'prepare', None)
+    if prepare is not None:
+        prepare(scheme)

@@ -1,11 +1,21 @@
 """proxsuite ProxQP (dense) backend.
 
-One ``proxqp.dense.QP`` object per problem size is kept across ticks and updated in place;
-inequality rows are padded to a fixed capacity with free rows (a few more than the window
-needs: padding costs time). Rows are scaled to unit norm (the first samples' rows of E_bar
-are about 1e-3), and termination checks the duality gap as well as the residuals: with
-residuals alone this QP reports SOLVED with jerk errors of 1e-4 to 1e-3, because the
-multipliers reach about 3000.
+Build once, update in place: one ``proxqp.dense.QP`` object per sampling sequence and pin
+count (eq. 16c), initialised once with that sequence's H (``prepare(scheme)`` does it for
+every sequence of a scheme ahead of time; otherwise on first use), then updated each tick
+with g, the pins b and the rows only. The pins' A depends only on their count: it is given
+at initialisation and never again. Inequality rows are padded to a fixed capacity with free
+rows (a few more than the windows need: padding costs time; a window with more rows grows
+its object once).
+
+Rows are scaled to unit norm: a row of E_bar is [n_x Pu[k], n_y Pu[k]] with a unit normal,
+so its norm is |Pu[k]|, precomputed per sequence with Pu / |Pu[k]| (the first samples'
+rows are about 1e-3). With unit rows and this H, Ruiz equilibration gains nothing (same
+iterations and accuracy, measured on the benchmark walks) and would make the object's scaling
+depend on the window it was initialised with: it is off by default (``preconditioner``).
+
+Termination checks the duality gap as well as the residuals: with residuals alone this QP
+reports SOLVED with jerk errors of 1e-4 to 1e-3, because the multipliers reach about 3000.
 
 ``warm_start=True`` starts from the warm start's primal point and multipliers (the shifted
 previous solution; zero multipliers outside the guessed active set) with a small proximal
@@ -17,6 +27,7 @@ counts both solves' iterations and time.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -24,7 +35,7 @@ import numpy as np
 import proxsuite
 
 from ..errors import SolverError
-from ..qp import WindowQP
+from ..qp import SequenceQP, WindowQP
 from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 
 _INF = 1e20
@@ -35,6 +46,8 @@ _STATUS = {
     proxsuite.proxqp.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: SolverStatus.INFEASIBLE,
     proxsuite.proxqp.PROXQP_DUAL_INFEASIBLE: SolverStatus.NUMERICAL_ERROR,
 }
+_WARM = proxsuite.proxqp.InitialGuess.WARM_START
+_COLD = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
 
 
 @dataclass(frozen=True)
@@ -47,12 +60,24 @@ class ProxsuiteSettings:
     cold_mu_in: float = 1e-1  # proxsuite's default proximal parameter of the inequalities
     warm_mu_in: float = 1e-6  # the same for a warm start
     headroom: int = 8  # spare rows in a new solver object
+    preconditioner: bool = False  # Ruiz equilibration at initialisation (see above)
+
+
+def _capacity_hint(seq: SequenceQP) -> int:
+    """Rows a window of ``seq`` needs on the nominal gait: 4 per single-support sample, 6 per
+    double-support one (about a quarter of them, with the neighbourhood rule)."""
+    return math.ceil(4.5 * seq.N)
 
 
 class _Slot:
-    """A proxsuite QP of fixed dimensions and the padded buffers it is updated from."""
+    """A proxsuite QP for one sequence and pin count, and the padded buffers it is updated
+    from."""
 
-    def __init__(self, n: int, n_eq: int, capacity: int, settings: ProxsuiteSettings) -> None:
+    def __init__(self, seq: SequenceQP, n_eq: int, capacity: int,
+                 settings: ProxsuiteSettings) -> None:
+        n, N = seq.n, seq.N
+        self.seq = seq
+        self.capacity = capacity
         self.qp = proxsuite.proxqp.dense.QP(n, n_eq, capacity)
         s = self.qp.settings
         s.eps_abs = settings.eps_abs
@@ -63,12 +88,41 @@ class _Slot:
         s.max_iter = settings.max_iter
         s.verbose = False
         s.compute_timings = False
-        self.capacity = capacity
+        # |E_bar row| = |Pu[k]| (unit normals): unit rows are n . (Pu[k] / |Pu[k]|)
+        Pu = seq.prediction.Pu
+        self.norm = np.linalg.norm(Pu, axis=1)
+        self.Pu_unit = Pu / self.norm[:, None]
         self.C = np.zeros((capacity, n))
+        self._C3 = self.C.reshape(capacity, 2, N)  # row r: [C^x_r, C^y_r]
         self.l = np.full(capacity, -_INF)
         self.u = np.full(capacity, _INF)
         self.z = np.zeros(capacity)
-        self.H_owner: object = None
+        self.m = 0  # rows written in C by the last update
+        A = b = None
+        if n_eq:  # U^x_i and U^y_i pinned, i < P (eq. 16c): A depends only on P
+            P = n_eq // 2
+            A = np.zeros((n_eq, n))
+            A[np.arange(n_eq), np.concatenate((np.arange(P), N + np.arange(P)))] = 1.0
+            b = np.zeros(n_eq)
+        self.qp.init(seq.H, np.zeros(n), A, b, self.C, self.l, self.u,
+                     compute_preconditioner=settings.preconditioner,
+                     mu_in=settings.cold_mu_in)
+
+    def load(self, qp: WindowQP) -> np.ndarray:
+        """Write the window's unit rows into the buffers; returns the rows' 1 / |E_bar row|."""
+        rows, m = qp.rows, qp.m
+        k = rows.sample
+        scale = 1.0 / self.norm[k]
+        # C U <= u is -E_bar U <= e_bar: row r = -[n_x, n_y] (x) Pu[k] / |Pu[k]|
+        np.multiply(self.Pu_unit.take(k, 0)[:, None, :], -rows.normals[:, :, None],
+                    out=self._C3[:m])
+        Zs = qp.Zs2
+        self.u[:m] = rows.values(Zs[:, 0], Zs[:, 1]) * scale
+        if self.m > m:  # rows of a larger window before: free again
+            self.C[m:self.m] = 0.0
+            self.u[m:self.m] = _INF
+        self.m = m
+        return scale
 
 
 class ProxsuiteSolver:
@@ -87,61 +141,69 @@ class ProxsuiteSolver:
         self.settings = settings
         self.warm_start = warm_start
         self.name = 'proxsuite-shifted' if warm_start else 'proxsuite'
-        self._slots: dict[tuple[int, int], _Slot] = {}
+        self._slots: dict[tuple[SequenceQP, int], _Slot] = {}
+        self._prepared: object = None
+
+    def prepare(self, scheme) -> None:
+        """Initialise one QP object per sequence of ``scheme`` (a ``SamplingScheme``) and pin
+        count 0 .. sub_intervals - 1, so that no tick pays an initialisation. Idempotent."""
+        if self._prepared is scheme:
+            return
+        for seq in scheme.sequences:
+            for P in range(scheme.sub_intervals):
+                key = (seq, 2 * P)
+                if key not in self._slots:
+                    self._slots[key] = _Slot(seq, 2 * P, _capacity_hint(seq)
+                                             + self.settings.headroom, self.settings)
+        self._prepared = scheme
 
     def _slot(self, qp: WindowQP) -> _Slot:
-        key = (qp.n, qp.n_eq)
+        key = (qp.seq, qp.n_eq)
         slot = self._slots.get(key)
         if slot is None or slot.capacity < qp.m:
             capacity = max(qp.m, slot.capacity if slot else 0) + self.settings.headroom
-            slot = _Slot(qp.n, qp.n_eq, capacity, self.settings)
+            slot = _Slot(qp.seq, qp.n_eq, capacity, self.settings)
             self._slots[key] = slot
         return slot
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
+        t = time.perf_counter()
         slot = self._slot(qp)
         m = qp.m
-        E = qp.E_bar
-        scale = 1.0 / np.linalg.norm(E, axis=1)
-        slot.C[:m] = E * -scale[:, None]
-        slot.C[m:] = 0.0
-        slot.u[:m] = qp.e_bar * scale
-        slot.u[m:] = _INF
-        A, b = (qp.A_eq, qp.b_eq) if qp.n_eq else (None, None)
+        scale = slot.load(qp)
+        b = qp.b_eq if qp.n_eq else None
         use_warm = self.warm_start and warm is not None and warm.U is not None
         if use_warm:
             slot.z[:] = 0.0
             if warm.multipliers is not None:
                 slot.z[:m] = warm.multipliers / scale
-        t = time.perf_counter()
         iterations = 0
+        solver = slot.qp
         try:
             for warm_now in ((True, False) if use_warm else (False,)):
                 mu_in = self.settings.warm_mu_in if warm_now else self.settings.cold_mu_in
-                if slot.H_owner is not qp.seq:
-                    slot.qp.init(qp.seq.H, qp.g, A, b, slot.C, slot.l, slot.u, mu_in=mu_in)
-                    slot.H_owner = qp.seq
-                else:
-                    slot.qp.update(g=qp.g, A=A, b=b, C=slot.C, l=slot.l, u=slot.u,
-                                   mu_in=mu_in)
+                if iterations == 0:
+                    solver.update(g=qp.g, b=b, C=slot.C, u=slot.u, mu_in=mu_in)
+                else:  # the cold redo: the same data, another mu_in
+                    solver.update(mu_in=mu_in)
                 if warm_now:
-                    slot.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
-                    slot.qp.solve(warm.U, None, slot.z)
+                    solver.settings.initial_guess = _WARM
+                    solver.solve(warm.U, None, slot.z)
                 else:
-                    slot.qp.settings.initial_guess = (
-                        proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS)
-                    slot.qp.solve()
-                iterations += int(slot.qp.results.info.iter)
-                if slot.qp.results.info.status == proxsuite.proxqp.PROXQP_SOLVED:
+                    solver.settings.initial_guess = _COLD
+                    solver.solve()
+                iterations += int(solver.results.info.iter)
+                if solver.results.info.status == proxsuite.proxqp.PROXQP_SOLVED:
                     break
         except (RuntimeError, ValueError) as exc:
             raise SolverError(f'proxsuite failed: {exc}') from exc
-        elapsed = time.perf_counter() - t
-        res = slot.qp.results
+        res = solver.results
         lam = res.z[:m] * scale
         status = _STATUS.get(res.info.status, SolverStatus.NUMERICAL_ERROR)
-        return QPSolution(
+        out = QPSolution(
             U=np.array(res.x), multipliers=lam,
             active=np.flatnonzero(lam > self.settings.active_tol), status=status,
-            iterations=iterations, solve_time=elapsed, solver=self.name,
+            iterations=iterations, solve_time=0.0, solver=self.name,
             eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0))
+        out.solve_time = time.perf_counter() - t
+        return out
