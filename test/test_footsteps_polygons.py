@@ -93,3 +93,44 @@ def test_touchdowns_closer_than_double_support_are_refused():
                          Footstep(0.2, 0, 0, 1.05)])
     with pytest.raises(PlanError, match='single support'):
         SupportSchedule(plan, 0.1, FOOT)
+
+
+def test_schedule_builds_only_the_phases_the_preview_reaches():
+    """A long plan costs arrays of its length; phases (polygons) are made as windows reach
+    them, and equal those built from the plan directly."""
+    from lmpc_walking_ros.core.constraints import window_constraints
+
+    plan = walking_plan(2000, turn=0.05)
+    sch = SupportSchedule(plan, 0.1, FOOT)
+    assert len(sch.phases) == 2 * len(plan) - 3 and not sch._built
+    t0 = plan[1000].time + 0.3
+    rows = window_constraints(sch, t0, np.arange(1, 76) * 0.02)
+    assert 0 < len(sch._built) <= 3 * SupportSchedule.AHEAD
+    for p in rows.phases:  # the phases in reach, as the plan defines them
+        i = p.step
+        corners = [foot_corners(s.x, s.y, s.yaw, FOOT) for s in plan.footsteps[i - 1:i + 1]]
+        if p.kind == 'single':
+            assert p.start == plan[i].time + 0.1 and p.end == plan[i + 1].time
+            expected = foot_polygon(i, corners[1])
+        else:
+            assert p.start == plan[i].time and p.end == plan[i].time + 0.1
+            expected = hull_polygon({i - 1: corners[0], i: corners[1]})
+        assert p.polygon.edge_ids == expected.edge_ids
+        np.testing.assert_array_equal(p.polygon.normals, expected.normals)
+    assert sch.phase_at(t0) is sch.phase_at(t0)  # kept once built (identity across windows)
+    assert [p.label for p in sch.phases_between(t0, t0 + 1.5)] == [
+        p.label for p in dict.fromkeys(rows.phases)]
+
+
+def test_controller_takes_a_schedule_built_beforehand(params):
+    from lmpc_walking_ros.core.controller import RecedingHorizonController
+    from lmpc_walking_ros.core.errors import InputError
+    from lmpc_walking_ros.core.solvers import make_solver
+
+    plan = walking_plan(3)
+    c = RecedingHorizonController(params, plan, make_solver('active-set'))
+    sch = SupportSchedule(walking_plan(4), params.timing.double_support_duration, params.foot)
+    c.set_plan(sch)
+    assert c.schedule is sch
+    with pytest.raises(InputError, match='double-support'):
+        c.set_plan(SupportSchedule(walking_plan(4), 0.15, params.foot))

@@ -114,38 +114,67 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     lets the ZMP leave the foot between samples when phases change off the grid).
     """
     t_ns = to_ns(t0 + np.asarray(times))
-    starts = schedule.starts_ns
-    at = np.maximum(np.searchsorted(starts, t_ns, side='right') - 1, 0)
+    starts = schedule.starts_ns  # starts[0] is -inf (clamped): every search below is >= 1
     fallback = 0
     if neighbourhood:
         lo = np.concatenate(([round(t0 * 1e9)], t_ns[:-1]))
         hi = np.append(t_ns[1:], t_ns[-1] + 1)
-        first = np.maximum(np.searchsorted(starts, lo, side='right') - 1, 0)
-        last = np.maximum(np.searchsorted(starts, hi, side='left') - 1, 0)
-        chosen = first.copy()
-        for j in np.flatnonzero(first != last).tolist():  # a phase change nearby
-            singles = [p for p in range(first[j], last[j] + 1)
-                       if schedule.phases[p].kind == 'single']
-            if len(singles) == 1:
-                chosen[j] = singles[0]
-            else:
-                chosen[j] = at[j]
-                fallback += 1
+        chosen = np.searchsorted(starts, lo, side='right') - 1  # the phase at (t_{j-1}, ...
+        last = np.searchsorted(starts, hi, side='left') - 1  # ... and at (..., t_{j+1})
+        changes = np.flatnonzero(chosen != last)
+        if len(changes):  # a phase change nearby: the one single support among the phases
+            at = np.searchsorted(starts, t_ns, side='right') - 1
+            single = schedule.single
+            a, b = chosen[changes], last[changes]
+            one = b == a + 1  # one change (the usual case), at once
+            sa, sb = single[a], single[b]
+            pick = np.where(sa, a, b)
+            ok = one & (sa != sb)
+            chosen[changes[ok]] = pick[ok]
+            for j in changes[~one].tolist():  # several changes in the neighbourhood
+                singles = [p for p in range(int(chosen[j]), int(last[j]) + 1)
+                           if single[p]]
+                if len(singles) == 1:
+                    chosen[j] = singles[0]
+                else:
+                    chosen[j] = at[j]
+                    fallback += 1
+            bad = changes[one & (sa == sb)]  # two singles or none: the phase at t_j
+            chosen[bad] = at[bad]
+            fallback += len(bad)
     else:
-        chosen = at
+        chosen = np.searchsorted(starts, t_ns, side='right') - 1
     # rows: the chosen phases' edges, gathered from the schedule's stacked arrays
-    counts = schedule.edge_counts.take(chosen)
-    m = int(counts.sum())
-    sample = np.repeat(np.arange(len(chosen)), counts)
-    first_row = np.cumsum(counts) - counts
-    edge = np.arange(m) - np.repeat(first_row, counts)
-    rows = schedule.row_start.take(chosen).repeat(counts) + edge
-    phases = tuple(schedule.phases[p] for p in chosen.tolist())
-    t_us = ((t_ns + 500) // 1000).repeat(counts).tolist()
-    edges = itemgetter(*rows.tolist())(schedule.edge_ids) if m > 1 else (
-        tuple(schedule.edge_ids[i] for i in rows.tolist()))
+    stack = schedule.stacked(int(chosen[0]), int(chosen.max()) + 1)
+    local = chosen - stack.lo
+    counts = stack.edge_counts.take(local)
+    sample, edge = _layout(schedule, counts)
+    rows = stack.row_start.take(local).take(sample) + edge
+    local_list = local.tolist()
+    phases = itemgetter(*local_list)(stack.phases) if len(local_list) > 1 else (
+        tuple(stack.phases[p] for p in local_list))
+    t_us = ((t_ns + 500) // 1000).take(sample).tolist()
+    row_list = rows.tolist()
+    edges = itemgetter(*row_list)(stack.edge_ids) if len(row_list) > 1 else (
+        tuple(stack.edge_ids[i] for i in row_list))
     keys = tuple(zip(t_us, edges, strict=True))
-    return WindowConstraints(sample=sample, edge=edge, normals=schedule.normals.take(rows, 0),
-                             e=schedule.offsets.take(rows), keys=keys, phases=phases,
-                             centres=schedule.centres.take(chosen, 0),
+    return WindowConstraints(sample=sample, edge=edge, normals=stack.normals.take(rows, 0),
+                             e=stack.offsets.take(rows), keys=keys, phases=phases,
+                             centres=stack.centres.take(local, 0),
                              fallback_samples=fallback)
+
+
+def _layout(schedule: SupportSchedule, counts: NDArray[np.intp]) -> tuple[NDArray[np.intp],
+                                                                            NDArray[np.intp]]:
+    """(sample, edge) of every row for these edge counts per sample (the same few patterns
+    recur from window to window: kept by the schedule, read-only)."""
+    key = counts.tobytes()
+    cached = schedule.layouts.get(key)
+    if cached is None:
+        m = int(counts.sum())
+        sample = np.repeat(np.arange(len(counts)), counts)
+        edge = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
+        sample.setflags(write=False)
+        edge.setflags(write=False)
+        cached = schedule.layouts[key] = (sample, edge)
+    return cached

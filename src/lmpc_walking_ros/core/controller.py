@@ -153,12 +153,23 @@ class RecedingHorizonController:
         self.scheme = scheme or make_scheme(params)
         self.sub_intervals = self.scheme.sub_intervals
         prepare_solver(solver, self.scheme)  # once per solver and scheme (configure pays)
-        self.schedule = SupportSchedule(plan, params.timing.double_support_duration, params.foot)
+        self.schedule = self.schedule_of(plan)
         self.warm_starter = WarmStarter() if warm_start else None
         self._window_t0: float | None = None
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
         self._rows: tuple | None = None  # (t0, sequence, schedule, rows) of the last window
+
+    def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
+        """The support schedule of ``plan`` for these parameters (a schedule is checked to be
+        for the same T_d and feet, and used as it is)."""
+        T_d, foot = self.params.timing.double_support_duration, self.params.foot
+        if isinstance(plan, SupportSchedule):
+            if plan.double_support != T_d or plan.foot != foot:
+                raise InputError('the schedule was built for another double-support duration '
+                                 "or foot geometry than the controller's")
+            return plan
+        return SupportSchedule(plan, T_d, foot)
 
     @property
     def plan(self) -> FootstepPlan:
@@ -173,10 +184,11 @@ class RecedingHorizonController:
     def guess_stats(self):
         return self.warm_starter.guesser.stats if self.warm_starter else None
 
-    def set_plan(self, plan: FootstepPlan) -> None:
-        """Use a new plan from the next window on."""
-        self.schedule = SupportSchedule(plan, self.params.timing.double_support_duration,
-                                        self.params.foot)
+    def set_plan(self, plan: FootstepPlan | SupportSchedule) -> None:
+        """Use a new plan from the next window on: a plan, or its schedule built beforehand
+        (off the control path; building one costs only arrays of the plan's length, its
+        phases are made as the preview reaches them)."""
+        self.schedule = self.schedule_of(plan)
         if self.warm_starter:
             self.warm_starter.reset()
 

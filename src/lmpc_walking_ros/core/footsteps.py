@@ -9,12 +9,12 @@ after the last touchdown it stays in double support on the last two footsteps.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .errors import PlanError
 from .lip import Array
@@ -34,14 +34,23 @@ class Footstep:
 
 @dataclass(frozen=True, eq=False, init=False)
 class FootstepPlan:
-    """A validated sequence of at least two footsteps."""
+    """A validated sequence of at least two footsteps.
+
+    ``array`` holds them as one read-only (n, 4) array of [x, y, yaw, time] rows, made once
+    here, so that validation and the support schedule work on arrays whatever the length.
+    """
 
     footsteps: tuple[Footstep, ...]
 
     def __init__(self, footsteps: Iterable[Footstep], double_support: float = 0.0) -> None:
         steps = tuple(footsteps)
         object.__setattr__(self, 'footsteps', steps)
-        validate_plan(steps, double_support)
+        if len(steps) < 2:
+            raise PlanError(f'a footstep plan needs at least 2 footsteps, got {len(steps)}')
+        array = np.array([(s.x, s.y, s.yaw, s.time) for s in steps], dtype=float)
+        array.setflags(write=False)
+        object.__setattr__(self, 'array', array)
+        validate_plan(steps, double_support, array)
 
     def __len__(self) -> int:
         return len(self.footsteps)
@@ -54,23 +63,32 @@ class FootstepPlan:
         return self.footsteps[-1].time
 
 
-def validate_plan(steps: Sequence[Footstep], double_support: float) -> None:
-    """Raise PlanError unless the plan is usable with double-support duration T_d."""
+def validate_plan(steps: Sequence[Footstep], double_support: float,
+                  array: Array | None = None) -> None:
+    """Raise PlanError unless the plan is usable with double-support duration T_d.
+
+    ``array``: the steps as (n, 4) rows [x, y, yaw, time] (``FootstepPlan.array``), checked
+    with numpy; the message names the first offending footstep.
+    """
     if len(steps) < 2:
         raise PlanError(f'a footstep plan needs at least 2 footsteps, got {len(steps)}')
-    for i, s in enumerate(steps):
-        if not all(math.isfinite(v) for v in (s.x, s.y, s.yaw, s.time)):
-            raise PlanError(f'footstep {i} has a non-finite value: {s}')
-    if steps[1].time < steps[0].time:
+    a = np.array([(s.x, s.y, s.yaw, s.time) for s in steps], dtype=float) if (
+        array is None) else array
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        i = int(bad.argmax())
+        raise PlanError(f'footstep {i} has a non-finite value: {steps[i]}')
+    t = a[:, 3]
+    if t[1] < t[0]:
         raise PlanError(f'touchdown times decrease: t_0 = {steps[0].time}, '
                         f't_1 = {steps[1].time}')
-    for i in range(1, len(steps) - 1):
-        gap = steps[i + 1].time - steps[i].time
-        if gap <= double_support:
-            raise PlanError(f'touchdown times t_{i} = {steps[i].time} and t_{i + 1} = '
-                            f'{steps[i + 1].time} leave no single support after the '
-                            f'{double_support} s double support (times must increase by '
-                            'more than T_d)')
+    short = np.diff(t[1:]) <= double_support
+    if short.any():
+        i = int(short.argmax()) + 1
+        raise PlanError(f'touchdown times t_{i} = {steps[i].time} and t_{i + 1} = '
+                        f'{steps[i + 1].time} leave no single support after the '
+                        f'{double_support} s double support (times must increase by '
+                        'more than T_d)')
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,53 +112,148 @@ class SupportPhase:
         return f'SS{self.step}' if self.kind == 'single' else f'DS{self.step - 1}-{self.step}'
 
 
+@dataclass(frozen=True, eq=False)
+class PhaseStack:
+    """The edges of phases ``lo`` .. ``hi - 1`` stacked, for gathering a window's rows at
+    once: phase p (lo <= p < hi) has ``edge_counts[p - lo]`` rows from ``row_start[p - lo]``."""
+
+    lo: int
+    hi: int
+    phases: tuple[SupportPhase, ...]
+    edge_counts: NDArray[np.intp]
+    row_start: NDArray[np.intp]
+    normals: Array  # (rows, 2)
+    offsets: Array  # (rows,)
+    centres: Array  # (hi - lo, 2)
+    edge_ids: tuple
+
+    @classmethod
+    def of(cls, phases: Sequence[SupportPhase], lo: int) -> PhaseStack:
+        counts = np.array([len(p.polygon.offsets) for p in phases])
+        return cls(lo=lo, hi=lo + len(phases), phases=tuple(phases), edge_counts=counts,
+                   row_start=np.cumsum(counts) - counts,
+                   normals=np.concatenate([p.polygon.normals for p in phases]),
+                   offsets=np.concatenate([p.polygon.offsets for p in phases]),
+                   centres=np.array([p.centre for p in phases]),
+                   edge_ids=tuple(e for p in phases for e in p.polygon.edge_ids))
+
+
+class _Phases(Sequence):
+    """The schedule's phases as a sequence, each built (and kept) when first read."""
+
+    def __init__(self, schedule: SupportSchedule) -> None:
+        self._schedule = schedule
+        self._n = len(schedule.starts)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, j):
+        if isinstance(j, slice):
+            return tuple(self[i] for i in range(*j.indices(self._n)))
+        if j < 0:
+            j += self._n
+        if not 0 <= j < self._n:
+            raise IndexError(f'phase {j} of {self._n}')
+        return self._schedule.phase(j)
+
+    def __iter__(self):
+        return (self._schedule.phase(j) for j in range(self._n))
+
+
 class SupportSchedule:
     """The support phases of a plan, with look-up by time (eq. 9, 10).
 
-    Phase boundaries are also kept as integer nanoseconds so that comparing them with sample
-    times is exact.
+    Phase 2(i - 1) is the double support on footsteps i-1 and i, phase 2(i - 1) + 1 the
+    single support on footstep i. Their boundaries (``starts``, ``ends``, and ``starts_ns``
+    in integer nanoseconds, so that comparing them with sample times is exact) and kinds
+    (``single``) are arrays made at once from the plan's array; a phase's polygon and
+    reference are built when the phase is first read (``phases[j]``, ``phase_at``) and then
+    kept, so a plan of any length costs only the phases the preview reaches. ``stacked``
+    gives the edges of a span of phases as arrays for the window's rows (constraints.py),
+    built for a few steps ahead and rebuilt as time advances.
     """
 
+    AHEAD = 16  # phases stacked beyond those a window asks for (8 steps)
+
     def __init__(self, plan: FootstepPlan, double_support: float, foot: FootGeometry) -> None:
-        validate_plan(plan.footsteps, double_support)
+        arr = plan.array
+        validate_plan(plan.footsteps, double_support, arr)
         self.plan = plan
         self.double_support = double_support
         self.foot = foot
-        corners = [foot_corners(s.x, s.y, s.yaw, foot) for s in plan.footsteps]
-        centres = [np.array([s.x, s.y]) for s in plan.footsteps]
-        phases: list[SupportPhase] = []
-        n = len(plan)
-        for i in range(1, n):
-            ds_start = -math.inf if i == 1 else plan[i].time
-            ds_end = math.inf if i == n - 1 else plan[i].time + double_support
-            phases.append(SupportPhase(
-                'double', i, ds_start, ds_end,
-                hull_polygon({i - 1: corners[i - 1], i: corners[i]}),
-                (centres[i - 1] + centres[i]) / 2.0))
-            if i < n - 1:
-                phases.append(SupportPhase('single', i, ds_end, plan[i + 1].time,
-                                           foot_polygon(i, corners[i]), centres[i]))
-        self.phases: tuple[SupportPhase, ...] = tuple(phases)
-        self.starts = [p.start for p in phases]
-        self.starts_ns = np.array([_ns(p.start) for p in phases], dtype=np.int64)
-        # every phase's edges stacked, for gathering a window's rows at once
-        self.edge_counts = np.array([len(p.polygon.offsets) for p in phases])
-        self.row_start = np.cumsum(self.edge_counts) - self.edge_counts
-        self.normals = np.concatenate([p.polygon.normals for p in phases])
-        self.offsets = np.concatenate([p.polygon.offsets for p in phases])
-        self.centres = np.array([p.centre for p in phases])
-        self.edge_ids = tuple(e for p in phases for e in p.polygon.edge_ids)
+        t = arr[:, 3]
+        n = len(t)
+        self.touchdowns = t  # t_i [s]
+        starts = np.empty(2 * n - 3)
+        ends = np.empty(2 * n - 3)
+        starts[0::2] = t[1:]  # double support on i-1, i from t_i
+        starts[0] = -math.inf
+        ends[0::2] = t[1:] + double_support  # ... to t_i + T_d
+        ends[-1] = math.inf
+        starts[1::2] = ends[0:-1:2]  # single support on i from t_i + T_d to t_{i+1}
+        ends[1::2] = t[2:]
+        for a in (starts, ends):
+            a.setflags(write=False)
+        self.starts, self.ends = starts, ends
+        self.starts_ns = _ns_array(starts)
+        self.single = np.zeros(len(starts), dtype=bool)
+        self.single[1::2] = True
+        self.single.setflags(write=False)
+        self._built: dict[int, SupportPhase] = {}
+        self._corners: dict[int, Array] = {}
+        self._stack: PhaseStack | None = None
+        self.layouts: dict = {}  # row layouts of windows by edge counts (constraints.py)
+        self.phases: Sequence[SupportPhase] = _Phases(self)
+
+    def _corners_of(self, i: int) -> Array:
+        c = self._corners.get(i)
+        if c is None:
+            s = self.plan.footsteps[i]
+            c = self._corners[i] = foot_corners(s.x, s.y, s.yaw, self.foot)
+        return c
+
+    def phase(self, j: int) -> SupportPhase:
+        """Phase j (0 <= j < len(phases)), built on first use."""
+        p = self._built.get(j)
+        if p is not None:
+            return p
+        i = j // 2 + 1
+        xy = self.plan.array[:, :2]
+        if j % 2 == 0:
+            poly = hull_polygon({i - 1: self._corners_of(i - 1), i: self._corners_of(i)})
+            p = SupportPhase('double', i, float(self.starts[j]), float(self.ends[j]), poly,
+                             (xy[i - 1] + xy[i]) / 2.0)
+        else:
+            p = SupportPhase('single', i, float(self.starts[j]), float(self.ends[j]),
+                             foot_polygon(i, self._corners_of(i)), xy[i].copy())
+        self._built[j] = p
+        return p
+
+    def stacked(self, lo: int, hi: int) -> PhaseStack:
+        """The edges of at least phases lo .. hi - 1, stacked (kept until a window needs
+        phases outside them)."""
+        s = self._stack
+        if s is None or lo < s.lo or hi > s.hi:
+            hi = min(len(self.starts), max(hi, lo + self.AHEAD))
+            s = self._stack = PhaseStack.of([self.phase(j) for j in range(lo, hi)], lo)
+        return s
 
     def index_at(self, t: float) -> int:
         """Index of the phase holding at time t (phases are half-open [start, end))."""
-        return max(bisect_right(self.starts, t) - 1, 0)
+        return max(int(np.searchsorted(self.starts, t, side='right')) - 1, 0)
 
     def phase_at(self, t: float) -> SupportPhase:
-        return self.phases[self.index_at(t)]
+        return self.phase(self.index_at(t))
+
+    def phases_between(self, t0: float, t1: float) -> list[SupportPhase]:
+        """The phases that overlap [t0, t1] (a preview's span: cheap for any plan length)."""
+        lo, hi = self.index_at(t0), self.index_at(t1)
+        return [self.phase(j) for j in range(lo, hi + 1)]
 
     @property
     def final(self) -> SupportPhase:
-        return self.phases[-1]
+        return self.phase(len(self.starts) - 1)
 
 
 _NS_LIMIT = np.iinfo(np.int64).max // 2
@@ -153,6 +266,17 @@ def _ns(t: float) -> int:
     if t == -math.inf:
         return -_NS_LIMIT
     return round(t * 1e9)
+
+
+def _ns_array(times: Array) -> Array:
+    """``_ns`` of every time of an array (read-only int64)."""
+    t = np.asarray(times, dtype=float)
+    out = np.empty(len(t), dtype=np.int64)
+    finite = np.isfinite(t)
+    out[finite] = np.rint(t[finite] * 1e9).astype(np.int64)
+    out[~finite] = np.where(t[~finite] > 0, _NS_LIMIT, -_NS_LIMIT)
+    out.setflags(write=False)
+    return out
 
 
 def to_ns(times: Array) -> Array:

@@ -10,7 +10,7 @@ what changes every tick: the state, g, the rows and their keys.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -57,31 +57,40 @@ class SequenceQP:
         for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.H_inv_axis,
                     self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps):
             arr.setflags(write=False)
+        # per pin count, made on first use (an lru_cache shared by all sequences would thrash
+        # with the 40 sequences of the variable scheme)
+        self._pin_blocks: dict[int, tuple[Array, Array]] = {}
+        self._tail_invs: dict[int, Array] = {}
 
     @property
     def intervals(self) -> tuple[float, ...]:
         return self.prediction.intervals
 
-    @lru_cache(maxsize=16)  # noqa: B019 (one entry per pin count, lives with the sequence)
     def pin_block(self, P: int) -> tuple[Array, Array]:
         """S = A H^-1 A^T of the pins of U^x_0..U^x_{P-1} and U^y_0..U^y_{P-1} (eq. 16c),
-        and its Cholesky factor."""
+        and its Cholesky factor (made once per pin count, kept by the sequence)."""
+        cached = self._pin_blocks.get(P)
+        if cached is not None:
+            return cached
         S = np.zeros((2 * P, 2 * P))
         S[:P, :P] = S[P:, P:] = self.H_inv_axis[:P, :P]
         L = np.linalg.cholesky(S)
         S.setflags(write=False)
         L.setflags(write=False)
+        self._pin_blocks[P] = (S, L)
         return S, L
 
-    @lru_cache(maxsize=16)  # noqa: B019 (one entry per pin count, lives with the sequence)
     def Pu_tail_inv(self, p: int) -> Array:
         """inv(Pu[p:, p:]): the ZMP of samples p.. to the free jerks when U_0..U_{p-1} are
-        pinned (eq. 14 with eq. 16c)."""
+        pinned (eq. 14 with eq. 16c; made once per pin count, kept by the sequence)."""
         if p == 0:
             return self.Pu_inv
-        out = scipy.linalg.solve_triangular(self.prediction.Pu[p:, p:], np.eye(self.N - p),
-                                            lower=True)
-        out.setflags(write=False)
+        out = self._tail_invs.get(p)
+        if out is None:
+            out = scipy.linalg.solve_triangular(self.prediction.Pu[p:, p:],
+                                                np.eye(self.N - p), lower=True)
+            out.setflags(write=False)
+            self._tail_invs[p] = out
         return out
 
     def gradient(self, state: Array, s_ref: Array) -> Array:

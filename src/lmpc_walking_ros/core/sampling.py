@@ -170,13 +170,14 @@ class VariableSampling:
     def phase_of(self, t0: float, schedule: SupportSchedule) -> int:
         """Index in the pattern of the window starting at t0: time since the last
         touchdown, in units of T_1, modulo the cycle."""
-        times = [s.time for s in schedule.plan.footsteps[1:]]
-        eps = 1e-9
-        last = max((t for t in times if t <= t0 + eps), default=None)
+        times = schedule.touchdowns  # t_1.. increase: the last one at or before t0, or else
+        eps = 1e-9                   # the next one (one search, whatever the plan's length)
+        i = int(np.searchsorted(times[1:], t0 + eps, side='right'))  # times[1..i] <= t0
+        last = float(times[i]) if i >= 1 else None
         if last is not None and t0 - last < self.cycle * self.period:
             ref = last
         else:
-            ref = min((t for t in times if t > t0 + eps), default=last)
+            ref = float(times[i + 1]) if i + 1 < len(times) else last
         return round((t0 - ref) / self.period) % self.cycle
 
     def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP:
