@@ -27,3 +27,19 @@ def test_every_mode_solves_every_window_of_a_quick_walk():
     rec = nominal.records['active-set-guess']
     assert nominal.push_window is None
     assert bench.summarise(nominal, 'active-set-guess', rec)['guess_exact_share'] > 0.97
+
+
+def test_window_and_intake_options_report_their_figures(tmp_path):
+    import json
+
+    out = tmp_path / 'window.json'
+    assert bench.main(['--window', '--quick', '--json', str(out)]) == 0
+    fig = json.loads(out.read_text())['window']
+    assert fig['n'] == 70 and fig['control_period_ms'] == 5.0
+    for key in ('construction_per_window_us', 'prepare_next_us', 'tick_window_first_us',
+                'tick_window_later_us', 'solve_us'):
+        assert fig[key]['count'] > 100 and 0.0 < fig[key]['p50'] <= fig[key]['max']
+    rows = bench.intake_figures((15, 40), repeats=2)
+    assert [r['footsteps'] for r in rows] == [15, 40]
+    assert all(r[k] > 0.0 for r in rows for k in ('plan', 'schedule', 'prepare_plan',
+                                                  'take_plan', 'take_schedule'))

@@ -7,7 +7,16 @@ one process; each mode keeps its own warm-start state across windows, and the wa
 the oracle (quadprog), so every mode sees the same windows. Writes a markdown table, plots
 (the paper's Fig. 2, 3 and 4) and, with --json, the summary.
 
+``--window`` measures instead the window construction on the shipped configuration
+(config/hrp2.yaml: variable sampling, 5 ms ticks, 70 variables, active-set): the rows, keys
+and warm start made after a window's last tick (``prepare_next``, off the tick) and the
+tick's own share (g, the QP, the warm start: ``ControlStep.window_time``). ``--intake``
+measures what a new plan costs, by plan length: the plan's array and validation, the support
+schedule, and the tick that takes it (``set_plan`` and its window construction).
+
     lmpc-walking-bench [--quick] [--json PATH] [--out DIR]
+    lmpc-walking-bench --window [--json PATH]
+    lmpc-walking-bench --intake [--json PATH]
 """
 
 from __future__ import annotations
@@ -22,7 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.config import load_walking_params
 from .core.controller import RecedingHorizonController
+from .core.footsteps import FootstepPlan, SupportSchedule
 from .core.lip import integrate
 from .core.params import WalkingParams
 from .core.plans import default_plan, walking_plan
@@ -292,13 +303,144 @@ def plots(runs: list[Run], out: Path) -> list[Path]:
     return paths
 
 
+def _stats(values_s: list[float]) -> dict:
+    t = np.array(values_s) * 1e6
+    return {'p50': float(np.percentile(t, 50)), 'p90': float(np.percentile(t, 90)),
+            'p99': float(np.percentile(t, 99)), 'max': float(t.max()), 'count': len(t)}
+
+
+def window_figures(quick: bool = False) -> dict:
+    """Window construction on the shipped configuration, in a closed-loop walk as the node
+    runs it (``step`` every tick, ``prepare_next`` after it). Figures in us."""
+    params = load_walking_params()
+    plan = plan_for(quick)
+    controller = RecedingHorizonController(params, plan, make_solver('active-set'))
+    state = initial_state(controller.schedule)
+    prepare, first, later, solve, whole = [], [], [], [], []
+    period = controller.control_period
+    for k in range(round((plan.last_touchdown + 1.0) / period)):
+        step = controller.step(k * period, state)
+        (first if step.tick == 0 else later).append(step.window_time)
+        solve.append(step.solution.solve_time)
+        if step.tick == 0 and k > 0:  # the window built after the last tick, and its tick
+            whole.append(controller.prepare_time + step.window_time)
+        controller.prepare_time = 0.0
+        controller.prepare_next()
+        if controller.prepare_time:
+            prepare.append(controller.prepare_time)
+        state = step.next_state
+    seq = controller.scheme.sequences[0]
+    return {'scheme': controller.scheme.description, 'n': seq.n,
+            'control_period_ms': period * 1e3,
+            'construction_per_window_us': _stats(whole),
+            'prepare_next_us': _stats(prepare),
+            'tick_window_first_us': _stats(first), 'tick_window_later_us': _stats(later),
+            'solve_us': _stats(solve)}
+
+
+def intake_figures(lengths: tuple[int, ...] = (15, 35, 500, 5000), repeats: int = 20) -> list:
+    """What a new plan of each length costs (medians over ``repeats`` takes, us): the plan
+    (array, numpy validation), its support schedule, and on the control path the tick that
+    takes it (``set_plan`` of the plan, or of a schedule prepared beforehand by
+    ``prepare_plan``, plus that tick's window construction) beside the next tick's window
+    construction without a new plan."""
+    params = load_walking_params()
+    T_d, foot = params.timing.double_support_duration, params.foot
+    out = []
+    for n in lengths:
+        plan = walking_plan(n - 3)
+        steps = plan.footsteps
+        controller = RecedingHorizonController(params, plan, make_solver('active-set'))
+        period = controller.control_period
+        state = initial_state(controller.schedule)
+        k = 0
+        for k in range(round(3.0 / period)):  # walk into the plan
+            state = controller.step(k * period, state).next_state
+        figures: dict[str, list[float]] = {key: [] for key in (
+            'plan', 'schedule', 'prepare_plan', 'take_plan', 'take_schedule',
+            'tick_window_plain')}
+        for r in range(repeats):
+            t = (k + 1 + r) * period
+            a = time.perf_counter()
+            new = FootstepPlan(steps, T_d)
+            b = time.perf_counter()
+            SupportSchedule(new, T_d, foot)  # the schedule alone
+            c = time.perf_counter()
+            ready = controller.prepare_plan(new, t)  # what a plan callback would do
+            d = time.perf_counter()
+            figures['prepare_plan'].append(d - c)
+            figures['plan'].append(b - a)
+            figures['schedule'].append(c - b)
+            a = time.perf_counter()
+            controller.set_plan(new if r % 2 == 0 else ready)
+            b = time.perf_counter()
+            step = controller.step(t, state)
+            figures['take_plan' if r % 2 == 0 else 'take_schedule'].append(
+                b - a + step.window_time)
+            state = step.next_state
+            plain = controller.step(t + period, state)  # the next tick, same plan
+            figures['tick_window_plain'].append(plain.window_time)
+            state = plain.next_state
+            controller.step(t + 2 * period, state)
+        out.append({'footsteps': n, **{key: float(np.median(v) * 1e6)
+                                       for key, v in figures.items()}})
+    return out
+
+
+def _intake_table(rows: list) -> str:
+    lines = ['| footsteps | off the tick: plan (array, validation) [us] | schedule [us] '
+             '| prepare_plan (schedule + phases in reach) [us] | tick taking the plan: '
+             'set_plan + window [us] | ... of a prepared schedule [us] | window of the next '
+             'tick [us] |',
+             '|' + '---|' * 7]
+    for r in rows:
+        lines.append(f'| {r["footsteps"]} | {r["plan"]:.0f} | {r["schedule"]:.0f} '
+                     f'| {r["prepare_plan"]:.0f} '
+                     f'| {r["take_plan"]:.0f} | {r["take_schedule"]:.0f} '
+                     f'| {r["tick_window_plain"]:.0f} |')
+    return '\n'.join(lines) + '\n'
+
+
+def _window_table(fig: dict) -> str:
+    lines = [f'{fig["scheme"]}, {fig["n"]} variables, a tick every '
+             f'{fig["control_period_ms"]:g} ms (config/hrp2.yaml, active-set)', '',
+             '| part | p50 [us] | p90 | p99 | max | count |', '|---|---|---|---|---|---|']
+    names = {'construction_per_window_us': 'construction per window (rows, keys, g, guess)',
+             'prepare_next_us': 'prepare_next: rows, keys, warm start (after the last tick)',
+             'tick_window_first_us': "first tick's window: g, QP, prepared warm start",
+             'tick_window_later_us': 'later ticks: g, QP (pins), working set',
+             'solve_us': 'solve (every tick)'}
+    for key, name in names.items():
+        v = fig[key]
+        lines.append(f'| {name} | {v["p50"]:.0f} | {v["p90"]:.0f} | {v["p99"]:.0f} '
+                     f'| {v["max"]:.0f} | {v["count"]} |')
+    return '\n'.join(lines) + '\n'
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='a reduced walk (< 1 min)')
     parser.add_argument('--json', type=Path, default=None, help='write the summary here')
     parser.add_argument('--out', type=Path, default=Path('out/bench'),
                         help='directory for the table and the plots')
+    parser.add_argument('--window', action='store_true',
+                        help='only the window construction on the shipped configuration')
+    parser.add_argument('--intake', action='store_true',
+                        help='only the cost of a new plan, by plan length')
     args = parser.parse_args(argv)
+    if args.window or args.intake:
+        summary: dict = {}
+        if args.window:
+            summary['window'] = window_figures(args.quick)
+            print(_window_table(summary['window']), end='')
+        if args.intake:
+            summary['intake'] = intake_figures((15, 35, 500) if args.quick else
+                                               (15, 35, 500, 5000))
+            print(_intake_table(summary['intake']), end='')
+        if args.json:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(summary, indent=2))
+        return 0
     started = time.perf_counter()
     runs = [run(scheme, scenario, args.quick) for scheme in ('constant', 'variable')
             for scenario in ('nominal', 'push')]

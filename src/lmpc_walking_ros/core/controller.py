@@ -4,6 +4,7 @@ first jerk."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -40,6 +41,9 @@ class ControlStep:
     guess_exact: bool | None = None  # the window's guessed active set was the optimal one
     fallback: str = ''  # why the solver's U was not used ('' when it was)
     sequence: str = ''  # label of the sampling sequence
+    # [s] wall time of this tick's window construction (its QP: g, the rows, or the rows
+    # prepared by ``prepare_next``; and its warm start); the solve's is solution.solve_time
+    window_time: float = 0.0
 
     def __repr__(self) -> str:
         return (f'ControlStep(t={self.t:.4f}, tick={self.tick}, jerk={self.jerk.tolist()}, '
@@ -159,6 +163,7 @@ class RecedingHorizonController:
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
         self._rows: tuple | None = None  # (t0, sequence, schedule, rows) of the last window
+        self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
         """The support schedule of ``plan`` for these parameters (a schedule is checked to be
@@ -183,6 +188,14 @@ class RecedingHorizonController:
     @property
     def guess_stats(self):
         return self.warm_starter.guesser.stats if self.warm_starter else None
+
+    def prepare_plan(self, plan: FootstepPlan, t: float) -> SupportSchedule:
+        """Validate ``plan`` and build its schedule with the phases the preview reaches from
+        time t, for ``set_plan`` at a later tick (call it off the control path: the tick that
+        takes the schedule then only swaps it in)."""
+        schedule = self.schedule_of(plan)
+        schedule.prepare(t, t + self.params.preview.preview_duration + 2 * self.scheme.period)
+        return schedule
 
     def set_plan(self, plan: FootstepPlan | SupportSchedule) -> None:
         """Use a new plan from the next window on: a plan, or its schedule built beforehand
@@ -217,6 +230,7 @@ class RecedingHorizonController:
         last = self._last
         if last is None or last.tick != self.sub_intervals - 1 or last.t0 != self._window_t0:
             return
+        started = time.perf_counter()
         T1 = self.scheme.period
         t0 = (round(last.t0 / T1) + 1) * T1  # the same float as _clock gives
         seq = self.scheme.sequence_at(t0, self.schedule)
@@ -225,6 +239,7 @@ class RecedingHorizonController:
         self._rows = (t0, seq, self.schedule, rows)
         if self.warm_starter:
             self.warm_starter.prepare(t0, seq, rows)
+        self.prepare_time = time.perf_counter() - started
 
     def _clock(self, t: float) -> tuple[float, int]:
         """(window start, sub-interval index) of a tick at t."""
@@ -261,12 +276,15 @@ class RecedingHorizonController:
             pins = np.array(self._applied[:j]) if j else None
             for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
                 window_state = integrate(window_state, jerk, -tau)
+        t_build = time.perf_counter()
         qp = self.window(t0, window_state, pins)
         warm = self.warm_starter.warm(qp) if self.warm_starter else None
+        window_time = time.perf_counter() - t_build
         sol = self.solver.solve(qp, warm)
         U, fallback = self._usable(qp, sol)
         exact = self.warm_starter.update(qp, sol, U) if self.warm_starter else None
-        out = self._outcome(t, j, qp, sol, U, state, window_state, exact, fallback)
+        out = self._outcome(t, j, qp, sol, U, state, window_state, exact, fallback,
+                            window_time)
         if self._window_t0 is not None:
             self._applied = self._applied[:j] + [out.jerk]
         self._last = out
@@ -294,14 +312,15 @@ class RecedingHorizonController:
 
     def _outcome(self, t: float, j: int, qp: WindowQP, sol: QPSolution, U: Array,
                  state: Array, window_state: Array, exact: bool | None,
-                 fallback: str) -> ControlStep:
+                 fallback: str, window_time: float = 0.0) -> ControlStep:
         seq, N = qp.seq, qp.seq.N
         jerk = np.array([U[j], U[N + j]])
         tau = seq.intervals[j]
         return ControlStep(
             t=t, t0=qp.t0, tick=j, state=state, window_state=window_state, jerk=jerk,
             interval=tau, next_state=integrate(state, jerk, tau), solution=sol, qp=qp, U=U,
-            guess_exact=exact, fallback=fallback, sequence=seq.label)
+            guess_exact=exact, fallback=fallback, sequence=seq.label,
+            window_time=window_time)
 
 
 def _feasible(qp: WindowQP, U: Array, tol: float) -> bool:

@@ -37,7 +37,8 @@ class FootstepPlan:
     """A validated sequence of at least two footsteps.
 
     ``array`` holds them as one read-only (n, 4) array of [x, y, yaw, time] rows, made once
-    here, so that validation and the support schedule work on arrays whatever the length.
+    here, so that validation and the support schedule work on arrays whatever the length;
+    ``double_support`` is the T_d it was validated for (touchdowns more than T_d apart).
     """
 
     footsteps: tuple[Footstep, ...]
@@ -51,6 +52,7 @@ class FootstepPlan:
         array.setflags(write=False)
         object.__setattr__(self, 'array', array)
         validate_plan(steps, double_support, array)
+        object.__setattr__(self, 'double_support', double_support)
 
     def __len__(self) -> int:
         return len(self.footsteps)
@@ -174,11 +176,12 @@ class SupportSchedule:
     built for a few steps ahead and rebuilt as time advances.
     """
 
-    AHEAD = 16  # phases stacked beyond those a window asks for (8 steps)
+    AHEAD = 4  # phases stacked beyond those a window asks for (2 steps)
 
     def __init__(self, plan: FootstepPlan, double_support: float, foot: FootGeometry) -> None:
         arr = plan.array
-        validate_plan(plan.footsteps, double_support, arr)
+        if not double_support <= plan.double_support:  # else valid for T_d already
+            validate_plan(plan.footsteps, double_support, arr)
         self.plan = plan
         self.double_support = double_support
         self.foot = foot
@@ -238,6 +241,12 @@ class SupportSchedule:
             hi = min(len(self.starts), max(hi, lo + self.AHEAD))
             s = self._stack = PhaseStack.of([self.phase(j) for j in range(lo, hi)], lo)
         return s
+
+    def prepare(self, t0: float, t1: float) -> None:
+        """Build the phases that overlap [t0, t1] and stack their edges now (off the control
+        path), so that the windows of that span find them ready."""
+        lo, hi = self.index_at(t0), self.index_at(t1) + 1
+        self.stacked(lo, hi)
 
     def index_at(self, t: float) -> int:
         """Index of the phase holding at time t (phases are half-open [start, end))."""

@@ -26,6 +26,7 @@ right after a new single support entered the preview, which changes the solution
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from operator import itemgetter
 
 import numpy as np
 
@@ -205,14 +206,17 @@ def _row_values(qp: WindowQP, solution: QPSolution, near: float) -> dict:
     active = np.zeros(qp.m, dtype=bool)
     active[solution.active] = True
     followed = np.flatnonzero(active | (c < near))
-    t_last = rows.keys[-1][TIME] if rows.m else -1
-    out: dict = {}
-    for r in followed:
-        key = rows.keys[r]
-        v = float(lam[r]) if active[r] and lam[r] > 0 else -max(float(c[r]), 1e-12)
-        out[key] = v
+    if not len(followed):
+        return {}
+    on = active[followed] & (lam[followed] > 0)
+    v = np.where(on, lam[followed], -np.maximum(c[followed], 1e-12)).tolist()
+    keys = itemgetter(*followed.tolist())(rows.keys) if len(followed) > 1 else (
+        (rows.keys[int(followed[0])],))
+    out: dict = dict(zip(keys, v, strict=True))
+    t_last = rows.keys[-1][TIME]
+    for key, value in zip(keys, v, strict=True):  # the last sample's rows come last
         if key[TIME] == t_last:
-            out[('tail', key[EDGE])] = v
+            out[('tail', key[EDGE])] = value
     return out
 
 

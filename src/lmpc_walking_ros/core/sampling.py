@@ -50,6 +50,7 @@ class ConstantSampling:
         label = f'constant {self.period * 1e3:g} ms x {N}'
         self._seq = SequenceQP(Prediction.build(intervals, params.lip), params.weights, label,
                                time_weights=_time_weights(intervals, self.period, params))
+        _pin_products(self.sequences, self.sub_intervals)
 
     def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP:
         return self._seq
@@ -61,6 +62,15 @@ class ConstantSampling:
     @property
     def description(self) -> str:
         return _describe('constant', self.sequences, self.sub_intervals)
+
+
+def _pin_products(seqs: tuple[SequenceQP, ...], sub_intervals: int) -> None:
+    """Make what the pinned ticks of eq. 16c read (the pins' Schur block and the tail of
+    Pu^-1), so that no tick pays it."""
+    for seq in seqs:
+        for P in range(1, sub_intervals):
+            seq.pin_block(P)
+            seq.Pu_tail_inv(P)
 
 
 def _describe(kind: str, seqs: tuple[SequenceQP, ...], sub: int) -> str:
@@ -166,6 +176,7 @@ class VariableSampling:
                                    label=f'variable phase {phase * base * 1e3:.0f} ms',
                                    time_weights=_time_weights(intervals, base, params)))
         self._seqs = tuple(seqs)
+        _pin_products(self._seqs, self.sub_intervals)
 
     def phase_of(self, t0: float, schedule: SupportSchedule) -> int:
         """Index in the pattern of the window starting at t0: time since the last
