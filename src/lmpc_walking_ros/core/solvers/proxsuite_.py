@@ -10,9 +10,10 @@ its object once).
 
 Rows are scaled to unit norm: a row of E_bar is [n_x Pu[k], n_y Pu[k]] with a unit normal,
 so its norm is |Pu[k]|, precomputed per sequence with Pu / |Pu[k]| (the first samples'
-rows are about 1e-3). With unit rows and this H, Ruiz equilibration gains nothing (same
-iterations and accuracy, measured on the benchmark walks) and would make the object's scaling
-depend on the window it was initialised with: it is off by default (``preconditioner``).
+rows are about 1e-3). Ruiz equilibration is computed once, at initialisation, on rows of the
+windows' structure (``_typical_rows``), and kept by every update: without it the default
+walk's warm solves need 3 iterations instead of 2 and the cold ones lose a digit
+(``preconditioner=False`` to compare).
 
 Termination checks the duality gap as well as the residuals: with residuals alone this QP
 reports SOLVED with jerk errors of 1e-4 to 1e-3, because the multipliers reach about 3000.
@@ -60,13 +61,27 @@ class ProxsuiteSettings:
     cold_mu_in: float = 1e-1  # proxsuite's default proximal parameter of the inequalities
     warm_mu_in: float = 1e-6  # the same for a warm start
     headroom: int = 8  # spare rows in a new solver object
-    preconditioner: bool = False  # Ruiz equilibration at initialisation (see above)
+    preconditioner: bool = True  # Ruiz equilibration at initialisation (see above)
 
 
 def _capacity_hint(seq: SequenceQP) -> int:
     """Rows a window of ``seq`` needs on the nominal gait: 4 per single-support sample, 6 per
     double-support one (about a quarter of them, with the neighbourhood rule)."""
     return math.ceil(4.5 * seq.N)
+
+
+def _typical_rows(Pu_unit: np.ndarray, capacity: int) -> np.ndarray:
+    """Unit rows with the structure of a window's, for equilibration before any window: at
+    every sample the four edges of an axis-aligned sole, n = +-x, +-y (the squared normals of
+    any rectangle's four edges sum to 2 per axis whatever its yaw, so the column norms are
+    those of the real rows), then free rows."""
+    N = Pu_unit.shape[0]
+    C = np.zeros((capacity, 2 * N))
+    rows = min(capacity // 4, N)
+    for j, (sx, sy) in enumerate(((1, 0), (-1, 0), (0, 1), (0, -1))):
+        C[j:4 * rows:4, :N] = sx * Pu_unit[:rows]
+        C[j:4 * rows:4, N:] = sy * Pu_unit[:rows]
+    return C
 
 
 class _Slot:
@@ -104,7 +119,10 @@ class _Slot:
             A = np.zeros((n_eq, n))
             A[np.arange(n_eq), np.concatenate((np.arange(P), N + np.arange(P)))] = 1.0
             b = np.zeros(n_eq)
-        self.qp.init(seq.H, np.zeros(n), A, b, self.C, self.l, self.u,
+        C0 = self.C
+        if settings.preconditioner:  # equilibrate on rows of the windows' structure
+            C0 = _typical_rows(self.Pu_unit, capacity)
+        self.qp.init(seq.H, np.zeros(n), A, b, C0, self.l, self.u,
                      compute_preconditioner=settings.preconditioner,
                      mu_in=settings.cold_mu_in)
 
