@@ -12,6 +12,7 @@ coarser than T_d), the sample falls back to the polygon at t_j and is counted in
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from operator import itemgetter
@@ -66,7 +67,7 @@ class WindowConstraints:
         return self.normals[:, 1]
 
     @cached_property
-    def index(self) -> dict[RowKey, int]:
+    def index(self) -> Mapping[RowKey, int]:
         """Row index of each key."""
         return dict(zip(self.keys, range(len(self.keys)), strict=True))
 
@@ -89,6 +90,7 @@ class WindowConstraints:
             e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
             fallback_samples=self.fallback_samples)
         tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]  # the same rows of E
+        tail.__dict__['index'] = _TailIndex(self.index, r0, self.m)  # no new dict per tick
         return tail
 
     @cached_property
@@ -104,6 +106,33 @@ class WindowConstraints:
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""
         return self.nx * Zx[self.sample] + self.ny * Zy[self.sample] + self.e
+
+
+class _TailIndex(Mapping):
+    """The row index of the rows r0.. of a window, read off the whole window's index."""
+
+    def __init__(self, index: dict, r0: int, m: int) -> None:
+        self._index, self._r0, self._len = index, r0, m - r0
+
+    def __getitem__(self, key) -> int:
+        i = self._index[key] - self._r0
+        if i < 0:
+            raise KeyError(key)
+        return i
+
+    def get(self, key, default=None):
+        i = self._index.get(key)
+        return default if i is None or i < self._r0 else i - self._r0
+
+    def __contains__(self, key) -> bool:
+        i = self._index.get(key)
+        return i is not None and i >= self._r0
+
+    def __iter__(self):
+        return (k for k, i in self._index.items() if i >= self._r0)
+
+    def __len__(self) -> int:
+        return self._len
 
 
 def window_constraints(schedule: SupportSchedule, t0: float, times: Array,

@@ -57,6 +57,9 @@ class SequenceQP:
         for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.H_inv_axis,
                     self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps):
             arr.setflags(write=False)
+        # the middle of each interval, from the window start (eq. 3's T_k halved)
+        self.midpoints = p.times - np.asarray(p.intervals) / 2.0
+        self.midpoints.setflags(write=False)
         # per pin count, made on first use (an lru_cache shared by all sequences would thrash
         # with the 40 sequences of the variable scheme)
         self._pin_blocks: dict[int, tuple[Array, Array]] = {}

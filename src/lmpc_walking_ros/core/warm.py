@@ -28,9 +28,18 @@ def shift_jerks(U: Array, t0: float, intervals: tuple[float, ...], t0_new: float
     one beyond the old horizon)."""
     N_old = len(intervals)
     ends = t0 + np.cumsum(intervals)
-    times = t0_new + seq.prediction.times - np.asarray(seq.intervals) / 2.0
+    times = t0_new + seq.midpoints
     j = np.minimum(np.searchsorted(ends, times, side='right'), N_old - 1)
-    return np.concatenate((U[:N_old][j], U[N_old:][j]))
+    return U.take(np.concatenate((j, N_old + j)))
+
+
+def _shift(U: Array, prev: SequenceQP, t0: float, t0_new: float, seq: SequenceQP) -> Array:
+    """``shift_jerks`` from a window of sequence ``prev``: its interval ends are its
+    prediction's sample times (the same floats as the cumulative sum of its intervals)."""
+    N_old = prev.N
+    j = np.searchsorted(t0 + prev.prediction.times, t0_new + seq.midpoints, side='right')
+    np.minimum(j, N_old - 1, out=j)
+    return U.take(np.concatenate((j, N_old + j)))
 
 
 @dataclass
@@ -61,7 +70,7 @@ class WarmStarter:
         prev, sol = self._qp, self._sol
         self.guesser.update(prev, sol)
         keys = self.guesser.guess(rows, t0)
-        U = shift_jerks(sol.U, prev.t0, prev.seq.intervals, t0, seq)
+        U = _shift(sol.U, prev.seq, prev.t0, t0, seq)
         return WarmStart(active_keys=keys, U=U, multipliers=_carry(sol, prev, rows, keys))
 
     def warm(self, qp: WindowQP) -> WarmStart:
