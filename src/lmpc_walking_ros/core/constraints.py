@@ -52,6 +52,7 @@ class WindowConstraints:
     phases: tuple[SupportPhase, ...]  # the polygon used at each sample (N,)
     centres: Array  # (N, 2) a point inside each sample's polygon (its vertex mean)
     fallback_samples: int
+    references: Array | None = None  # (N, 2) S_ref of each sample's phase (read-only)
 
     @cached_property
     def sizes(self) -> list[int]:
@@ -88,7 +89,7 @@ class WindowConstraints:
         tail = WindowConstraints(
             sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
             e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
-            fallback_samples=self.fallback_samples)
+            fallback_samples=self.fallback_samples, references=self.references)
         tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]  # the same rows of E
         tail.__dict__['index'] = _TailIndex(self.index, r0, self.m)  # no new dict per tick
         return tail
@@ -146,13 +147,16 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     starts = schedule.starts_ns  # starts[0] is -inf (clamped): every search below is >= 1
     fallback = 0
     if neighbourhood:
-        lo = np.concatenate(([round(t0 * 1e9)], t_ns[:-1]))
-        hi = np.append(t_ns[1:], t_ns[-1] + 1)
-        chosen = np.searchsorted(starts, lo, side='right') - 1  # the phase at (t_{j-1}, ...
-        last = np.searchsorted(starts, hi, side='left') - 1  # ... and at (..., t_{j+1})
+        N = len(t_ns)
+        ends = np.empty(N + 2, dtype=np.int64)  # [t_0, t_1 .. t_N, t_N + 1 ns]
+        ends[0] = round(t0 * 1e9)
+        ends[1:N + 1] = t_ns
+        ends[N + 1] = t_ns[-1] + 1
+        chosen = starts.searchsorted(ends[:N], side='right') - 1  # the phase at (t_{j-1}, ..
+        last = starts.searchsorted(ends[2:], side='left') - 1  # ... and at (..., t_{j+1})
         changes = np.flatnonzero(chosen != last)
         if len(changes):  # a phase change nearby: the one single support among the phases
-            at = np.searchsorted(starts, t_ns, side='right') - 1
+            at = starts.searchsorted(t_ns, side='right') - 1
             single = schedule.single
             a, b = chosen[changes], last[changes]
             one = b == a + 1  # one change (the usual case), at once
@@ -187,9 +191,12 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     edges = itemgetter(*row_list)(stack.edge_ids) if len(row_list) > 1 else (
         tuple(stack.edge_ids[i] for i in row_list))
     keys = tuple(zip(t_us, edges, strict=True))
+    references = stack.references.take(local, 0)
+    references.setflags(write=False)  # shared by the window's ticks
     return WindowConstraints(sample=sample, edge=edge, normals=stack.normals.take(rows, 0),
                              e=stack.offsets.take(rows), keys=keys, phases=phases,
                              centres=stack.centres.take(local, 0),
+                             references=references,
                              fallback_samples=fallback)
 
 

@@ -215,7 +215,9 @@ class RecedingHorizonController:
         else:
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
             self._rows = (t0, seq, self.schedule, rows)
-        s_ref = np.array([p.reference for p in rows.phases])
+        s_ref = rows.references  # S_ref of eq. 11 at the samples
+        if s_ref is None:
+            s_ref = np.array([p.reference for p in rows.phases])
         state = np.array(state, dtype=float)  # the window's own copy
         g = seq.gradient(state, s_ref)
         pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)

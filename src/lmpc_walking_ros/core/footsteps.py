@@ -127,6 +127,7 @@ class PhaseStack:
     normals: Array  # (rows, 2)
     offsets: Array  # (rows,)
     centres: Array  # (hi - lo, 2)
+    references: Array  # (hi - lo, 2) S_ref
     edge_ids: tuple
 
     @classmethod
@@ -137,6 +138,7 @@ class PhaseStack:
                    normals=np.concatenate([p.polygon.normals for p in phases]),
                    offsets=np.concatenate([p.polygon.offsets for p in phases]),
                    centres=np.array([p.centre for p in phases]),
+                   references=np.array([p.reference for p in phases]),
                    edge_ids=tuple(e for p in phases for e in p.polygon.edge_ids))
 
 
