@@ -9,12 +9,12 @@ import pytest
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
 
-from lmpc_walking_ros.core.controller import RecedingHorizonController  # noqa: E402
-from lmpc_walking_ros.core.footsteps import SupportSchedule  # noqa: E402
-from lmpc_walking_ros.core.params import WalkingParams  # noqa: E402
-from lmpc_walking_ros.core.plans import walking_plan  # noqa: E402
-from lmpc_walking_ros.core.simulation import Push, simulate  # noqa: E402
-from lmpc_walking_ros.core.solvers import make_solver  # noqa: E402
+from lmpc_walking_ros.core.controller import RecedingHorizonController
+from lmpc_walking_ros.core.footsteps import SupportSchedule
+from lmpc_walking_ros.core.params import WalkingParams
+from lmpc_walking_ros.core.plans import walking_plan
+from lmpc_walking_ros.core.simulation import Push, simulate
+from lmpc_walking_ros.core.solvers import make_solver
 
 
 @pytest.fixture(scope='session')

@@ -43,8 +43,8 @@ def test_colcon_build_layout(tmp_path):
     out = subprocess.run([str(script), '--help'], env=run_env, capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0 and '--executor' in out.stdout, out.stderr
-    probe = ('import lmpc_walking_ros; from lmpc_walking_ros.core.config import '
-             'default_params_file; print(lmpc_walking_ros.__file__); print(default_params_file())')
+    probe = ('import lmpc_walking_ros; from lmpc_walking_ros.ros.share import params_file; '
+             'print(lmpc_walking_ros.__file__); print(params_file())')
     out = subprocess.run([sys.executable, '-c', probe], env=run_env, capture_output=True,
                          text=True, timeout=120)
     module, config = out.stdout.split()

@@ -7,24 +7,16 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
 
 from .core.config import load_walking_params
 from .core.controller import RecedingHorizonController
-from .core.footsteps import SupportSchedule
 from .core.plans import default_plan
-from .core.simulation import Push, WalkLog, simulate
+from .core.simulation import Push, WalkLog, lateral_push, simulate
 from .core.solvers import make_solver
-
-
-def lateral_push(schedule: SupportSchedule, time: float, speed: float) -> Push:
-    """A push at ``time`` of ``speed`` [m/s] to the right of the current support foot's
-    heading (towards the next foot when standing on the left one)."""
-    yaw = schedule.plan[schedule.phase_at(time).step].yaw
-    return Push(time, (speed * math.sin(yaw), -speed * math.cos(yaw)))
+from .ros.share import params_file
 
 
 def summary(log: WalkLog, push: Push | None) -> str:
@@ -73,7 +65,7 @@ def run_core(args: argparse.Namespace) -> int:
     """The core-only demo: ``core.simulation.simulate`` with the controller every period."""
     from . import plotting
 
-    params = load_walking_params(args.params_file)
+    params = load_walking_params(args.params_file or params_file())
     plan = default_plan(params.timing)
     controller = RecedingHorizonController(params, plan, make_solver(args.solver or 'proxsuite'))
     push = (lateral_push(controller.schedule, args.push_time, args.push_speed)

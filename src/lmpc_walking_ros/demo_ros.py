@@ -29,15 +29,14 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .core.config import default_params_file
-from .core.footsteps import SupportSchedule
+from .core.footsteps import SupportSchedule, initial_state
 from .core.plans import default_plan
-from .core.simulation import Push, initial_state
-from .demo import lateral_push
+from .core.simulation import Push, lateral_push
 from .ros import conversions as cv
 from .ros.bag import BagRecorder, bag_counts, read_bag
 from .ros.node import PLAN_QOS, RECORD_QOS, REFERENCE_QOS, STATE_QOS, WalkingPatternGenerator
 from .ros.plan_publisher import PlanPublisher
+from .ros.share import params_file as shipped_params_file
 from .ros.sim_robot import SimulatedRobot
 
 START_NS = 1 * cv.NS  # simulated ROS time of the plan's t = 0
@@ -96,7 +95,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     solver : str, optional
         Overrides the file's ``solver``.
     """
-    params_file = params_file or default_params_file()
+    params_file = params_file or shipped_params_file()
     bag = out / 'bag'
     if bag.exists():
         for f in bag.iterdir():

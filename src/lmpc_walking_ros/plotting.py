@@ -9,15 +9,15 @@ import matplotlib
 
 matplotlib.use('Agg')
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon as PolygonPatch
 
-from .core.footsteps import SupportSchedule  # noqa: E402
-from .core.lip import Array  # noqa: E402
-from .core.polygons import Polygon, foot_corners  # noqa: E402
+from .core.footsteps import SupportSchedule
+from .core.lip import Array
+from .core.polygons import Polygon, foot_corners
 
 
 def draw_schedule(ax: Axes, schedule: SupportSchedule, label_steps: bool = True) -> None:

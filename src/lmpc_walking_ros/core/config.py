@@ -1,14 +1,16 @@
 """Reading parameters from a ROS 2 parameters file (``config/*.yaml``) without ROS.
 
-The default file is looked up, in this order: the ament share directory (a colcon install),
-``<prefix>/share/lmpc_walking_ros/config`` (a pip install), and the source tree's ``config/``
-next to ``src/`` (an editable install or a checkout).
+The default file is looked up in the directories a caller gives first (the ROS layer passes
+the ament share directory of a colcon install), then ``<prefix>/share/lmpc_walking_ros/config``
+(a pip install), then the source tree's ``config/`` next to ``src/`` (an editable install or
+a checkout).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,25 +23,21 @@ PACKAGE = 'lmpc_walking_ros'
 DEFAULT_FILE = 'hrp2.yaml'
 
 
-def config_dirs() -> list[Path]:
-    """Candidate ``config/`` directories, best first (existing ones only)."""
-    found: list[Path] = []
-    if os.environ.get('AMENT_PREFIX_PATH'):
-        try:
-            from ament_index_python.packages import get_package_share_directory
-            found.append(Path(get_package_share_directory(PACKAGE)) / 'config')
-        except (ImportError, LookupError, ValueError):
-            pass
-    found.append(Path(sys.prefix) / 'share' / PACKAGE / 'config')
-    found.append(Path(__file__).resolve().parents[3] / 'config')
+def config_dirs(first: Sequence[Path] = ()) -> list[Path]:
+    """Candidate ``config/`` directories, best first (existing ones only): ``first``, the pip
+    prefix's, the source tree's."""
+    found = [*first, Path(sys.prefix) / 'share' / PACKAGE / 'config',
+             Path(__file__).resolve().parents[3] / 'config']
     return [d for d in found if d.is_dir()]
 
 
-def default_params_file(name: str = DEFAULT_FILE) -> Path:
-    for d in config_dirs():
+def default_params_file(name: str = DEFAULT_FILE, first: Sequence[Path] = ()) -> Path:
+    """The parameters file ``name`` in the first of :func:`config_dirs` that has it."""
+    dirs = config_dirs(first)
+    for d in dirs:
         if (d / name).is_file():
             return d / name
-    raise FileNotFoundError(f'{name} not found in any of {config_dirs()}')
+    raise FileNotFoundError(f'{name} not found in any of {dirs}')
 
 
 def read_ros_parameters(path: str | os.PathLike) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""Footstep plans and the support schedule derived from them (assumptions a1, a4).
+"""Footstep plans, the support schedule derived from them (assumptions a1, a4), and the state
+at rest on a plan's first stance.
 
 Timing convention: footstep i carries its touchdown time t_i. Footsteps 0 and 1 are on the
 ground at the start. The robot is in double support on footsteps i-1 and i from t_i (from the
@@ -158,3 +159,10 @@ def _ns(t: float) -> int:
 def to_ns(times: Array) -> Array:
     """Integer nanoseconds of an array of finite times [s]."""
     return np.rint(np.asarray(times) * 1e9).astype(np.int64)
+
+
+def initial_state(schedule: SupportSchedule) -> Array:
+    """At rest, CoM over the first support's reference (the middle of the first stance)."""
+    state = np.zeros((3, 2))
+    state[0] = schedule.phases[0].reference
+    return state

@@ -48,8 +48,6 @@ class GuessStats:
 
     windows: int = 0
     exact: int = 0
-    missing: int = 0  # rows active at optimality that the guess left out
-    extra: int = 0  # guessed rows that were not active
 
     @property
     def exact_share(self) -> float:
@@ -57,8 +55,6 @@ class GuessStats:
 
     def record(self, guess: frozenset, active: frozenset) -> bool:
         self.windows += 1
-        self.missing += len(active - guess)
-        self.extra += len(guess - active)
         exact = guess == active
         self.exact += exact
         return exact

@@ -1,15 +1,16 @@
 """A simulated robot: the same LIP integrated at a fine step (1 ms), with pushes and noise,
-closed with a controller."""
+closed with a controller (``initial_state`` is re-exported from ``footsteps``)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .controller import ControlStep
-from .footsteps import SupportSchedule
+from .footsteps import SupportSchedule, initial_state
 from .lip import Array, integrate
 from .params import LipParams
 
@@ -92,11 +93,11 @@ class WalkLog:
         return float(min(self.margin))
 
 
-def initial_state(schedule: SupportSchedule) -> Array:
-    """At rest, CoM over the first support's reference (the middle of the first stance)."""
-    state = np.zeros((3, 2))
-    state[0] = schedule.phases[0].reference
-    return state
+def lateral_push(schedule: SupportSchedule, time: float, speed: float) -> Push:
+    """A push at ``time`` of ``speed`` [m/s] to the right of the current support foot's
+    heading (towards the next foot when standing on the left one)."""
+    yaw = schedule.plan[schedule.phase_at(time).step].yaw
+    return Push(time, (speed * math.sin(yaw), -speed * math.cos(yaw)))
 
 
 def simulate(controller, duration: float, pushes: Sequence[Push] = (),

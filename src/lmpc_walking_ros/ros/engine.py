@@ -10,12 +10,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..core.controller import RecedingHorizonController
-from ..core.footsteps import FootstepPlan
+from ..core.footsteps import FootstepPlan, initial_state
 from ..core.lip import Array
 from ..core.params import WalkingParams
 from ..core.plans import walking_plan
 from ..core.sampling import SamplingScheme, make_scheme
-from ..core.simulation import initial_state
 from ..core.solvers import QPSolver, SolverOptions, make_solver
 from .parameters import walking_params
 

@@ -33,9 +33,8 @@ from visualization_msgs.msg import MarkerArray
 
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
-from ..core.footsteps import FootstepPlan, SupportSchedule
+from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.lip import Array, integrate
-from ..core.simulation import initial_state
 from . import conversions as cv
 from . import parameters
 from .diagnostics import TickRecord, TickStats, active_set_delta, diagnostic_array

@@ -19,10 +19,11 @@ from rcl_interfaces.msg import (
     ParameterType,
 )
 
-from ..core.config import default_params_file, read_ros_parameters
+from ..core.config import read_ros_parameters
 from ..core.errors import InputError
 from ..core.params import RANGES, WalkingParams
 from ..core.solvers import SOLVERS
+from .share import params_file
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,7 @@ def default_values(path=None) -> dict[str, Any]:
                               for k, v in WalkingParams().flat().items()}
     values.update(NODE_DEFAULTS)
     try:
-        from_file = read_ros_parameters(path or default_params_file())
+        from_file = read_ros_parameters(path or params_file())
     except (FileNotFoundError, InputError):
         from_file = {}
     for k, v in from_file.items():

@@ -75,9 +75,6 @@ class QPSolution:
             dual=float(np.max(np.maximum(0.0, -lam), initial=0.0)),
             complementarity=float(np.max(np.abs(np.minimum(lam, c)), initial=0.0)))
 
-    def is_optimal(self, qp: WindowQP, eps: float = 1e-8) -> bool:
-        return self.kkt_residuals(qp).max <= eps
-
     def active_keys(self, qp: WindowQP) -> frozenset:
         """The keys of the active rows (computed once per solution and window)."""
         cached = self.__dict__.get('_keys')
