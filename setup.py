@@ -27,7 +27,7 @@ setup(
         'console_scripts': [
             'lmpc-walking-demo = lmpc_walking_ros.demo:main',
             'lmpc-walking-bench = lmpc_walking_ros.bench:main',
-            'walking_pattern_generator = lmpc_walking_ros.ros.node:main',
+            'walking_pattern_generator = lmpc_walking_ros.ros.main:main',
             'default_plan_publisher = lmpc_walking_ros.ros.plan_publisher:main',
             'lmpc-walking-bench-node = lmpc_walking_ros.bench_node:main',
         ],

@@ -2,8 +2,8 @@
 # Diehl, "On the Implementation of Model Predictive Control for On-line Walking Pattern
 # Generation", ICRA 2008 (Sec. III-A, III-E), with the paper's fast configuration: variable
 # sampling (64 variables), the 5 ms loop with pinned sub-intervals, and the hot-started primal
-# active-set solver. The plain LMPC of Sec. II is sampling_scheme: constant, sub_intervals: 1,
-# control_period: 0.02. Load with
+# active-set solver. The plain LMPC of Sec. II is sampling_scheme: constant, sub_intervals: 1
+# (hrp2_plain.yaml). Load with
 #   ros2 run lmpc_walking_ros walking_pattern_generator --ros-args --params-file <this file>
 /**:
   ros__parameters:
@@ -30,13 +30,13 @@
     sub_intervals: 4           # the first 20 ms split in four 5 ms ticks (Sec. III-E-1)
 
     # ---- the ROS node (walking_pattern_generator); the core ignores these keys ----
-    # Loop (Sec. III-E-1): one QP every control_period = sampling_period / sub_intervals
-    control_period: 0.005      # [s]
+    # Loop (Sec. III-E-1): one QP every control period = sampling_period / sub_intervals
+    # (5 ms), derived; a control_period key, if a file sets one, must equal it
     # QP backend: active-set (the paper's primal active-set, hot-started) or proxsuite
     solver: active-set
     solver_tolerance: 1.0e-9   # active-set: dual (relative); proxsuite: residual, duality gap
     solver_max_iterations: 1000
-    time_budget: 0.0           # [s] per solve, 0 = control_period: active-set stops there with
+    time_budget: 0.0           # [s] per solve, 0 = the control period: active-set stops there with
                                # a feasible iterate; over budget -> WARN
     # State feedback: com_state closes the loop; none, or older than state_timeout -> open loop
     state_feedback: true

@@ -27,13 +27,13 @@
     sub_intervals: 1           # no split of the first interval (Sec. III-E-1)
 
     # ---- the ROS node (walking_pattern_generator); the core ignores these keys ----
-    # Loop (Sec. III-E-1): one QP every control_period = sampling_period / sub_intervals
-    control_period: 0.02       # [s]
+    # Loop (Sec. III-E-1): one QP every control period = sampling_period / sub_intervals
+    # (20 ms), derived; a control_period key, if a file sets one, must equal it
     # QP backend: active-set (the paper's primal active-set, hot-started) or proxsuite
     solver: proxsuite
     solver_tolerance: 1.0e-9   # active-set: dual (relative); proxsuite: residual, duality gap
     solver_max_iterations: 1000
-    time_budget: 0.0           # [s] per solve, 0 = control_period: active-set stops there with
+    time_budget: 0.0           # [s] per solve, 0 = the control period: active-set stops there with
                                # a feasible iterate; over budget -> WARN
     # State feedback: com_state closes the loop; none, or older than state_timeout -> open loop
     state_feedback: true

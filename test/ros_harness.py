@@ -9,29 +9,26 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import MarkerArray
 
 from lmpc_walking_ros.core.footsteps import FootstepPlan
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.ros import conversions as cv
-from lmpc_walking_ros.ros.node import (
-    PLAN_QOS,
-    STATE_QOS,
-    WalkingPatternGenerator,
-    make_executor,
-)
+from lmpc_walking_ros.ros import interface as io
+from lmpc_walking_ros.ros.main import make_executor
+from lmpc_walking_ros.ros.node import WalkingPatternGenerator
 
 EPOCH = 5 * cv.NS  # ROS time [ns] of the plans' time 0 in the tests
 MAX_SPINS = 2000  # generous cap for spin_until
 LOOP_20MS = {'sampling_period': 0.02, 'sub_intervals': 1, 'control_period': 0.02,
              'sampling_scheme': 'constant', 'preview_duration': 1.5}
+# what the probe records of each output (interface.py), by a short key
+OUTPUTS = {'com_reference': io.COM_REFERENCE, 'zmp_reference': io.ZMP_REFERENCE,
+           'solver_record': io.SOLVER_RECORD, 'diagnostics': io.DIAGNOSTICS,
+           'com_path': io.COM_PATH, 'zmp_path': io.ZMP_PATH, 'markers': io.SUPPORT_POLYGONS}
 
 
 class Harness:
@@ -50,21 +47,15 @@ class Harness:
                          else make_executor(executor, self.ctx))
         self.executor.add_node(self.node)
         self.executor.add_node(self.probe)
-        self.got: dict[str, list] = {k: [] for k in (
-            'com_reference', 'zmp_reference', 'solver_record', 'diagnostics', 'com_path',
-            'zmp_path', 'markers')}
-        sub = self.probe.create_subscription
-        sub(MultiDOFJointTrajectory, 'com_reference', self.got['com_reference'].append, 100)
-        sub(PointStamped, 'zmp_reference', self.got['zmp_reference'].append, 100)
-        sub(Float64MultiArray, 'solver_record', self.got['solver_record'].append, 100)
-        sub(DiagnosticArray, '/diagnostics', self.got['diagnostics'].append, 10)
-        sub(Path, 'preview/com_path', self.got['com_path'].append, 10)
-        sub(Path, 'preview/zmp_path', self.got['zmp_path'].append, 10)
-        sub(MarkerArray, 'support_polygons', self.got['markers'].append, 10)
-        self.plan_pub = self.probe.create_publisher(Path, 'footstep_plan', PLAN_QOS)
-        self.state_pub = self.probe.create_publisher(MultiDOFJointTrajectory, 'com_state',
-                                                     STATE_QOS)
-        self.period_ns = round(self.node.get_parameter('control_period').value * 1e9)
+        self.got: dict[str, list] = {k: [] for k in OUTPUTS}
+        for key, topic in OUTPUTS.items():
+            self.probe.create_subscription(topic.type, topic.name, self.got[key].append,
+                                           topic.listener_qos(100))
+        self.plan_pub = self.probe.create_publisher(
+            io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name, io.FOOTSTEP_PLAN.qos)
+        self.state_pub = self.probe.create_publisher(
+            io.COM_STATE.type, io.COM_STATE.name, io.COM_STATE.qos)
+        self.period_ns = round(values['sampling_period'] / values['sub_intervals'] * 1e9)
         if start:
             assert self.node.start()
 
@@ -89,15 +80,15 @@ class Harness:
                   msg: Path | None = None) -> None:
         """Publish a plan and spin until the node has taken it in (or refused it)."""
         msg = msg or cv.path_from_plan(plan or default_plan(), start_ns, 'world')
-        n = self.node.received['footstep_plan']
+        n = self.node.received[io.FOOTSTEP_PLAN.name]
         self.plan_pub.publish(msg)
-        assert self.spin_until(lambda: self.node.received['footstep_plan'] > n)
+        assert self.spin_until(lambda: self.node.received[io.FOOTSTEP_PLAN.name] > n)
 
     def send_state(self, state: np.ndarray, stamp_ns: int) -> None:
         """Publish a com_state and spin until the node has it (or refused it)."""
-        n = self.node.received['com_state']
+        n = self.node.received[io.COM_STATE.name]
         self.state_pub.publish(cv.trajectory_msg(stamp_ns, 'world', 'com', 0.8, [(0, state)]))
-        assert self.spin_until(lambda: self.node.received['com_state'] > n)
+        assert self.spin_until(lambda: self.node.received[io.COM_STATE.name] > n)
 
     def tick(self, k: int) -> MultiDOFJointTrajectory:
         """Tick at control instant k (ROS time EPOCH + k * period); return its com_reference."""

@@ -17,16 +17,18 @@ from lmpc_walking_ros.core.params import WalkingParams
 from lmpc_walking_ros.core.plans import default_plan, walking_plan
 from lmpc_walking_ros.core.simulation import initial_state
 from lmpc_walking_ros.core.solvers import make_solver
+from lmpc_walking_ros.loop import settings
+from lmpc_walking_ros.loop.handover import handover_error
+from lmpc_walking_ros.loop.walking_loop import active_edges, all_finite
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros import parameters
-from lmpc_walking_ros.ros.handover import handover_error
 
 EPOCH = 1_700_000_000 * cv.NS + 123_456_789
 
 
 def test_plan_round_trip_keeps_poses_and_times():
     plan = default_plan()
-    back = cv.plan_from_path(cv.path_from_plan(plan, EPOCH, 'world'), EPOCH, 0.1)
+    back = cv.stamped_plan(cv.path_from_plan(plan, EPOCH, 'world')).on_axis(EPOCH, 0.1)
     for a, b in zip(plan.footsteps, back.footsteps, strict=True):
         assert (a.x, a.y) == (b.x, b.y)
         assert b.yaw == pytest.approx(a.yaw, abs=1e-12)
@@ -47,14 +49,14 @@ def test_bad_plans_raise_plan_errors():
     msg = cv.path_from_plan(walking_plan(3), EPOCH, 'world')
     msg.poses[2].header.stamp = msg.poses[1].header.stamp
     with pytest.raises(PlanError, match='leave no single support'):
-        cv.plan_from_path(msg, EPOCH, 0.1)
+        cv.stamped_plan(msg).on_axis(EPOCH, 0.1)
     msg = cv.path_from_plan(walking_plan(3), EPOCH, 'world')
     msg.poses[1].pose.orientation.z = float('nan')
     with pytest.raises(PlanError, match='footstep 1'):
-        cv.plan_from_path(msg, EPOCH, 0.1)
+        cv.stamped_plan(msg).on_axis(EPOCH, 0.1)
     msg.poses = msg.poses[:1]
     with pytest.raises(PlanError, match='at least 2'):
-        cv.plan_from_path(msg, EPOCH, 0.1)
+        cv.stamped_plan(msg).on_axis(EPOCH, 0.1)
 
 
 def test_state_and_reference_messages():
@@ -84,7 +86,7 @@ def test_active_edges_lie_on_their_polygons():
     c = RecedingHorizonController(params, plan, make_solver('proxsuite'))
     step = c.step(0.8, initial_state(c.schedule))
     assert len(step.solution.active) > 0
-    edges = cv.active_edges(step.qp, step.solution.active)
+    edges = active_edges(step)
     for r, (a, b) in zip(step.solution.active, edges, strict=True):
         k = step.qp.rows.sample[r]
         n = np.array([step.qp.rows.nx[r], step.qp.rows.ny[r]])
@@ -119,26 +121,26 @@ def test_handover_rule():
 
 
 def test_defaults_come_from_the_yaml(tmp_path):
-    values = parameters.default_values()
-    assert set(values) == set(parameters.SPECS)
-    assert parameters.cross_check(values) is None
+    values = settings.default_values()
+    assert set(values) == set(settings.SPECS)
+    assert settings.cross_check(values) is None
     f = tmp_path / 'p.yaml'
     f.write_text('/**:\n  ros__parameters:\n    alpha: 3.0\n    solver_max_iterations: 77\n')
-    values = parameters.default_values(f)
+    values = settings.default_values(f)
     assert values['alpha'] == 3.0 and values['solver_max_iterations'] == 77
     assert values['beta'] == WalkingParams().weights.beta
 
 
 def test_every_numeric_parameter_has_a_range_and_a_description():
-    for name, spec in parameters.SPECS.items():
+    for name, spec in settings.SPECS.items():
         d = parameters.descriptor(name)
         assert d.description
-        if spec.type in (parameters._D, parameters._I):
+        if spec.type in (float, int):
             assert d.floating_point_range or d.integer_range, name
 
 
 @pytest.mark.parametrize('change, match', [
-    ({'sub_intervals': 2}, 'control_period'),
+    ({'sub_intervals': 2, 'control_period': 0.005}, 'control_period'),
     ({'preview_duration': 1.51}, 'multiple'),
     ({'solver': 'cplex'}, 'not available'),
     ({'time_budget': 0.5}, 'exceeds control_period'),
@@ -146,13 +148,13 @@ def test_every_numeric_parameter_has_a_range_and_a_description():
     ({'sampling_scheme': 'random'}, 'sampling_scheme'),
 ])
 def test_cross_check_reasons(change, match):
-    values = parameters.default_values() | change
-    assert match in parameters.cross_check(values)
+    values = settings.default_values() | change
+    assert match in settings.cross_check(values)
 
 
 def test_cross_check_accepts_the_5ms_loop():
-    values = parameters.default_values() | {'sub_intervals': 4, 'control_period': 0.005}
-    assert parameters.cross_check(values) is None
+    values = settings.default_values() | {'sub_intervals': 4, 'control_period': 0.005}
+    assert settings.cross_check(values) is None
 
 
 @pytest.mark.parametrize('frame, joint', [('world', 'com'), ('', 'c'), ('odom_x', 'centre')])
@@ -199,11 +201,11 @@ def test_small_messages_cdr_deserialise_to_the_messages():
         assert deserialize_message(raw, PointStamped) == cv.zmp_msg(np.array([0.1, -0.2]),
                                                                     EPOCH, frame)
     values = {name: float(i) + 0.5 for i, name in enumerate(cv.RECORD_FIELDS)}
-    raw = cv.record_cdr(values)
+    raw = cv.record_cdr(list(values.values()))
     assert deserialize_message(raw, Float64MultiArray) == cv.record_msg(values)
 
 
 def test_all_finite():
-    assert cv.all_finite(np.zeros(3), np.ones((2, 2)))
-    assert not cv.all_finite(np.zeros(3), np.array([1.0, np.nan]))
-    assert not cv.all_finite(np.array([np.inf, -np.inf]))
+    assert all_finite(np.zeros(3), np.ones((2, 2)))
+    assert not all_finite(np.zeros(3), np.array([1.0, np.nan]))
+    assert not all_finite(np.array([np.inf, -np.inf]))

@@ -168,7 +168,7 @@ def test_ticks_follow_a_simulated_clock(executor):
 def test_executors_build(executor):
     import rclpy
 
-    from lmpc_walking_ros.ros.node import make_executor
+    from lmpc_walking_ros.ros.main import make_executor
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     try:
@@ -182,8 +182,8 @@ def test_params_file_loads_into_the_node(tmp_path):
     import rclpy
 
     from lmpc_walking_ros.core.config import default_params_file
+    from lmpc_walking_ros.loop.settings import default_values
     from lmpc_walking_ros.ros.node import WalkingPatternGenerator
-    from lmpc_walking_ros.ros.parameters import default_values
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx)

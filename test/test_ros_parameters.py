@@ -10,8 +10,8 @@ from rclpy.parameter import Parameter
 
 from lmpc_walking_ros.core.lip import integrate
 from lmpc_walking_ros.core.plans import default_plan
-from lmpc_walking_ros.ros import node as node_module
-from lmpc_walking_ros.ros import parameters
+from lmpc_walking_ros.loop import rebuild as rebuild_module
+from lmpc_walking_ros.loop import settings
 from ros_harness import Harness, reference_state
 
 
@@ -28,9 +28,8 @@ def walking():
 
 
 def wait_rebuilt(h: Harness) -> None:
-    fut = h.node._rebuild
-    assert fut is not None
-    fut.result(timeout=60)
+    assert h.node.rebuild_pending()
+    h.node.loop.rebuild.wait(timeout=60)
 
 
 def test_weight_change_rebuilds_and_swaps_without_a_jump(walking):
@@ -41,7 +40,7 @@ def test_weight_change_rebuilds_and_swaps_without_a_jump(walking):
     assert h.node.engine is old_engine  # not on the control path
     wait_rebuilt(h)
     before = reference_state(h.got['com_reference'][-1])
-    jerk = h.node._jerk.copy()
+    jerk = h.node.loop.jerk.copy()
     ref = h.tick(40)
     assert h.node.engine is not old_engine
     assert h.node.engine.params.weights.alpha == 4.0
@@ -86,7 +85,7 @@ def test_out_of_range_refused_by_rclpy(walking):
         res = h.node.set_parameters([Parameter(name, value=value)])[0]
         assert not res.successful
     assert h.node.get_parameter('alpha').value == 10.0
-    assert h.node._rebuild is None
+    assert not h.node.rebuild_pending()
     assert h.node.stats.refused == 4
     assert 'state_timeout = 0.0 is outside [0.001, 10]' in h.node.stats.last_refusal
     res = h.node.set_parameters([Parameter('autostart', value=False)])[0]
@@ -117,10 +116,10 @@ def test_failed_rebuild_keeps_the_old_qp_and_reverts(walking, monkeypatch):
     def broken(*args, **kwargs):
         raise NotImplementedError('no such scheme here')
 
-    monkeypatch.setattr(node_module, 'build_engine', broken)
+    monkeypatch.setattr(rebuild_module, 'build_engine', broken)
     old = h.node.engine
     assert h.node.set_parameters([Parameter('beta', value=7.0)])[0].successful
-    h.node._rebuild.exception(timeout=60)
+    h.node.loop.rebuild.wait(timeout=60)
     h.tick(40)
     assert h.node.engine is old
     assert h.node.get_parameter('beta').value == 2.0
@@ -131,20 +130,20 @@ def test_failed_rebuild_keeps_the_old_qp_and_reverts(walking, monkeypatch):
 def test_non_rebuild_parameters_apply_at_once(walking):
     h = walking
     assert h.node.set_parameters([Parameter('reference_preview_points', value=3)])[0].successful
-    assert h.node._rebuild is None
+    assert not h.node.rebuild_pending()
     assert len(h.tick(40).points) == 4
     assert h.node.set_parameters([Parameter('world_frame', value='map')])[0].successful
     assert h.tick(41).header.frame_id == 'map'
 
 
 def test_readme_lists_every_parameter_as_declared():
-    """The README's table is ``parameters.markdown_table()``: names, types, defaults (from
+    """The README's table is ``settings.markdown_table()``: names, types, defaults (from
     config/hrp2.yaml), ranges and meanings cannot drift from the code."""
     from pathlib import Path
 
     readme = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
-    assert parameters.markdown_table() in readme, (
-        'regenerate the table: python -c "from lmpc_walking_ros.ros.parameters import '
+    assert settings.markdown_table() in readme, (
+        'regenerate the table: python -c "from lmpc_walking_ros.loop.settings import '
         'markdown_table; print(markdown_table())"')
 
 
@@ -152,5 +151,5 @@ def test_readme_lists_every_parameter_as_declared():
 def test_shipped_parameter_files_pass_the_cross_check(name):
     from lmpc_walking_ros.core.config import default_params_file
 
-    values = parameters.default_values(default_params_file(name))
-    assert parameters.cross_check(values) is None
+    values = settings.default_values(default_params_file(name))
+    assert settings.cross_check(values) is None

@@ -4,9 +4,10 @@ idle and busy (a busy-loop process). Each run is a fresh process.
 
 Prints the achieved rate, the period between tick starts (p50/p99/max), tick compute (state
 read -> references published, p50/p99/max), split into the solve, the core's window
-construction (``controller.step`` less the solve) and the node's share (the rest), the tick's
-CPU time (thread time: a compute far above it means the thread was preempted) and deadline
-misses (compute > period).
+construction (``controller.step`` less the solve) and the node's share (the rest: state read,
+the loop's own work, publishing), the tick's CPU time (thread time: a compute far above it
+means the thread was preempted) and deadline misses (compute > period). Every figure is read
+off the node's per-tick records (``node.tick_observers``).
 Before each run it waits for the machine to be idle (other jobs distort the figures) and
 reports the idle share it found.
 
@@ -36,56 +37,32 @@ def _busy() -> None:  # pragma: no cover - runs in the load process
 
 
 def measure(executor_name: str, rate: float, duration: float, solver: str | None) -> dict:
-    """One run in this process: the node ticking at ``rate`` for ``duration`` seconds."""
+    """One run in this process: the node ticking at ``rate`` for ``duration`` seconds; the
+    figures are the per-tick records' timing (``loop.record.TickTiming``)."""
     import rclpy
-    from nav_msgs.msg import Path as PathMsg
     from rclpy.parameter import Parameter
 
     from .core.plans import walking_plan
     from .ros import conversions as cv
-    from .ros.node import PLAN_QOS, WalkingPatternGenerator, make_executor
+    from .ros.interface import FOOTSTEP_PLAN
+    from .ros.main import make_executor
+    from .ros.node import WalkingPatternGenerator
 
     period = 1.0 / rate
     sub = round(0.02 / period)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
-    starts: list[float] = []
-    computes: list[float] = []
-    solves: list[float] = []
-    cpus: list[float] = []
-    qps: list[float] = []  # controller.step (core: window + solve) per tick
+    records: list = []
     try:
-        overrides = [Parameter('sub_intervals', value=sub),
-                     Parameter('control_period', value=period)]
+        overrides = [Parameter('sub_intervals', value=sub)]  # control period 20 ms / sub
         if solver:
             overrides.append(Parameter('solver', value=solver))
         node = WalkingPatternGenerator(context=ctx, parameter_overrides=overrides)
         solver = node.get_parameter('solver').value
-        original = node.tick
-
-        def timed_tick(now_ns: int | None = None) -> bool:
-            started = time.perf_counter()
-            cpu = time.thread_time()
-            ticked = original(now_ns)
-            if ticked:
-                cpus.append(time.thread_time() - cpu)
-                starts.append(started)
-                computes.append(node.stats.last.compute)
-                solves.append(node.stats.last.solve_time)
-            return ticked
-
-        node.tick = timed_tick
-        solve = node._solve
-
-        def timed_solve(t: float, state: np.ndarray) -> tuple:
-            started = time.perf_counter()
-            out = solve(t, state)
-            qps.append(time.perf_counter() - started)
-            return out
-
-        node._solve = timed_solve
+        node.tick_observers.append(records.append)
         publisher = rclpy.create_node('bench_planner', context=ctx)
-        pub = publisher.create_publisher(PathMsg, 'footstep_plan', PLAN_QOS)
+        pub = publisher.create_publisher(FOOTSTEP_PLAN.type, FOOTSTEP_PLAN.name,
+                                         FOOTSTEP_PLAN.qos)
         executor = make_executor(executor_name, ctx)
         executor.add_node(node)
         executor.add_node(publisher)
@@ -96,44 +73,36 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         warm_until = time.perf_counter() + 1.0
         while time.perf_counter() < warm_until:
             executor.spin_once(timeout_sec=0.05)
-        starts.clear()
-        computes.clear()
-        solves.clear()
-        cpus.clear()
-        qps.clear()
+        records.clear()
         end = time.perf_counter() + duration
         while time.perf_counter() < end:
             executor.spin_once(timeout_sec=0.05)
-        misses = sum(c > period for c in computes)
         fallbacks = node.stats.fallbacks
         executor.shutdown()
         node.destroy_node()
         publisher.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
-    per = np.diff(starts) * 1e3
-    comp = np.array(computes) * 1e3
-    solve = np.array(solves) * 1e3
-    cpu = np.array(cpus) * 1e3
-    n = min(len(qps), len(computes))
-    node_share = (np.array(computes[-n:]) - np.array(qps[-n:])) * 1e3
-    window = np.array(qps[-n:]) * 1e3 - np.array(solves[-n:]) * 1e3
+    timings = [r.timing for r in records]
+    per = np.diff([t.started for t in timings]) * 1e3
+
+    def ms(values: list[float], keys: tuple[str, ...] = ('p50', 'p99', 'max')) -> dict:
+        a = np.array(values) * 1e3
+        out = {'p50': float(np.median(a)), 'p99': float(np.percentile(a, 99)),
+               'max': float(a.max())}
+        return {k: out[k] for k in keys}
+
     return {
         'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
-        'ticks': len(computes), 'achieved_hz': len(computes) / duration,
-        'period_ms': {'p50': float(np.median(per)), 'p99': float(np.percentile(per, 99)),
-                      'max': float(per.max())},
-        'compute_ms': {'p50': float(np.median(comp)), 'p99': float(np.percentile(comp, 99)),
-                       'max': float(comp.max())},
-        'solve_ms': {'p50': float(np.median(solve)), 'p99': float(np.percentile(solve, 99)),
-                     'max': float(solve.max())},
-        'tick_cpu_ms': {'p50': float(np.median(cpu)), 'p99': float(np.percentile(cpu, 99)),
-                        'max': float(cpu.max())},
-        'core_window_ms': {'p50': float(np.median(window)),
-                           'p99': float(np.percentile(window, 99))},
-        'node_share_ms': {'p50': float(np.median(node_share)),
-                          'p99': float(np.percentile(node_share, 99))},
-        'deadline_misses': int(misses), 'fallback_ticks': int(fallbacks),
+        'ticks': len(records), 'achieved_hz': len(records) / duration,
+        'period_ms': ms(list(per * 1e-3)),
+        'compute_ms': ms([t.compute for t in timings]),
+        'solve_ms': ms([t.solve for t in timings]),
+        'tick_cpu_ms': ms([t.cpu for t in timings]),
+        'core_window_ms': ms([t.window for t in timings], ('p50', 'p99')),
+        'node_share_ms': ms([t.compute - t.window - t.solve for t in timings], ('p50', 'p99')),
+        'deadline_misses': int(sum(r.deadline_miss for r in records)),
+        'fallback_ticks': int(fallbacks),
     }
 
 

@@ -16,25 +16,19 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped
 from matplotlib.figure import Figure
-from nav_msgs.msg import Path as PathMsg
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import MarkerArray
 
 from .core.footsteps import SupportSchedule, initial_state
 from .core.plans import default_plan
 from .core.simulation import Push, lateral_push
 from .ros import conversions as cv
+from .ros import interface as io
 from .ros.bag import BagRecorder, bag_counts, read_bag
-from .ros.node import PLAN_QOS, RECORD_QOS, REFERENCE_QOS, STATE_QOS, WalkingPatternGenerator
+from .ros.node import WalkingPatternGenerator
 from .ros.plan_publisher import PlanPublisher
 from .ros.share import params_file as shipped_params_file
 from .ros.sim_robot import SimulatedRobot
@@ -61,18 +55,9 @@ class Run:
     bag: Path
 
 
-TOPICS = (
-    ('/footstep_plan', PathMsg, PLAN_QOS),
-    ('/com_state', MultiDOFJointTrajectory, STATE_QOS),
-    ('/com_reference', MultiDOFJointTrajectory, REFERENCE_QOS),
-    ('/zmp_reference', PointStamped, REFERENCE_QOS),
-    ('/solver_record', Float64MultiArray, RECORD_QOS),
-    ('/preview/com_path', PathMsg, REFERENCE_QOS),
-    ('/preview/zmp_path', PathMsg, REFERENCE_QOS),
-    ('/support_polygons', MarkerArray, REFERENCE_QOS),
-    ('/diagnostics', DiagnosticArray, QoSProfile(depth=10)),
-    ('/clock', Clock, QoSProfile(depth=10)),
-)
+CLOCK_QOS = QoSProfile(depth=10)
+# the bag: every topic of the node (interface.py), and /clock
+TOPICS = tuple((t.absolute, t.type, t.qos) for t in io.TOPICS) + (('/clock', Clock, CLOCK_QOS),)
 
 
 def run(out: Path, params_file: Path | None = None, duration: float | None = None,
@@ -118,9 +103,8 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         driver = rclpy.create_node('sim_clock', **lean)
         recorder = BagRecorder(bag, TOPICS, now_ns=lambda: sim_now[0], **lean)
         nodes = [node, planner, driver, recorder]
-        clock = driver.create_publisher(
-            Clock, '/clock', 10,
-            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        clock = driver.create_publisher(Clock, '/clock', CLOCK_QOS,
+                                        event_callbacks=io.QUIET_PUBLISHER)
         executor = SingleThreadedExecutor(context=ctx)
         for n in nodes:
             executor.add_node(n)
@@ -142,7 +126,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         planner.publish_plan(plan, START_NS, stamp_ns=START_NS)
         if not node.start():
             raise RuntimeError('the node did not start (see its log)')
-        spin_until(lambda: node.received['footstep_plan'] > 0)
+        spin_until(lambda: node.received[io.FOOTSTEP_PLAN.name] > 0)
         schedule = node.engine.controller(plan).schedule
         push = lateral_push(schedule, push_time, push_speed) if push_time >= 0 else None
         robot = SimulatedRobot(node.engine.params.lip, initial_state(schedule),
@@ -162,17 +146,17 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
                 log_t.append((robot.now_ns - START_NS) * 1e-9)
                 log_state.append(robot.state.copy())
             instant = START_NS + k * period
-            n = node.received['com_state']
+            n = node.received[io.COM_STATE.name]
             robot.publish_state()
-            spin_until(lambda n=n: node.received['com_state'] > n)
+            spin_until(lambda n=n: node.received[io.COM_STATE.name] > n)
             set_clock(instant)
             spin_until(lambda i=instant: node.last_tick_ns == i
                        and robot.last_reference_ns == i)
             step = node.last_step
             if preview is None and step is not None and step.t0 >= preview_at:
                 preview = (step.com.copy(), step.zmp.copy())
-        spin_until(lambda: recorder.counts['/solver_record'] >= node.stats.ticks
-                   and recorder.counts['/com_reference'] >= node.stats.ticks)
+        spin_until(lambda: recorder.counts[io.SOLVER_RECORD.absolute] >= node.stats.ticks
+                   and recorder.counts[io.COM_REFERENCE.absolute] >= node.stats.ticks)
         wall = time.perf_counter() - started
         schedule = node.controller.schedule
         zeta = node.engine.params.lip.zeta
@@ -188,7 +172,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     margin = np.array([schedule.phase_at(ti).polygon.margin(z) for ti, z in zip(t, zmp,
                                                                                  strict=True)])
     records = [cv.record_from_msg(m) for _, _, m in
-               read_bag(bag, {'/solver_record': Float64MultiArray})]
+               read_bag(bag, {io.SOLVER_RECORD.absolute: io.SOLVER_RECORD.type})]
     return Run(schedule=schedule, t=t, com=com, zmp=zmp, margin=margin, push=push,
                preview=preview, records=records, counts=bag_counts(bag), wall=wall,
                simulated=ticks * period * 1e-9, bag=bag)

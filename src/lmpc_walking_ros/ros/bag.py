@@ -11,7 +11,6 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
@@ -19,13 +18,7 @@ from rosbags.interfaces import Connection
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-
-def type_name(msg_type: type) -> str:
-    """'pkg/msg/Name' of a generated message class."""
-    return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
-
-
-QUIET = SubscriptionEventCallbacks(use_default_callbacks=False)  # cheaper executor waits
+from .interface import QUIET_SUBSCRIPTION, type_name
 
 
 class BagRecorder(Node):
@@ -46,7 +39,7 @@ class BagRecorder(Node):
             conn = self.writer.add_connection(name, type_name(msg_type), typestore=store)
             self.counts[name] = 0
             self.create_subscription(msg_type, name, self._writer_for(name, conn), qos, raw=True,
-                                     event_callbacks=QUIET)
+                                     event_callbacks=QUIET_SUBSCRIPTION)
 
     def _writer_for(self, name: str, conn: Connection) -> Callable[[bytes], None]:
         def write(data: bytes) -> None:

@@ -21,10 +21,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.errors import InputError, PlanError
-from ..core.footsteps import Footstep, FootstepPlan, SupportSchedule
+from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array
 from ..core.polygons import foot_corners
-from ..core.qp import WindowQP
+from ..loop.record import NAMES
+from ..loop.walking_loop import StampedPlan, TimedFootstep
 
 NS = 1_000_000_000
 
@@ -68,26 +69,15 @@ def quaternion_of_yaw(yaw: float) -> Quaternion:
 
 # -- footstep plan ---------------------------------------------------------------------------
 
-def plan_from_path(msg: Path, epoch_ns: int, double_support: float) -> FootstepPlan:
+def stamped_plan(msg: Path) -> StampedPlan:
     """The footstep plan of a ``nav_msgs/Path``: ``poses[i].pose`` is the sole centre of
     footstep i (x, y, yaw; z ignored) and ``poses[i].header.stamp`` its touchdown time.
-
-    Parameters
-    ----------
-    msg : nav_msgs.msg.Path
-        The plan.
-    epoch_ns : int
-        Stamp [ns] of the node's time axis origin; touchdown times become seconds after it.
-    double_support : float
-        T_d [s]; touchdowns must be more than T_d apart.
 
     Raises
     ------
     PlanError
-        Empty or one-footstep plan, a non-finite value, non-increasing touchdown times.
+        A zero or non-finite orientation (the loop validates the rest: ``StampedPlan.on_axis``).
     """
-    if len(msg.poses) < 2:
-        raise PlanError(f'a footstep plan needs at least 2 poses, got {len(msg.poses)}')
     steps = []
     for i, p in enumerate(msg.poses):
         pos = p.pose.position
@@ -95,9 +85,8 @@ def plan_from_path(msg: Path, epoch_ns: int, double_support: float) -> FootstepP
             yaw = yaw_of(p.pose.orientation)
         except InputError as exc:
             raise PlanError(f'footstep {i}: {exc}') from None
-        t = (stamp_ns(p.header.stamp) - epoch_ns) * 1e-9
-        steps.append(Footstep(float(pos.x), float(pos.y), yaw, t))
-    return FootstepPlan(steps, double_support)
+        steps.append(TimedFootstep(float(pos.x), float(pos.y), yaw, stamp_ns(p.header.stamp)))
+    return StampedPlan(tuple(steps), msg.header.frame_id, stamp_ns(msg.header.stamp))
 
 
 def path_from_plan(plan: FootstepPlan, epoch_ns: int, frame_id: str,
@@ -258,11 +247,6 @@ def zmp_msg(zmp: Array, stamp: int, frame_id: str) -> PointStamped:
     return msg
 
 
-def all_finite(*arrays: Array) -> bool:
-    """Whether every value of every array is finite."""
-    return all(np.isfinite(a).all() for a in arrays)
-
-
 def zmp_cdr(zmp: Array, stamp: int, frame_id: str) -> bytes:
     """The serialized (CDR) ``PointStamped`` of :func:`zmp_msg`."""
     buf = bytearray(_CDR_LE)
@@ -312,17 +296,6 @@ def path_cdr(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> bytes
         buf += bytes((-(len(buf) - 4)) % 8)
         buf += struct.pack('<7d', float(x), float(y), zf, 0.0, 0.0, 0.0, 1.0)
     return bytes(buf)
-
-
-def active_edges(qp: WindowQP, active: Sequence[int]) -> list[tuple[Array, Array]]:
-    """End points of the polygon edge of every active row of ``qp``."""
-    rows = qp.rows
-    segments = []
-    for r in active:
-        v = rows.phases[int(rows.sample[r])].polygon.vertices
-        e = int(rows.edge[r])
-        segments.append((v[e], v[(e + 1) % len(v)]))
-    return segments
 
 
 def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
@@ -379,27 +352,7 @@ def support_markers(schedule: SupportSchedule, stamp: int, frame_id: str,
 
 # -- per-tick solver record ------------------------------------------------------------------
 
-RECORD_FIELDS: tuple[str, ...] = (
-    't',                   # control instant on the node's time axis [s]
-    'compute',             # state read -> references published [s]
-    'solve_time',          # the backend's solve call [s]
-    'iterations',
-    'active_set_changes',  # the solver's own working-set changes (0 for proxsuite)
-    'active_set_delta',    # active rows entering or leaving since the last window
-    'active_constraints',
-    'status',              # index in SOLVER_STATUS_CODES; -1: not solved (fallback)
-    'guess_exact',         # 1, 0, or -1 when the solver does not say
-    'deadline_miss',       # 1 when compute > control_period
-    'state_age',           # age of the state used [s]; -1 in open loop
-    'open_loop',           # 1 when the node integrated its own model
-    'fallback',            # 1 when the references come from the last good preview
-    'rows',                # inequality rows m of the QP
-    'variables',           # variables n of the QP
-    'jerk_x', 'jerk_y',    # jerk applied over the next control period [m/s^3]
-    'zmp_x', 'zmp_y',      # ZMP reference at the next control instant [m]
-    'zmp_margin',          # its distance inside the current support polygon [m]
-)
-SOLVER_STATUS_CODES = ('optimal', 'max_iter', 'time_limit', 'infeasible', 'numerical_error')
+RECORD_FIELDS: tuple[str, ...] = NAMES  # the record's wire fields (loop/record.py)
 
 
 def record_msg(values: dict[str, float]) -> Float64MultiArray:
@@ -428,10 +381,10 @@ _RECORD_PAD = bytes((-(len(_RECORD_HEAD) - 4)) % 8)
 _RECORD_DATA = struct.Struct(f'<{len(RECORD_FIELDS)}d')
 
 
-def record_cdr(values: dict[str, float]) -> bytes:
-    """The serialized (CDR) ``Float64MultiArray`` of :func:`record_msg`."""
-    return _RECORD_HEAD + _RECORD_PAD + _RECORD_DATA.pack(
-        *(float(values.get(name, -1.0)) for name in RECORD_FIELDS))
+def record_cdr(values: Sequence[float]) -> bytes:
+    """The serialized (CDR) ``Float64MultiArray`` of :func:`record_msg`, from the values in
+    ``RECORD_FIELDS`` order (``loop.record.wire_values``)."""
+    return _RECORD_HEAD + _RECORD_PAD + _RECORD_DATA.pack(*values)
 
 
 def record_from_msg(msg: Float64MultiArray) -> dict[str, float]:

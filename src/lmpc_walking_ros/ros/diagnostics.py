@@ -1,184 +1,24 @@
-"""Tick statistics and the ``/diagnostics`` status built from them.
-
-Every tick adds a :class:`TickRecord`; every report summarises the ticks since the last one
-(solve time last/mean/p99/max, ...) with running totals, and resets the window.
-"""
+"""``/diagnostics`` from the walking loop's statistics (``loop/stats.py``): a report as a
+``DiagnosticStatus``, in a ``DiagnosticArray``."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from ..core.controller import ControlStep
+from ..loop.stats import Health, Report
 
-OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
-
-
-@dataclass(frozen=True)
-class TickRecord:
-    """What one tick did."""
-
-    compute: float  # state read -> references published [s]
-    solve_time: float  # [s], 0 when not solved
-    iterations: int
-    active_set_changes: int
-    active_constraints: int
-    active_set_delta: int  # rows entering or leaving the active set since the last window
-    status: str  # solver status value, or 'not solved'
-    guess_exact: bool | None
-    deadline_miss: bool
-    over_budget: bool
-    fallback: str  # why the solver's jerks were not used ('' when they were)
-    mode: str  # 'closed loop' or an 'open loop (...)' reason
-    state_age: float | None  # [s]
-    sequence: str
+LEVELS = {Health.OK: DiagnosticStatus.OK, Health.WARN: DiagnosticStatus.WARN,
+          Health.ERROR: DiagnosticStatus.ERROR}
 
 
-@dataclass
-class TickStats:
-    """Window (since the last report) and totals."""
-
-    window: list[TickRecord] = field(default_factory=list)
-    ticks: int = 0
-    deadline_misses: int = 0
-    over_budget: int = 0
-    fallbacks: int = 0
-    refused: int = 0
-    refused_window: int = 0
-    last_refusal: str = ''
-    errors_window: list[str] = field(default_factory=list)  # e.g. a failed rebuild
-    last: TickRecord | None = None
-
-    def add(self, rec: TickRecord) -> None:
-        self.window.append(rec)
-        self.last = rec
-        self.ticks += 1
-        self.deadline_misses += rec.deadline_miss
-        self.over_budget += rec.over_budget
-        self.fallbacks += bool(rec.fallback)
-
-    def refuse(self, reason: str) -> None:
-        """Count a refused input (plan, state or parameter change)."""
-        self.refused += 1
-        self.refused_window += 1
-        self.last_refusal = reason
-
-    def error(self, reason: str) -> None:
-        self.errors_window.append(reason)
-
-    def status(self, name: str, hardware_id: str, context: dict[str, str],
-               reset: bool = True) -> DiagnosticStatus:
-        """The status of the window, then (``reset``) a new window.
-
-        ``context`` carries the node's own key-values (lifecycle state, plan, solver, ...) and
-        ``context['problem']``, when present, an ERROR of the node's own (e.g. no plan).
-        """
-        w = self.window
-        level, why = OK, []
-        problem = context.pop('problem', '')
-        if problem:
-            level = ERROR
-            why.append(problem)
-        failed = [r.fallback for r in w if r.fallback]
-        if failed:
-            level = ERROR
-            why.append(f'solver failed on {len(failed)} ticks (last: {failed[-1]})')
-        if self.errors_window:
-            level = ERROR
-            why.extend(self.errors_window)
-        misses = sum(r.deadline_miss for r in w)
-        warns = []
-        if misses:
-            warns.append(f'{misses} deadline misses')
-        over = sum(r.over_budget for r in w)
-        if over:
-            warns.append(f'{over} solves over the time budget')
-        stopped = sum(r.status in ('max_iter', 'time_limit') for r in w)
-        if stopped:
-            warns.append(f'{stopped} solves stopped early')
-        if self.refused_window:
-            warns.append(f'{self.refused_window} refused inputs (last: {self.last_refusal})')
-        if w and 'stale' in w[-1].mode:
-            warns.append('state stale: open loop')
-        if warns and level == OK:
-            level = WARN
-        why.extend(warns)
-        msg = '; '.join(why) if why else ('ok' if w else 'no tick since the last report')
-        values = dict(context)
-        values.update(self._figures())
-        out = DiagnosticStatus(level=level, name=name, message=msg, hardware_id=hardware_id,
-                               values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        if reset:
-            self.window = []
-            self.refused_window = 0
-            self.errors_window = []
-        return out
-
-    def _figures(self) -> dict[str, str]:
-        w = self.window
-        last = self.last
-        solved = [r for r in w if r.status != 'not solved']
-        st = np.array([r.solve_time for r in solved]) * 1e6
-        comp = np.array([r.compute for r in w]) * 1e6
-        guesses = [r.guess_exact for r in solved if r.guess_exact is not None]
-
-        def us(a: np.ndarray, q: float | str) -> str:
-            if not len(a):
-                return 'n/a'
-            v = a.mean() if q == 'mean' else a.max() if q == 'max' else np.percentile(a, q)
-            return f'{v:.0f}'
-
-        return {
-            'ticks': str(len(w)),
-            'ticks total': str(self.ticks),
-            'solve time last [us]': (f'{last.solve_time * 1e6:.0f}' if last else 'n/a'),
-            'solve time mean [us]': us(st, 'mean'),
-            'solve time p99 [us]': us(st, 99),
-            'solve time max [us]': us(st, 'max'),
-            'tick compute p99 [us]': us(comp, 99),
-            'tick compute max [us]': us(comp, 'max'),
-            'iterations mean': (f'{np.mean([r.iterations for r in solved]):.1f}'
-                                if solved else 'n/a'),
-            'iterations max': str(max((r.iterations for r in solved), default=0)),
-            'active-set changes mean': (f'{np.mean([r.active_set_changes for r in solved]):.1f}'
-                                        if solved else 'n/a'),
-            'active-set delta mean': (f'{np.mean([r.active_set_delta for r in solved]):.1f}'
-                                      if solved else 'n/a'),
-            'active constraints': str(last.active_constraints) if last else 'n/a',
-            'guess exact share': (f'{np.mean(guesses):.3f}' if guesses else 'n/a'),
-            'deadline misses': str(sum(r.deadline_miss for r in w)),
-            'deadline misses total': str(self.deadline_misses),
-            'over budget total': str(self.over_budget),
-            'fallback ticks total': str(self.fallbacks),
-            'refused inputs': str(self.refused_window),
-            'refused inputs total': str(self.refused),
-            'last refusal': self.last_refusal or 'none',
-            'state age [ms]': (f'{last.state_age * 1e3:.2f}'
-                               if last and last.state_age is not None else 'n/a'),
-            'mode': last.mode if last else 'n/a',
-            'solver status': last.status if last else 'n/a',
-            'sampling sequence': last.sequence if last else 'n/a',
-        }
+def diagnostic_status(report: Report, name: str, hardware_id: str) -> DiagnosticStatus:
+    return DiagnosticStatus(level=LEVELS[report.level], name=name, message=report.message,
+                            hardware_id=hardware_id,
+                            values=[KeyValue(key=k, value=v) for k, v in report.values.items()])
 
 
-def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
-    """Rows (by key) entering or leaving the active set between two consecutive windows,
-    over the samples both windows have: how far the last active set is from a perfect guess
-    of the next (Sec. III-C), whatever the solver."""
-    if prev is None:
-        return len(step.solution.active)
-    lo = round(step.times[0] * 1e6)
-    hi = min(round(prev.times[-1] * 1e6), round(step.times[-1] * 1e6))
-
-    def keys(s: ControlStep) -> set:
-        return {k for k in s.solution.active_keys(s.qp) if lo <= k[0] <= hi}  # (time_us, edge)
-
-    return len(keys(prev) ^ keys(step))
-
-
-def diagnostic_array(stamp, status: DiagnosticStatus) -> DiagnosticArray:
+def diagnostic_array(stamp: Time, status: DiagnosticStatus) -> DiagnosticArray:
     msg = DiagnosticArray()
     msg.header.stamp = stamp
     msg.status = [status]

@@ -15,7 +15,7 @@ from rclpy.node import Node
 from ..core.footsteps import FootstepPlan
 from ..core.plans import default_plan
 from . import conversions as cv
-from .node import PLAN_QOS
+from .interface import FOOTSTEP_PLAN
 
 
 class PlanPublisher(Node):
@@ -28,7 +28,8 @@ class PlanPublisher(Node):
         self.declare_parameter('start_delay', 1.0, ParameterDescriptor(
             description='the plan starts this long [s] after the node', floating_point_range=[
                 FloatingPointRange(from_value=0.0, to_value=3600.0, step=0.0)]))
-        self.pub = self.create_publisher(Path, 'footstep_plan', PLAN_QOS)
+        self.pub = self.create_publisher(FOOTSTEP_PLAN.type, FOOTSTEP_PLAN.name,
+                                         FOOTSTEP_PLAN.qos)
 
     def publish_plan(self, plan: FootstepPlan, start_ns: int,
                      stamp_ns: int | None = None) -> Path:

@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -23,7 +22,7 @@ from ..core.lip import Array
 from ..core.params import LipParams
 from ..core.simulation import LipSimulator, Push
 from . import conversions as cv
-from .node import REFERENCE_QOS, STATE_QOS
+from .interface import COM_REFERENCE, COM_STATE, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 
 
 class SimulatedRobot(Node):
@@ -44,12 +43,10 @@ class SimulatedRobot(Node):
         self.last_reference_ns: int | None = None
         self.refused = 0
         # no default QoS-event handlers: each one costs every executor wait
-        self.pub = self.create_publisher(
-            MultiDOFJointTrajectory, 'com_state', STATE_QOS,
-            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-        self.create_subscription(
-            MultiDOFJointTrajectory, 'com_reference', self._on_reference, REFERENCE_QOS,
-            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        self.pub = self.create_publisher(COM_STATE.type, COM_STATE.name, COM_STATE.qos,
+                                         event_callbacks=QUIET_PUBLISHER)
+        self.create_subscription(COM_REFERENCE.type, COM_REFERENCE.name, self._on_reference,
+                                 COM_REFERENCE.qos, event_callbacks=QUIET_SUBSCRIPTION)
         self.steps = 0
 
     @property

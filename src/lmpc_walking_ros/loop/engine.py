@@ -1,13 +1,11 @@
-"""What a parameter change rebuilds: the core's parameters, the sampling scheme (prediction
-matrices, H and its factor), and the QP backend. Built off the control path, swapped in
-between ticks.
-"""
+"""The engine: everything a change of a rebuild parameter rebuilds (the core's parameters, the
+sampling scheme with its prediction matrices, H and its factor, the QP backend), built from
+one :class:`~.settings.Settings` and carrying it."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 from ..core.controller import RecedingHorizonController
 from ..core.footsteps import FootstepPlan, initial_state
@@ -16,23 +14,32 @@ from ..core.params import WalkingParams
 from ..core.plans import walking_plan
 from ..core.sampling import SamplingScheme, make_scheme
 from ..core.solvers import QPSolver, SolverOptions, make_solver
-from .parameters import walking_params
+from .settings import Settings
 
 
 @dataclass(frozen=True, eq=False)
 class Engine:
-    """Everything the loop needs that depends on the rebuild parameters."""
+    """The scheme and the backend built for ``settings``; controllers share them."""
 
-    params: WalkingParams
+    settings: Settings
     scheme: SamplingScheme
     solver: QPSolver
-    solver_name: str
-    control_period_ns: int
-    values: dict[str, Any] = field(default_factory=dict)  # the values it was built from
+
+    @property
+    def params(self) -> WalkingParams:
+        return self.settings.walking
+
+    @property
+    def solver_name(self) -> str:
+        return self.settings.solver
 
     @property
     def control_period(self) -> float:
-        return self.control_period_ns * 1e-9
+        return self.settings.control_period
+
+    @property
+    def control_period_ns(self) -> int:
+        return self.settings.control_period_ns
 
     @property
     def window_period_ns(self) -> int:
@@ -44,22 +51,22 @@ class Engine:
         return RecedingHorizonController(self.params, plan, self.solver, self.scheme)
 
 
-def make_backend(name: str, tolerance: float, max_iterations: int,
-                 time_limit: float) -> QPSolver:
-    """A QP backend with the node's tolerance, iteration cap and time limit (each backend
+def make_backend(settings: Settings) -> QPSolver:
+    """The QP backend with the settings' tolerance, iteration cap and time limit (each backend
     takes what it has of them: ``core.solvers.SolverOptions``)."""
-    return make_solver(name, SolverOptions(tolerance=tolerance, max_iterations=max_iterations,
-                                           time_limit=time_limit))
+    return make_solver(settings.solver, SolverOptions(
+        tolerance=settings.solver_tolerance, max_iterations=settings.solver_max_iterations,
+        time_limit=settings.solve_budget))
 
 
-def build_engine(values: dict[str, Any], plan: FootstepPlan | None = None,
+def build_engine(settings: Settings, plan: FootstepPlan | None = None,
                  warm_up: tuple[float, Array] | None = None) -> Engine:
-    """Build (and factorise) everything for ``values``.
+    """Build (and factorise) everything for ``settings``.
 
     Parameters
     ----------
-    values : dict
-        Every node parameter by name (already cross-checked).
+    settings : Settings
+        Every parameter (consistent by construction).
     plan : FootstepPlan, optional
         The plan in use: validated against the new parameters (T_d). One window is solved,
         at ``warm_up`` = (t, state) on it, or on a standing stance, so that the backend's
@@ -69,20 +76,14 @@ def build_engine(values: dict[str, Any], plan: FootstepPlan | None = None,
     Raises
     ------
     InputError, PlanError, NotImplementedError, KeyError
-        The values cannot be built (e.g. a scheme the core does not have).
+        The settings cannot be built (e.g. a scheme the core does not have).
     """
-    params = walking_params(values)
-    scheme = make_scheme(params)
-    solver = make_backend(values['solver'], values['solver_tolerance'],
-                          values['solver_max_iterations'],
-                          values['time_budget'] or values['control_period'])
-    engine = Engine(params=params, scheme=scheme, solver=solver, solver_name=values['solver'],
-                    control_period_ns=round(values['control_period'] * 1e9),
-                    values=dict(values))
+    engine = Engine(settings=settings, scheme=make_scheme(settings.walking),
+                    solver=make_backend(settings))
     if plan is not None:
         controller = engine.controller(plan)
     else:  # a standing stance, only to set the backend up
-        controller = engine.controller(walking_plan(1, timing=params.timing))
+        controller = engine.controller(walking_plan(1, timing=settings.walking.timing))
         warm_up = (0.0, initial_state(controller.schedule))
     if warm_up is not None:
         t, state = warm_up

@@ -1,0 +1,81 @@
+"""The rebuild after a parameter change: the new engine is built on a worker thread, off the
+control loop, and handed over at the start of a window (T_1) on its own grid, so no window's
+pinned jerks are lost; a build that fails is handed over as a :class:`RebuildError` (the
+loop keeps its engine, the caller sets the parameters back)."""
+
+from __future__ import annotations
+
+import concurrent.futures
+from collections.abc import Iterable
+from concurrent.futures import Future, ThreadPoolExecutor
+
+from ..core.errors import LmpcError
+from ..core.footsteps import FootstepPlan
+from ..core.lip import Array
+from .engine import Engine, build_engine
+from .settings import Settings
+
+
+class RebuildError(LmpcError):
+    """A rebuild did not build; ``names`` are the parameters it was for."""
+
+    def __init__(self, names: tuple[str, ...], reason: str) -> None:
+        super().__init__(reason)
+        self.names = names
+
+
+class Rebuild:
+    """At most one engine in the making (a newer request replaces an older one)."""
+
+    def __init__(self) -> None:
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix='qp-rebuild')
+        self._future: Future[Engine] | None = None
+        self.names: tuple[str, ...] = ()  # the parameters the engine in the making is for
+
+    @property
+    def pending(self) -> bool:
+        return self._future is not None
+
+    def request(self, settings: Settings, names: Iterable[str], plan: FootstepPlan | None,
+                warm_up: tuple[float, Array] | None) -> None:
+        """Build an engine for ``settings`` (set up on ``plan`` at ``warm_up``, see
+        ``build_engine``); the names of a request it replaces are kept."""
+        if self._future is not None:
+            self._future.cancel()
+        self.names = tuple(sorted(set(names) | set(self.names if self._future else ())))
+        self._future = self._worker.submit(build_engine, settings, plan, warm_up)
+
+    def take(self, t_ns: int) -> Engine | None:
+        """The new engine, once built, when ``t_ns`` [ns on the loop's axis] starts a window
+        on its grid; else None.
+
+        Raises
+        ------
+        RebuildError
+            The build raised (its reason names the parameters); nothing is pending after it.
+        """
+        fut = self._future
+        if fut is None or not fut.done():
+            return None
+        try:
+            engine = fut.result()
+        except Exception as exc:  # re-raised as a RebuildError: any failure keeps the old engine
+            self._future = None
+            raise RebuildError(self.names, f'rebuild for {", ".join(self.names)} failed: '
+                                f'{exc}') from exc
+        if t_ns % engine.window_period_ns:
+            return None  # wait for the start of a window (T_1) on the new grid
+        self._future = None
+        return engine
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Until the engine in the making is built or failed (or ``timeout`` [s])."""
+        if self._future is not None:
+            concurrent.futures.wait([self._future], timeout)
+
+    def close(self) -> None:
+        """Drop what is pending and stop the worker thread."""
+        if self._future is not None:
+            self._future.cancel()
+        self._future = None
+        self._worker.shutdown(wait=True, cancel_futures=True)

@@ -1,0 +1,174 @@
+"""The per-tick record: what one tick did (:class:`TickRecord`, with its timing breakdown
+:class:`TickTiming`), the loop modes and the solver status codes on the wire, and ONE table of
+the record's wire fields (:data:`FIELDS`: name, unit, meaning, and how each is read off a
+record) from which the encoder, the readers and the docs' table are built.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.lip import Array
+from ..core.solvers import SolverStatus
+
+
+class LoopMode(enum.Enum):
+    """Where the state of a window came from."""
+
+    CLOSED_LOOP = 'closed loop'  # the measured state (com_state), brought to the instant
+    NO_STATE = 'open loop (no state)'  # no state received yet: the loop's own model
+    FEEDBACK_OFF = 'open loop (state_feedback false)'
+    STATE_STALE = 'open loop (state stale)'  # older than state_timeout: WARN
+
+    @property
+    def open_loop(self) -> bool:
+        return self is not LoopMode.CLOSED_LOOP
+
+
+NOT_SOLVED = -1  # the status code when nothing was solved (the loop followed its last preview)
+
+
+def status_code(status: SolverStatus | None) -> int:
+    """The wire code of a solver status: its index in the core's ``SolverStatus``."""
+    return NOT_SOLVED if status is None else _CODES[status]
+
+
+_CODES = {s: i for i, s in enumerate(SolverStatus)}
+
+
+@dataclass(slots=True)
+class TickTiming:
+    """Where the time of one tick went [s] (``time.perf_counter`` differences).
+
+    The loop fills ``state_read`` (the state brought to the instant), ``window`` (the core's
+    window construction: ``controller.step`` less the solve), ``solve`` (the backend's call)
+    and ``loop`` (the rest of the loop's tick); the node adds ``publish`` (the references),
+    ``compute`` (from its tick's start to the references published), ``cpu`` (the tick's thread
+    CPU time, after the record is out) and ``started`` (``perf_counter`` at the tick's start).
+    """
+
+    state_read: float = 0.0
+    window: float = 0.0
+    solve: float = 0.0
+    loop: float = 0.0
+    publish: float = 0.0
+    compute: float = 0.0
+    cpu: float = 0.0
+    started: float = 0.0
+
+
+@dataclass(slots=True, eq=False)
+class TickRecord:
+    """What one tick did; :data:`FIELDS` reads its wire values."""
+
+    t: float  # control instant on the loop's time axis [s]
+    period: float  # the control period [s]: the tick's deadline
+    mode: LoopMode
+    state_age: float | None  # age of the state used [s] (None: no measured state)
+    status: SolverStatus | None  # None: not solved (the last good preview followed)
+    iterations: int = 0
+    active_set_changes: int = 0
+    active_constraints: int = 0
+    active_set_delta: int = 0  # rows entering or leaving the active set since the last window
+    guess_exact: bool | None = None
+    over_budget: bool = False  # the solve took longer than the solve budget
+    fallback: str = ''  # why the solver's jerks were not used ('' when they were)
+    sequence: str = 'n/a'  # label of the sampling sequence
+    rows: int = 0  # m
+    variables: int = 0  # n
+    jerk: Array = field(default_factory=lambda: np.zeros(2))  # over the next control period
+    zmp: Array | None = None  # ZMP reference at the next control instant
+    zmp_margin: float | None = None  # its distance inside the support polygon [m]
+    timing: TickTiming = field(default_factory=TickTiming)
+
+    @property
+    def solve_time(self) -> float:
+        return self.timing.solve
+
+    @property
+    def compute(self) -> float:
+        return self.timing.compute
+
+    @property
+    def deadline_miss(self) -> bool:
+        return self.timing.compute > self.period
+
+
+@dataclass(frozen=True)
+class Field:
+    """One value of the record on the wire."""
+
+    name: str
+    unit: str
+    meaning: str
+    read: Callable[[TickRecord], float]
+
+
+def _or(value: float | None, missing: float = -1.0) -> float:
+    return missing if value is None else float(value)
+
+
+def _codes() -> str:
+    return ', '.join(f'{i} {s.value}' for s, i in _CODES.items())
+
+
+FIELDS: tuple[Field, ...] = (
+    Field('t', 's', "control instant on the node's time axis", lambda r: r.t),
+    Field('compute', 's', 'tick compute: state read to references published',
+          lambda r: r.timing.compute),
+    Field('solve_time', 's', "the backend's solve call", lambda r: r.timing.solve),
+    Field('iterations', '', 'solver iterations', lambda r: r.iterations),
+    Field('active_set_changes', '', "the solver's own working-set changes (the active-set "
+          "solver's additions and removals; 0 for proxsuite)", lambda r: r.active_set_changes),
+    Field('active_set_delta', '', 'rows (by key) entering or leaving the active set since the '
+          'last window, over the samples both windows share: how far the last active set is '
+          'from a perfect guess of the next (Sec. III-C), whatever the solver',
+          lambda r: r.active_set_delta),
+    Field('active_constraints', '', 'active rows at the solution',
+          lambda r: r.active_constraints),
+    Field('status', '', f'solver status: {_codes()}; {NOT_SOLVED}: not solved (fallback)',
+          lambda r: status_code(r.status)),
+    Field('guess_exact', '', '1 or 0 as the core reports it, -1 when it does not',
+          lambda r: _or(r.guess_exact)),
+    Field('deadline_miss', '', '1 when `compute > control_period`',
+          lambda r: float(r.deadline_miss)),
+    Field('state_age', 's', 'age of the measured state used; -1 in open loop',
+          lambda r: -1.0 if r.mode.open_loop else _or(r.state_age)),
+    Field('open_loop', '', '1 when the loop integrated its own model (any mode but closed '
+          'loop)', lambda r: float(r.mode.open_loop)),
+    Field('fallback', '', "1 when the solver's jerks were not used (the core's feasible plan, "
+          "or the loop's last good preview)", lambda r: float(bool(r.fallback))),
+    Field('rows', '', 'inequality rows m of the QP', lambda r: r.rows),
+    Field('variables', '', 'variables n of the QP', lambda r: r.variables),
+    Field('jerk_x', 'm/s^3', 'jerk over the next control period, x', lambda r: r.jerk[0]),
+    Field('jerk_y', 'm/s^3', 'the same, y', lambda r: r.jerk[1]),
+    Field('zmp_x', 'm', 'ZMP reference at the next control instant, x (-1 before the first)',
+          lambda r: -1.0 if r.zmp is None else r.zmp[0]),
+    Field('zmp_y', 'm', 'the same, y', lambda r: -1.0 if r.zmp is None else r.zmp[1]),
+    Field('zmp_margin', 'm', 'its distance inside the support polygon at its time',
+          lambda r: _or(r.zmp_margin)),
+)
+NAMES: tuple[str, ...] = tuple(f.name for f in FIELDS)
+
+
+def wire_values(record: TickRecord) -> list[float]:
+    """The record's values in :data:`NAMES` order (floats, never NaN for a finite tick)."""
+    return [float(f.read(record)) for f in FIELDS]
+
+
+def markdown_table() -> str:
+    """The docs' table of the record's fields, in wire order."""
+    lines = ['| field | unit | meaning |', '|---|---|---|']
+    lines += [f'| `{f.name}` | {f.unit or "-"} | {f.meaning} |' for f in FIELDS]
+    return '\n'.join(lines) + '\n'
+
+
+def modes_table() -> str:
+    """The docs' table of the loop modes (the record's ``open_loop``, diagnostics' ``mode``)."""
+    lines = ['| mode | open_loop |', '|---|---|']
+    lines += [f'| `{m.value}` | {int(m.open_loop)} |' for m in LoopMode]
+    return '\n'.join(lines) + '\n'

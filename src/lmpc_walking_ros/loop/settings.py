@@ -1,0 +1,295 @@
+"""The walking loop's settings: ONE table of parameters (Python type, range, description,
+whether a change rebuilds the QP, read-only, choices) and ONE frozen, typed :class:`Settings`
+built from a full name -> value mapping and checked as a whole (the role generate_parameter_
+library's ``Params`` plays in C++ nodes). ROS-free: ``ros/parameters.py`` turns the table into
+``ParameterDescriptor``s.
+
+The table is :data:`SPECS`: the core's walking parameters (``core/params.py``, whose ranges it
+takes), ``control_period`` (derived; kept for parameter files that set it), then the fields of
+:class:`Settings` in their order, each declared with :func:`_setting`.
+
+Defaults come from ``config/hrp2.yaml`` (the file ``--params-file`` loads too), so that editing
+the YAML changes the node's defaults; a key missing from the file falls back to the core's
+dataclass default or to the field default of :class:`Settings`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from ..core.config import default_params_file, read_ros_parameters
+from ..core.errors import InputError
+from ..core.params import RANGES, WalkingParams
+from ..core.solvers import SOLVERS
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: type, range, description, and whether a change rebuilds the QP."""
+
+    type: type  # float, int, str, bool, or list (of floats)
+    description: str
+    low: float | None = None
+    high: float | None = None
+    rebuild: bool = False  # a change alters the QP (or the solver): rebuilt off the loop
+    read_only: bool = False
+    choices: str = ''  # the allowed strings, in words
+
+
+def _setting(default: Any, description: str, low: float | None = None,
+             high: float | None = None, *, rebuild: bool = False, read_only: bool = False,
+             choices: str = '') -> Any:
+    """A field of :class:`Settings` with its parameter's spec (the field default is the
+    node's built-in default, used when the parameters file lacks the key)."""
+    spec = Spec(type(default), description, low, high, rebuild, read_only, choices)
+    return field(default=default, metadata={'spec': spec})
+
+
+def _r(name: str) -> tuple[float, float]:
+    return RANGES[name]
+
+
+# the core's walking parameters (core/params.py); every one alters the QP
+WALKING_SPECS: dict[str, Spec] = {
+    'com_height': Spec(float, 'CoM height h [m] of the LIP (eq. 1)', *_r('com_height'), True),
+    'gravity': Spec(float, 'gravity g [m/s^2] (eq. 1)', *_r('gravity'), True),
+    'jerk_weight': Spec(float, 'weight of |U|^2 in the objective (eq. 11)', *_r('jerk_weight'),
+                        True),
+    'alpha': Spec(float, 'alpha: weight of the CoM velocity |S_dot|^2 (eq. 11)', *_r('alpha'),
+                  True),
+    'beta': Spec(float, 'beta: weight of the CoM-to-reference distance (eq. 11)', *_r('beta'),
+                 True),
+    'time_weighted': Spec(bool, "weight each sample's terms by T_k / T_1 (the same integral "
+                          'for any sampling; no effect with constant T_k)', rebuild=True),
+    'foot_length': Spec(float, 'sole length along the foot x axis [m]', *_r('foot_length'),
+                        True),
+    'foot_width': Spec(float, 'sole width along the foot y axis [m]', *_r('foot_width'), True),
+    'single_support_duration': Spec(float, 'T_s [s], used by the variable sampling pattern',
+                                    *_r('single_support_duration'), True),
+    'double_support_duration': Spec(float, 'T_d [s]: double support from each touchdown t_i '
+                                    'to t_i + T_d', *_r('double_support_duration'), True),
+    'preview_duration': Spec(float, 'T_p [s], a multiple of sampling_period',
+                             *_r('preview_duration'), True),
+    'sampling_period': Spec(float, 'T_1 [s]: the constant T_k, the first interval of every '
+                            'sequence', *_r('sampling_period'), True),
+    'sampling_scheme': Spec(str, 'sampling of the preview: constant or variable (Sec. III-E-2)',
+                            rebuild=True, choices='one of: constant, variable'),
+    'variable_intervals': Spec(list, 'allowed T_k of the variable scheme [s]; the smallest '
+                               'equals sampling_period', rebuild=True),
+    'variable_horizon': Spec(int, 'N of the variable scheme (paper: 32 samples)',
+                             *_r('variable_horizon'), True),
+    'sub_intervals': Spec(int, 'the first interval split into this many control periods '
+                          '(Sec. III-E-1)', *_r('sub_intervals'), True),
+}
+for _name, _value in WalkingParams().flat().items():  # every core parameter is declared
+    WALKING_SPECS.setdefault(_name, Spec(
+        bool if isinstance(_value, bool) else list if isinstance(_value, tuple)
+        else type(_value), f'{_name}: a parameter of the core (core/params.py)',
+        *RANGES.get(_name, (None, None)), True))
+
+# derived, sampling_period / sub_intervals; a parameters file may still set it (checked)
+CONTROL_PERIOD = Spec(float, 'time between two ticks [s]: derived, sampling_period / '
+                      'sub_intervals; 0 leaves it derived, another value must equal it (for '
+                      'parameter files that set it)', 0.0, 0.2)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Every parameter of the walking loop, typed and consistent (checked when built).
+
+    ``walking`` holds the core's parameters; the other fields are the loop's own. A change of
+    a field whose spec says ``rebuild`` takes effect when the engine built from it is swapped
+    in; the others at once.
+    """
+
+    walking: WalkingParams = field(default_factory=WalkingParams)
+    solver: str = _setting(
+        'active-set', "QP backend (core.solvers registry): active-set (the paper's primal "
+        'active-set, hot-started) or proxsuite', rebuild=True,
+        choices='a name in core.solvers.SOLVERS')
+    solver_tolerance: float = _setting(
+        1e-9, 'tolerance of the backend (core.solvers.SolverOptions): active-set primal [m] '
+        'and dual (relative), proxsuite residuals and duality gap', 1e-12, 1e-3, rebuild=True)
+    solver_max_iterations: int = _setting(1000, 'iteration cap of the backend', 1, 100000,
+                                          rebuild=True)
+    time_budget: float = _setting(
+        0.0, 'compute budget of one solve [s]; 0 means control_period. The active-set solver '
+        'stops there with a feasible iterate; a solve over budget is counted and reported '
+        '(WARN)', 0.0, 1.0, rebuild=True)
+    state_feedback: bool = _setting(True, "close the loop on com_state; false: open loop on "
+                                    "the node's own model")
+    state_timeout: float = _setting(0.05, 'a com_state older than this [s] is stale: open '
+                                    'loop with a WARN', 0.001, 10.0)
+    world_frame: str = _setting('world', 'frame of the plan, the state and every output; '
+                                'inputs in another (non-empty) frame are refused')
+    com_joint_name: str = _setting('com', 'joint name of the CoM in com_reference')
+    reference_preview_points: int = _setting(8, 'previewed points after point 0 in '
+                                             'com_reference', 0, 400)
+    plan_position_tolerance: float = _setting(
+        0.01, 'a new plan must place the footsteps on the ground within this distance [m] of '
+        'the current ones', 1e-6, 0.5)
+    plan_yaw_tolerance: float = _setting(0.05, 'same, for their yaw [rad]', 1e-6, math.pi)
+    visualization_rate: float = _setting(5.0, 'rate [Hz] of preview/* and support_polygons; 0 '
+                                         'turns them off', 0.0, 100.0)
+    diagnostics_rate: float = _setting(1.0, 'rate [Hz] of /diagnostics', 0.1, 100.0)
+    autostart: bool = _setting(True, 'configure and activate at start (no lifecycle manager '
+                               'needed)', read_only=True)
+
+    def __post_init__(self) -> None:
+        if self.solver not in SOLVERS:
+            raise InputError(f'solver {self.solver!r} is not available; available: '
+                             f'{sorted(SOLVERS)}')
+        period = self.control_period
+        if round(period * 1e9) % 1000:
+            raise InputError(f'control_period {period} s (sampling_period / sub_intervals) '
+                             'must be a whole number of microseconds')
+        if self.time_budget > period:
+            raise InputError(f'time_budget {self.time_budget} s exceeds control_period '
+                             f'{period} s')
+
+    # -- derived values ------------------------------------------------------------------------
+
+    @property
+    def control_period(self) -> float:
+        """Time between two ticks [s]: T_1 / sub_intervals (Sec. III-E-1)."""
+        pv = self.walking.preview
+        return pv.sampling_period / pv.sub_intervals
+
+    @property
+    def control_period_ns(self) -> int:
+        return round(self.control_period * 1e9)
+
+    @property
+    def solve_budget(self) -> float:
+        """Compute budget of one solve [s]: ``time_budget``, or the control period when 0."""
+        return self.time_budget or self.control_period
+
+    # -- to and from a name -> value mapping ---------------------------------------------------
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> Settings:
+        """Settings from every parameter by name (``control_period`` may be left out).
+
+        Raises
+        ------
+        InputError
+            A value of the wrong type, out of the core's range, or inconsistent with the others
+            (the reason names the parameters).
+        """
+        missing = [n for n in SPECS if n not in values and n != 'control_period']
+        if missing:
+            raise InputError(f'no value for {", ".join(missing)}')
+        typed = {name: _typed(name, SPECS[name], values[name]) for name in SPECS
+                 if name in values}
+        walking = WalkingParams().with_values(**{
+            k: (tuple(v) if isinstance(v, list) else v) for k, v in typed.items()
+            if k in WALKING_SPECS})
+        out = cls(walking=walking, **{f.name: typed[f.name] for f in fields(cls)
+                                      if f.name != 'walking'})
+        given = typed.get('control_period', 0.0)
+        if given and abs(given - out.control_period) > 1e-9:
+            pv = walking.preview
+            raise InputError(f'control_period {given} s must equal sampling_period / '
+                             f'sub_intervals = {pv.sampling_period} / {pv.sub_intervals} = '
+                             f'{out.control_period:g} s (or be 0: derived)')
+        return out
+
+    def values(self) -> dict[str, Any]:
+        """Every parameter by name (``control_period`` 0: derived), as ROS declares them."""
+        out: dict[str, Any] = {k: (list(v) if isinstance(v, tuple) else v)
+                               for k, v in self.walking.flat().items()}
+        out['control_period'] = 0.0
+        out.update({f.name: getattr(self, f.name) for f in fields(self) if f.name != 'walking'})
+        return out
+
+    def replace(self, **changes: Any) -> Settings:
+        """A copy with some parameters changed by name, checked as a whole."""
+        return Settings.from_values(self.values() | changes)
+
+
+SPECS: dict[str, Spec] = {**WALKING_SPECS, 'control_period': CONTROL_PERIOD} | {
+    f.name: f.metadata['spec'] for f in fields(Settings) if 'spec' in f.metadata}
+
+
+def _typed(name: str, spec: Spec, value: Any) -> Any:
+    """``value`` as the spec's type (an int is taken for a float), or InputError."""
+    if spec.type is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if spec.type is list:
+        if isinstance(value, (list, tuple)) and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            return [float(v) for v in value]
+    elif isinstance(value, spec.type) and not (spec.type is int and isinstance(value, bool)):
+        return value
+    raise InputError(f'{name} expects {_a(spec.type)}, got {value!r}')
+
+
+def _a(kind: type) -> str:
+    return f'an {kind.__name__}' if kind is int else f'a {kind.__name__}'
+
+
+def cross_check(values: Mapping[str, Any]) -> str | None:
+    """The reason a full set of values is inconsistent, or None (the on-set callback's test).
+
+    Checks the core's own validation (ranges, preview a multiple of the sampling period, the
+    variable intervals), a given ``control_period`` against sampling_period / sub_intervals,
+    the solver's availability, and ``time_budget <= control_period``.
+    """
+    try:
+        Settings.from_values(values)
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
+def range_error(name: str, value: Any) -> str | None:
+    """Why ``value`` breaks the spec of ``name`` by type, range or read-only, or None: what
+    ROS's own descriptor check refuses (the node logs and counts it with this reason)."""
+    spec = SPECS.get(name)
+    if spec is None:
+        return None
+    if not isinstance(value, spec.type) or (spec.type is int and isinstance(value, bool)):
+        return f'{name} expects {_a(spec.type)}, got {value!r}'
+    if spec.read_only:
+        return f'{name} is read-only'
+    if spec.low is not None and not (spec.low <= value <= spec.high):
+        return f'{name} = {value!r} is outside [{spec.low:g}, {spec.high:g}]'
+    return None
+
+
+def default_values(path: str | os.PathLike | None = None) -> dict[str, Any]:
+    """Name -> default: the parameters file's value (``path``, default the shipped
+    ``config/hrp2.yaml``), else the core's or the :class:`Settings` field default."""
+    values = Settings().values()
+    try:
+        from_file = read_ros_parameters(path or default_params_file())
+    except (FileNotFoundError, InputError):
+        from_file = {}
+    values.update({k: v for k, v in from_file.items() if k in SPECS})
+    return {k: _typed(k, SPECS[k], v) for k, v in values.items()}
+
+
+_TYPE_NAMES = {float: 'double', int: 'int', str: 'string', bool: 'bool', list: 'double[]'}
+
+
+def markdown_table(path: str | os.PathLike | None = None) -> str:
+    """The parameter table of the docs: name, type, default (the parameters file's), range,
+    whether a change rebuilds the QP, meaning."""
+    defaults = default_values(path)
+    lines = ['| name | type | default | range | rebuilds the QP | meaning |',
+             '|---|---|---|---|---|---|']
+    for name, spec in SPECS.items():
+        if spec.low is not None:
+            span = f'[{spec.low:g}, {spec.high:g}]'
+        elif spec.choices:
+            span = spec.choices
+        else:
+            span = '-'
+        meaning = spec.description.replace('|', '\\|') + (' (read-only)' * spec.read_only)
+        lines.append(f'| `{name}` | {_TYPE_NAMES[spec.type]} | `{defaults[name]}` | {span} '
+                     f'| {"yes" if spec.rebuild else "no"} | {meaning} |')
+    return '\n'.join(lines) + '\n'

@@ -1,0 +1,526 @@
+"""The walking loop, without ROS: footstep plans and CoM states in (plain core types with
+absolute stamps), one :class:`TickOutput` per control instant out (the references to publish,
+the window solved, the per-tick record).
+
+It owns the time axis: the core works in float seconds after an epoch, the touchdown stamp of
+footstep 0 of the first plan offered; control instants are the multiples of the control
+period on that axis, in integer nanoseconds (exact). It owns the plan in use and the one
+offered next (taken at a tick, if the support agrees: ``handover.py``), the measured state or
+its own open-loop model, the solve and its fallback, and the engine (swapped at a window
+start after a rebuild: ``rebuild.py``). What it refuses, warns or reports goes to the
+``on_event`` sink as an :class:`Event`.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.controller import ControlStep, RecedingHorizonController, check_state
+from ..core.errors import InputError, LmpcError
+from ..core.footsteps import Footstep, FootstepPlan, SupportSchedule, initial_state
+from ..core.lip import Array, integrate
+from .engine import Engine
+from .handover import handover_error
+from .rebuild import Rebuild, RebuildError
+from .record import LoopMode, TickRecord, TickTiming
+from .settings import Settings
+
+NS = 1_000_000_000
+MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
+
+
+# -- inputs and events -------------------------------------------------------------------------
+
+class TimedFootstep(NamedTuple):
+    """A footstep as a planner sends it: sole centre, yaw, touchdown stamp [ns]."""
+
+    x: float  # [m]
+    y: float  # [m]
+    yaw: float  # [rad]
+    touchdown_ns: int  # absolute time (ROS time) of its touchdown t_i
+
+
+@dataclass(frozen=True)
+class StampedPlan:
+    """A footstep plan as it arrives: absolute touchdown stamps, its frame and stamp."""
+
+    footsteps: tuple[TimedFootstep, ...]
+    frame_id: str = ''  # '' counts as the world frame
+    stamp_ns: int = 0  # when it was made: a plan stamped before the one in use is stale
+
+    def on_axis(self, epoch_ns: int, double_support: float) -> FootstepPlan:
+        """The core's plan, touchdowns in seconds after ``epoch_ns`` (PlanError if invalid
+        with double support T_d)."""
+        return FootstepPlan([Footstep(float(s.x), float(s.y), float(s.yaw),
+                                      (s.touchdown_ns - epoch_ns) * 1e-9)
+                             for s in self.footsteps], double_support)
+
+    @classmethod
+    def of(cls, plan: FootstepPlan, start_ns: int, frame_id: str = '',
+           stamp_ns: int = 0) -> StampedPlan:
+        """A core plan whose times are seconds after ``start_ns``, stamped."""
+        return cls(tuple(TimedFootstep(s.x, s.y, s.yaw, start_ns + round(s.time * NS))
+                         for s in plan.footsteps), frame_id, stamp_ns)
+
+
+class Source(enum.Enum):
+    """What an event is about."""
+
+    PLAN = 'plan'
+    STATE = 'state'
+    PARAMETERS = 'parameters'
+    LOOP = 'loop'
+
+
+class Level(enum.Enum):
+    INFO = 'info'
+    WARN = 'warn'
+    REFUSED = 'refused'  # an input refused: the loop goes on with what it had
+    ERROR = 'error'
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the loop refused, warns of or reports; ``revert`` names the parameters to set
+    back (a failed rebuild)."""
+
+    level: Level
+    source: Source
+    text: str
+    revert: tuple[str, ...] = ()
+
+
+# -- outputs -----------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class References:
+    """The CoM and ZMP references of one control instant (finite, checked)."""
+
+    stamp_ns: int  # ROS time of the control instant t_k
+    offsets_ns: NDArray[np.int64]  # (k,) after t_k: [0] the control period, then previews
+    states: Array  # (k, 3, 2) CoM position, velocity, acceleration at those offsets
+    jerk: Array  # (2,) the jerk applied from t_k over the control period
+    zmp: Array  # (2,) the ZMP of point 0
+
+    @property
+    def zmp_stamp_ns(self) -> int:
+        return self.stamp_ns + int(self.offsets_ns[0])
+
+
+@dataclass(frozen=True, eq=False)
+class TickOutput:
+    """What one control instant produced."""
+
+    t_ns: int  # the control instant on the loop's axis [ns]
+    stamp_ns: int  # the same in ROS time
+    references: References | None  # None: non-finite, not to be published (ERROR reported)
+    step: ControlStep | None  # the window solved; None: the last good preview was followed
+    record: TickRecord  # mode, solver figures, timing (the caller completes publish/compute)
+
+
+@dataclass(frozen=True, eq=False)
+class Preview:
+    """The last good window, for visualisation: its samples, the supports, the active edges."""
+
+    stamps_ns: list[int]  # ROS time of each sample
+    com: Array  # (N, 2)
+    zmp: Array  # (N, 2)
+    schedule: SupportSchedule
+    window_stamp_ns: int  # ROS time of the window start
+    span: tuple[float, float]  # (first, last) time of the window on the loop's axis [s]
+    edges: list[tuple[Array, Array]]  # end points of the edge of every active row
+
+    @property
+    def finite(self) -> bool:
+        return all_finite(self.com, self.zmp)
+
+
+def all_finite(*arrays: Array) -> bool:
+    """Whether every value of every array is finite."""
+    return all(np.isfinite(a).all() for a in arrays)
+
+
+def active_edges(step: ControlStep) -> list[tuple[Array, Array]]:
+    """End points of the polygon edge of every active row of a window."""
+    rows = step.qp.rows
+    segments = []
+    for r in step.solution.active.tolist():
+        v = rows.phases[int(rows.sample[r])].polygon.vertices
+        e = int(rows.edge[r])
+        segments.append((v[e], v[(e + 1) % len(v)]))
+    return segments
+
+
+def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
+    """Rows (by key) entering or leaving the active set between two consecutive windows,
+    over the samples both windows have: how far the last active set is from a perfect guess
+    of the next (Sec. III-C), whatever the solver."""
+    if prev is None:
+        return len(step.solution.active)
+    lo = round(step.times[0] * 1e6)
+    hi = min(round(prev.times[-1] * 1e6), round(step.times[-1] * 1e6))
+
+    def keys(s: ControlStep) -> set:
+        return {k for k in s.solution.active_keys(s.qp) if lo <= k[0] <= hi}  # (time_us, edge)
+
+    return len(keys(prev) ^ keys(step))
+
+
+# -- the loop ----------------------------------------------------------------------------------
+
+class WalkingLoop:
+    """The node's work between its messages: plan intake, the time axis, the tick.
+
+    Parameters
+    ----------
+    engine : Engine
+        Built from the settings in force (``build_engine``); its settings give what a rebuild
+        changes (the QP, the solver, its budget, the control period).
+    settings : Settings, optional
+        The settings applied at once (state feedback, timeouts, tolerances, preview points);
+        default the engine's. ``apply`` replaces them.
+    on_event : callable, optional
+        Receives every :class:`Event` (refusals, errors, warnings, news).
+    """
+
+    def __init__(self, engine: Engine, settings: Settings | None = None,
+                 on_event: Callable[[Event], None] | None = None) -> None:
+        self.engine = engine
+        self.settings = settings or engine.settings
+        self.rebuild = Rebuild()
+        self._on_event = on_event or (lambda event: None)
+        self.controller: RecedingHorizonController | None = None
+        self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
+        self._plan_stamp: int | None = None
+        self._pending: tuple[FootstepPlan, int] | None = None  # (plan, stamp) offered
+        self._measured: tuple[int, Array] | None = None  # (stamp [ns], state)
+        self._model: Array | None = None  # own model: state at _model_t
+        self._model_t: int | None = None  # [ns] on the axis
+        self.jerk = np.zeros(2)  # the jerk applied since the last control instant
+        self._last_t: int | None = None  # last control instant ticked [ns on the axis]
+        self.last_step: ControlStep | None = None  # the last window whose references went out
+        self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
+        self._stale_reported = False
+
+    # -- events, settings, lifecycle -----------------------------------------------------------
+
+    def _report(self, level: Level, source: Source, text: str,
+                revert: tuple[str, ...] = ()) -> None:
+        self._on_event(Event(level, source, text, revert))
+
+    def _refuse(self, source: Source, reason: str) -> str:
+        self._report(Level.REFUSED, source, reason)
+        return reason
+
+    def apply(self, settings: Settings) -> None:
+        """Settings that apply at once (the engine's own change only through a rebuild)."""
+        self.settings = settings
+
+    def request_rebuild(self, settings: Settings, names: Iterable[str]) -> None:
+        """Build the engine for ``settings`` on the worker; the tick swaps it in at a window
+        start (``names``: the parameters changed, for the reports)."""
+        plan = self.controller.plan if self.controller else None
+        warm = None
+        if plan is not None and self._model is not None and self._model_t is not None:
+            warm = (self._model_t * 1e-9, self._model.copy())
+        self.rebuild.request(settings, names, plan, warm)
+        self._report(Level.INFO, Source.PARAMETERS,
+                     f'rebuilding the QP for {", ".join(self.rebuild.names)} off the loop')
+
+    def resume(self) -> None:
+        """After a pause (deactivate): the held model restarts at the next control instant."""
+        self._model_t = None
+        self._last_t = None
+
+    def close(self) -> None:
+        self.rebuild.close()
+
+    @property
+    def last_tick_ns(self) -> int | None:
+        """ROS time [ns] of the last control instant ticked."""
+        return (None if self._last_t is None or self.epoch_ns is None
+                else self.epoch_ns + self._last_t)
+
+    # -- inputs --------------------------------------------------------------------------------
+
+    def _frame_error(self, frame_id: str) -> str | None:
+        world = self.settings.world_frame
+        if frame_id and frame_id != world:
+            return f'frame {frame_id!r}, expected {world!r}'
+        return None
+
+    def offer_plan(self, plan: StampedPlan) -> str | None:
+        """Validate a plan now; it replaces the plan in use at the next tick (if the support
+        agrees then). Returns the reason it was refused, or None."""
+        reason = self._frame_error(plan.frame_id)
+        if reason:
+            return self._refuse(Source.PLAN, reason)
+        if not plan.footsteps:
+            return self._refuse(Source.PLAN, 'empty plan')
+        stamp = plan.stamp_ns
+        if self._plan_stamp and stamp and stamp < self._plan_stamp:
+            return self._refuse(Source.PLAN, f'stale: stamped '
+                                f'{(self._plan_stamp - stamp) * 1e-9:.3f} s before the plan '
+                                'in use')
+        epoch = self.epoch_ns if self.epoch_ns is not None else plan.footsteps[0].touchdown_ns
+        try:
+            core_plan = plan.on_axis(epoch, self.engine.params.timing.double_support_duration)
+        except InputError as exc:
+            return self._refuse(Source.PLAN, str(exc))
+        self.epoch_ns = epoch
+        self._pending = (core_plan, stamp)
+        return None
+
+    def offer_state(self, state: Array, stamp_ns: int, frame_id: str = '') -> str | None:
+        """The newest CoM state (3, 2) estimated at ``stamp_ns``; returns the reason it was
+        refused, or None."""
+        reason = self._frame_error(frame_id)
+        if reason:
+            return self._refuse(Source.STATE, reason)
+        try:
+            self._measured = (int(stamp_ns), check_state(np.array(state, dtype=float)))
+        except InputError as exc:
+            return self._refuse(Source.STATE, str(exc))
+        return None
+
+    def _take_plan(self, t_ns: int) -> None:
+        """Use the pending plan from the control instant t_ns on, if it agrees with the
+        support in use."""
+        plan, stamp = self._pending
+        self._pending = None
+        if self.controller is None:
+            try:
+                self.controller = self.engine.controller(plan)
+            except InputError as exc:
+                self._refuse(Source.PLAN, str(exc))
+                return
+        else:
+            try:
+                new = SupportSchedule(plan, self.engine.params.timing.double_support_duration,
+                                      self.engine.params.foot)
+            except InputError as exc:  # validated with another T_d than the one now in use
+                self._refuse(Source.PLAN, str(exc))
+                return
+            reason = handover_error(self.controller.schedule, new, t_ns * 1e-9,
+                                    self.settings.plan_position_tolerance,
+                                    self.settings.plan_yaw_tolerance)
+            if reason:
+                self._refuse(Source.PLAN, reason)
+                return
+            self.controller.set_plan(plan)
+        self._plan_stamp = stamp or self._plan_stamp
+        self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
+                     f'{t_ns * 1e-9:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
+
+    # -- the rebuild ---------------------------------------------------------------------------
+
+    def _swap_engine(self, t_ns: int) -> None:
+        """Take a finished rebuild at a window start on its grid (or report its failure)."""
+        try:
+            engine = self.rebuild.take(t_ns)
+            if engine is None:
+                return
+            controller = engine.controller(self.controller.plan) if self.controller else None
+        except RebuildError as exc:
+            self._report(Level.ERROR, Source.PARAMETERS, str(exc), revert=exc.names)
+            return
+        except Exception as exc:  # noqa: BLE001 - the plan in use does not fit it: keep the old
+            names = self.rebuild.names
+            self._report(Level.ERROR, Source.PARAMETERS,
+                         f'rebuild for {", ".join(names)} failed: {exc}', revert=names)
+            return
+        self.engine = engine
+        if controller is not None:
+            self.controller = controller
+        self._report(Level.INFO, Source.PARAMETERS,
+                     f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
+                     f'{t_ns * 1e-9:.3f} s')
+
+    # -- the state -----------------------------------------------------------------------------
+
+    def _state_at(self, t_ns: int) -> tuple[Array, float | None, LoopMode]:
+        """(state at the control instant, its age [s] or None, mode)."""
+        cfg = self.settings
+        if cfg.state_feedback and self._measured is not None:
+            stamp, state = self._measured
+            age_ns = self.epoch_ns + t_ns - stamp
+            period = self.engine.control_period_ns
+            if age_ns < -period:
+                self._refuse(Source.STATE, f'stamped {-age_ns * 1e-9:.4f} s in the future')
+                self._measured = None
+            elif age_ns <= cfg.state_timeout * 1e9:
+                self._stale_reported = False
+                age = age_ns * 1e-9
+                # the estimate is of time stamp: bring it to the control instant with the jerk
+                # commanded in between
+                return (integrate(state, self.jerk, age) if age_ns else state.copy(), age,
+                        LoopMode.CLOSED_LOOP)
+            else:
+                if not self._stale_reported:
+                    self._report(Level.WARN, Source.STATE,
+                                 f'com_state is {age_ns * 1e-9:.3f} s old (state_timeout '
+                                 f'{cfg.state_timeout} s): open loop')
+                    self._stale_reported = True
+                return self._model_at(t_ns), age_ns * 1e-9, LoopMode.STATE_STALE
+        mode = LoopMode.NO_STATE if cfg.state_feedback else LoopMode.FEEDBACK_OFF
+        return self._model_at(t_ns), None, mode
+
+    def _model_at(self, t_ns: int) -> Array:
+        if self._model is None:
+            self._model = initial_state(self.controller.schedule)
+            self._model_t = t_ns
+        if self._model_t is None:
+            self._model_t = t_ns
+        gap = t_ns - self._model_t
+        if gap > MAX_MODEL_GAP * self.engine.control_period_ns or gap < 0:
+            # a clock jump (or a long stall): do not extrapolate the jerk over it
+            self._report(Level.WARN, Source.LOOP,
+                         f'time jumped by {gap * 1e-9:.3f} s: holding the model')
+            self._model_t = t_ns
+            self._model[1:] = 0.0
+            gap = 0
+        return integrate(self._model, self.jerk, gap * 1e-9) if gap else self._model.copy()
+
+    # -- the tick ------------------------------------------------------------------------------
+
+    def tick(self, now_ns: int) -> TickOutput | None:
+        """One control instant at ROS time ``now_ns``: the pending plan or engine taken, the
+        newest state, the solve, the references. None when there is nothing to tick (no plan
+        yet, or the instant was ticked already)."""
+        started = time.perf_counter()
+        if self.epoch_ns is None:
+            return None
+        period = self.engine.control_period_ns
+        t_ns = (now_ns - self.epoch_ns) // period * period
+        self._swap_engine(t_ns)
+        period = self.engine.control_period_ns
+        t_ns = (now_ns - self.epoch_ns) // period * period
+        if self._last_t is not None and t_ns <= self._last_t:
+            return None
+        if self._pending is not None:
+            self._take_plan(t_ns)
+        if self.controller is None:
+            return None
+        timing = TickTiming()
+        mark = time.perf_counter()
+        state, age, mode = self._state_at(t_ns)
+        timing.state_read = time.perf_counter() - mark
+        t = t_ns * 1e-9
+        mark = time.perf_counter()
+        step, reason = self._solve(t, state)
+        step_time = time.perf_counter() - mark
+        sol = step.solution if step is not None else None
+        timing.solve = sol.solve_time if sol is not None else 0.0
+        timing.window = step_time - timing.solve
+        delta = 0 if step is None else active_set_delta(self.last_step, step)
+        if step is None:
+            refs = self._fallback_references(t_ns, state)
+        else:
+            refs = self._references(t_ns, state, step)
+        self._last_t = t_ns
+        if refs is None:
+            self._report(Level.ERROR, Source.LOOP,
+                         f'non-finite references at t = {t:.3f} s were not published')
+        rec = TickRecord(
+            t=t, period=self.engine.control_period, mode=mode, state_age=age,
+            status=sol.status if sol else None, iterations=sol.iterations if sol else 0,
+            active_set_changes=sol.active_set_changes if sol else 0,
+            active_constraints=len(sol.active) if sol else 0, active_set_delta=delta,
+            guess_exact=step.guess_exact if step else None,
+            over_budget=bool(sol and sol.solve_time > self.engine.settings.solve_budget),
+            fallback=reason, sequence=step.sequence if step else 'n/a',
+            rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
+            jerk=self.jerk.copy(), timing=timing)
+        if self._last_refs is not None:
+            t_ref, zmp = self._last_refs
+            rec.zmp = zmp
+            rec.zmp_margin = float(
+                self.controller.schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp))
+        timing.loop = time.perf_counter() - started - timing.state_read - step_time
+        return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=refs,
+                          step=step, record=rec)
+
+    def prepare_next(self) -> None:
+        """After the references are out: the next window's rows and warm start (off the
+        path of its first tick)."""
+        if self.controller is not None:
+            self.controller.prepare_next()
+
+    def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
+        """(step, '') when the solver's jerks are used; (step, why) when the core replaced
+        them by a feasible plan (the shifted previous plan or the point of eq. 14); (None, why)
+        when there is nothing usable (the loop then follows its last good preview)."""
+        try:
+            step = self.controller.step(t, state)
+        except LmpcError as exc:
+            return None, str(exc)
+        except Exception as exc:  # noqa: BLE001 - an unexpected core failure: fall back too
+            return None, f'{type(exc).__name__} in the core: {exc}'
+        if not all_finite(step.U, step.jerk):
+            return None, f'{step.solution.solver} gave non-finite jerks'
+        # an early-stopped iterate is used by the core only if it is feasible
+        return step, step.fallback
+
+    def _references(self, t_ns: int, state: Array, step: ControlStep) -> References | None:
+        period = self.engine.control_period_ns
+        ref = integrate(state, step.jerk, period * 1e-9)
+        offsets = np.rint((step.times - step.t) * 1e9).astype(np.int64)  # from this tick
+        keep = np.flatnonzero(offsets > period)[:self.settings.reference_preview_points]
+        previews = step.states_at(keep)  # (k, 3, 2)
+        if not all_finite(previews):
+            return None
+        offs = np.concatenate(([period], offsets[keep]))
+        states = np.concatenate((ref[None], previews))
+        refs = self._out(t_ns, step.jerk, offs, states)
+        if refs is not None:
+            self.last_step = step
+        return refs
+
+    def _fallback_references(self, t_ns: int, state: Array) -> References | None:
+        period = self.engine.control_period_ns
+        if self.last_step is None:
+            # nothing solved yet: hold the current state, zero jerk
+            ref = state.copy()
+            ref[1:] = 0.0
+            return self._out(t_ns, np.zeros(2), np.array([period]), ref[None])
+        # the last good window's trajectory: its jerk now, its state a period later
+        t = t_ns * 1e-9
+        states, jerks = self.last_step.state_at([t, t + period * 1e-9])
+        return self._out(t_ns, jerks[0], np.array([period]), states[1:])
+
+    def _out(self, t_ns: int, jerk: Array, offsets: NDArray[np.int64],
+             states: Array) -> References | None:
+        """The references (points at ``offsets`` [ns] after t_ns, ``states`` (k, 3, 2), point
+        0 the next control instant) unless something is non-finite; the loop's model moves to
+        the next control instant."""
+        ref = states[0]
+        zmp = ref[0] - self.engine.params.lip.zeta * ref[2]
+        if not all_finite(jerk, ref):  # (the previews were checked by the caller)
+            return None
+        first = int(offsets[0])
+        self.jerk = np.asarray(jerk, dtype=float).copy()
+        self._model = ref.copy()
+        self._model_t = t_ns + first
+        self._last_refs = (t_ns + first, zmp)
+        return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
+                          jerk=self.jerk, zmp=zmp)
+
+    # -- visualisation -------------------------------------------------------------------------
+
+    def preview(self) -> Preview | None:
+        """The last good window with the supports it saw, or None before the first."""
+        step, ctrl = self.last_step, self.controller
+        if step is None or ctrl is None:
+            return None
+        epoch = self.epoch_ns
+        return Preview(stamps_ns=[epoch + int(round(x * 1e9)) for x in step.times],
+                       com=step.com, zmp=step.zmp, schedule=ctrl.schedule,
+                       window_stamp_ns=epoch + round(step.t0 * 1e9),
+                       span=(step.t0, float(step.times[-1])), edges=active_edges(step))

@@ -1,0 +1,214 @@
+"""The walking loop without ROS: plan intake and handover, the time axis, open and closed
+loop, stale and bad states, the solver's fallback, the rebuild swapped at a window start, and
+what one tick outputs."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from lmpc_walking_ros.core.footsteps import FootstepPlan, initial_state
+from lmpc_walking_ros.core.lip import integrate
+from lmpc_walking_ros.core.plans import default_plan, walking_plan
+from lmpc_walking_ros.core.solvers import SolverStatus
+from lmpc_walking_ros.loop import rebuild as rebuild_module
+from lmpc_walking_ros.loop.engine import build_engine
+from lmpc_walking_ros.loop.record import FIELDS, LoopMode, status_code, wire_values
+from lmpc_walking_ros.loop.settings import Settings
+from lmpc_walking_ros.loop.walking_loop import Level, Source, StampedPlan, WalkingLoop
+
+EPOCH = 7_000_000_000  # ROS time [ns] of the plans' time 0
+PERIOD = 20_000_000  # the loop of Settings(): constant 20 ms sampling, one tick per window
+
+
+@pytest.fixture
+def loop():
+    events = []
+    lp = WalkingLoop(build_engine(Settings()), on_event=events.append)
+    lp.events = events  # what it reported, for the tests
+    try:
+        yield lp
+    finally:
+        lp.close()
+
+
+def walk(lp: WalkingLoop, ks, plan: FootstepPlan | None = None):
+    if plan is not None:
+        assert lp.offer_plan(StampedPlan.of(plan, EPOCH)) is None
+    return [lp.tick(EPOCH + k * PERIOD) for k in ks]
+
+
+def refused(lp: WalkingLoop) -> list[str]:
+    return [e.text for e in lp.events if e.level is Level.REFUSED]
+
+
+def test_plan_taken_at_the_next_tick_on_its_own_time_axis(loop):
+    assert loop.tick(EPOCH) is None  # no plan yet: nothing to tick
+    assert loop.offer_plan(StampedPlan.of(default_plan(), EPOCH, stamp_ns=EPOCH)) is None
+    assert loop.controller is None and loop.epoch_ns == EPOCH  # taken at the next tick
+    out = loop.tick(EPOCH + 3 * PERIOD + 7)  # a late timer runs the instant it is in
+    assert out.t_ns == 3 * PERIOD and out.stamp_ns == EPOCH + 3 * PERIOD
+    assert len(loop.controller.plan) == len(default_plan())
+    assert loop.tick(EPOCH + 3 * PERIOD + 9) is None  # that instant again: skipped
+    assert np.allclose(out.step.state, initial_state(loop.controller.schedule))
+    refs = out.references
+    assert refs.offsets_ns[0] == PERIOD and np.all(np.diff(refs.offsets_ns) > 0)
+    assert len(refs.offsets_ns) == 1 + loop.settings.reference_preview_points
+    assert refs.states.shape == (len(refs.offsets_ns), 3, 2)
+    assert np.allclose(refs.zmp, refs.states[0, 0] - 0.814 / 9.81 * refs.states[0, 2])
+    assert out.record.mode is LoopMode.NO_STATE and out.record.status is SolverStatus.OPTIMAL
+    assert any(e.source is Source.PLAN and 'in use from t = 0.060 s' in e.text
+               for e in loop.events)
+
+
+def test_open_loop_starts_each_window_at_the_previous_point_0(loop):
+    outs = walk(loop, range(4), default_plan())
+    for before, after in zip(outs, outs[1:], strict=False):
+        assert np.allclose(after.step.state, before.references.states[0], atol=1e-12)
+        assert np.array_equal(before.references.jerk, before.step.jerk)
+    assert all(o.record.mode.open_loop for o in outs)
+
+
+def test_closed_loop_brings_the_state_to_the_instant(loop):
+    walk(loop, range(2), default_plan())
+    state = initial_state(loop.controller.schedule)
+    state[1] = [0.01, -0.02]
+    assert loop.offer_state(state, EPOCH + PERIOD + PERIOD // 2, 'world') is None
+    jerk = loop.jerk.copy()
+    out = loop.tick(EPOCH + 2 * PERIOD)
+    assert out.record.mode is LoopMode.CLOSED_LOOP
+    assert out.record.state_age == pytest.approx(0.01)
+    assert np.allclose(out.step.state, integrate(state, jerk, 0.01), atol=1e-12)
+    rec = dict(zip([f.name for f in FIELDS], wire_values(out.record), strict=True))
+    assert rec['open_loop'] == 0.0 and rec['state_age'] == pytest.approx(0.01)
+
+
+def test_stale_state_and_state_feedback_off_are_open_loop(loop):
+    walk(loop, range(1), default_plan())
+    assert loop.offer_state(initial_state(loop.controller.schedule), EPOCH) is None
+    outs = walk(loop, (4, 5))  # 80 ms old: older than state_timeout (50 ms)
+    assert [o.record.mode for o in outs] == [LoopMode.STATE_STALE] * 2
+    assert sum(e.level is Level.WARN and 'open loop' in e.text for e in loop.events) == 1
+    assert wire_values(outs[0].record)[[f.name for f in FIELDS].index('state_age')] == -1.0
+    loop.apply(loop.settings.replace(state_feedback=False))
+    assert walk(loop, (6,))[0].record.mode is LoopMode.FEEDBACK_OFF
+
+
+def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
+    plan = walking_plan(4)
+    walk(loop, range(1), plan)
+    in_use = loop.controller.plan
+    ok = StampedPlan.of(plan, EPOCH, 'world', stamp_ns=EPOCH + 10)
+    assert loop.offer_plan(ok) is None
+    walk(loop, (1,))
+    assert loop.controller.plan is not in_use and not refused(loop)
+    in_use = loop.controller.plan
+    bad_time = list(ok.footsteps)
+    bad_time[3] = bad_time[3]._replace(touchdown_ns=bad_time[2].touchdown_ns)
+    for bad, why in (
+            (dataclasses.replace(ok, frame_id='odom'), "frame 'odom', expected 'world'"),
+            (dataclasses.replace(ok, footsteps=()), 'empty plan'),
+            (dataclasses.replace(ok, stamp_ns=EPOCH), 'stale'),
+            (dataclasses.replace(ok, footsteps=tuple(bad_time)), 'leave no single support')):
+        assert why in loop.offer_plan(bad)
+    assert len(refused(loop)) == 4
+    nan = initial_state(loop.controller.schedule)
+    nan[1, 1] = np.nan
+    assert 'non-finite' in loop.offer_state(nan, EPOCH)
+    assert 'shape' in loop.offer_state(np.zeros((2, 3)), EPOCH)
+    assert 'frame' in loop.offer_state(np.zeros((3, 2)), EPOCH, 'odom')
+    assert loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD) is None
+    out = walk(loop, (2,))[0]  # the future state is refused at the tick: open loop
+    assert 'in the future' in refused(loop)[-1] and out.record.mode is LoopMode.NO_STATE
+    assert loop.controller.plan is in_use
+    assert all(e.source in (Source.PLAN, Source.STATE) for e in loop.events
+               if e.level is Level.REFUSED)
+
+
+def shifted(plan: FootstepPlan, first: int, dy: float) -> FootstepPlan:
+    return FootstepPlan([s if i < first else dataclasses.replace(s, y=s.y + dy)
+                         for i, s in enumerate(plan.footsteps)])
+
+
+def test_a_new_plan_must_keep_the_feet_on_the_ground(loop):
+    plan = default_plan()
+    walk(loop, range(50), plan)  # t = 1.0 s: single support on footstep 1
+    assert loop.offer_plan(StampedPlan.of(shifted(plan, 1, 0.05), EPOCH)) is None
+    walk(loop, (50,))
+    assert 'moves a foot on the ground' in refused(loop)[-1]
+    assert loop.controller.plan[1].y == plan[1].y
+    assert loop.offer_plan(StampedPlan.of(shifted(plan, 2, 0.03), EPOCH)) is None
+    walk(loop, (51,))
+    assert loop.controller.plan[2].y == pytest.approx(plan[2].y + 0.03)
+
+
+def test_solver_failures_fall_back(loop, monkeypatch):
+    walk(loop, range(10), default_plan())
+    solver = loop.engine.solver
+    real = solver.solve
+
+    def infeasible(qp, warm=None):
+        return dataclasses.replace(real(qp, warm), status=SolverStatus.INFEASIBLE,
+                                   U=np.full(qp.n, np.nan))
+
+    monkeypatch.setattr(solver, 'solve', infeasible)
+    out = walk(loop, (10,))[0]  # the core's feasible plan replaces the solver's jerks
+    assert out.step is not None and out.record.status is SolverStatus.INFEASIBLE
+    assert out.record.fallback.startswith('solver infeasible')
+    assert status_code(out.record.status) == list(SolverStatus).index(SolverStatus.INFEASIBLE)
+
+    def raising(qp, warm=None):
+        raise ZeroDivisionError('a bug in a backend')
+
+    last = loop.last_step
+    monkeypatch.setattr(solver, 'solve', raising)
+    out = walk(loop, (11,))[0]  # nothing from the core: the last good preview
+    assert out.step is None and out.record.status is None
+    assert 'ZeroDivisionError in the core' in out.record.fallback
+    assert wire_values(out.record)[[f.name for f in FIELDS].index('status')] == -1.0
+    assert np.allclose(out.references.states[0], last.state_at(12 * PERIOD * 1e-9)[0][0])
+
+
+def test_rebuild_is_swapped_in_at_a_window_start_or_reported(loop, monkeypatch):
+    walk(loop, range(40), default_plan())
+    old = loop.engine
+    new = loop.settings.replace(sampling_period=0.03, variable_intervals=[0.03, 0.06])
+    loop.request_rebuild(new, ['sampling_period', 'variable_intervals'])
+    loop.rebuild.wait(60)
+    walk(loop, (40, 41))  # 0.80 s, 0.82 s: not multiples of 30 ms, the old QP runs
+    assert loop.engine is old and loop.rebuild.pending
+    out = walk(loop, (42,))[0]  # 0.84 s = 28 x 30 ms: swapped
+    assert loop.engine is not old and loop.engine.control_period_ns == 30_000_000
+    assert out.step.qp.seq.N == 50 and out.record.period == pytest.approx(0.03)
+    assert any('swapped in at t = 0.840 s' in e.text for e in loop.events)
+
+    def broken(*args, **kwargs):
+        raise NotImplementedError('no such scheme here')
+
+    monkeypatch.setattr(rebuild_module, 'build_engine', broken)
+    current = loop.engine
+    loop.request_rebuild(loop.settings.replace(beta=7.0), ['beta'])
+    loop.rebuild.wait(60)
+    loop.tick(EPOCH + 29 * 30_000_000)
+    assert loop.engine is current and not loop.rebuild.pending
+    failed = loop.events[-1]
+    assert failed.level is Level.ERROR and failed.revert == ('beta',)
+    assert 'no such scheme' in failed.text
+
+
+def test_a_tick_reports_its_timing_and_its_wire_record(loop):
+    out = walk(loop, (0, 1), default_plan())[1]
+    t = out.record.timing
+    assert t.solve == out.step.solution.solve_time > 0.0
+    assert min(t.state_read, t.window, t.loop) >= 0.0
+    values = wire_values(out.record)
+    assert len(values) == len(FIELDS) and all(np.isfinite(values))
+    rec = dict(zip([f.name for f in FIELDS], values, strict=True))
+    assert rec['t'] == pytest.approx(0.02) and rec['status'] == 0.0
+    assert rec['variables'] == 150 and rec['rows'] == out.step.qp.m
+    assert (rec['jerk_x'], rec['jerk_y']) == tuple(out.references.jerk)
+    preview = loop.preview()
+    assert preview.finite and len(preview.stamps_ns) == 75
+    assert preview.stamps_ns[0] == EPOCH + 2 * PERIOD
