@@ -14,6 +14,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from lmpc_walking_ros.bench_cdr import trajectory_msg
 from lmpc_walking_ros.core.footsteps import FootstepPlan
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.ros import conversions as cv
@@ -87,7 +88,7 @@ class Harness:
     def send_state(self, state: np.ndarray, stamp_ns: int) -> None:
         """Publish a com_state and spin until the node has it (or refused it)."""
         n = self.node.received[io.COM_STATE.name]
-        self.state_pub.publish(cv.trajectory_msg(stamp_ns, 'world', 'com', 0.8, [(0, state)]))
+        self.state_pub.publish(trajectory_msg(stamp_ns, 'world', 'com', 0.8, [(0, state)]))
         assert self.spin_until(lambda: self.node.received[io.COM_STATE.name] > n)
 
     def tick(self, k: int) -> MultiDOFJointTrajectory:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Quaternion
 
+from lmpc_walking_ros import bench_cdr as oracle
 from lmpc_walking_ros.core.controller import RecedingHorizonController
 from lmpc_walking_ros.core.errors import InputError, PlanError
 from lmpc_walking_ros.core.footsteps import FootstepPlan, SupportSchedule
@@ -61,8 +62,8 @@ def test_bad_plans_raise_plan_errors():
 
 def test_state_and_reference_messages():
     state = np.array([[0.1, -0.2], [0.3, 0.4], [-0.5, 0.6]])
-    msg = cv.trajectory_msg(EPOCH, 'world', 'com', 0.814, [(20_000_000, state), (40_000_000,
-                                                                                 2 * state)])
+    msg = oracle.trajectory_msg(EPOCH, 'world', 'com', 0.814, [(20_000_000, state),
+                                                               (40_000_000, 2 * state)])
     stamp, back = cv.state_from_msg(msg)
     assert stamp == EPOCH and np.array_equal(back, state)
     assert cv.reference_from_msg(msg)[1] == 20_000_000
@@ -73,11 +74,20 @@ def test_state_and_reference_messages():
 
 
 def test_record_layout_is_labelled():
-    msg = cv.record_msg({'t': 1.5, 'compute': 2e-4, 'zmp_margin': 0.01})
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    from lmpc_walking_ros.loop.record import LoopMode, TickRecord, wire_values
+
+    tick = TickRecord(t=1.5, period=0.005, mode=LoopMode.NO_STATE, state_age=None, status=None,
+                      zmp_margin=0.01)  # before any ZMP reference, no guess: -1
+    tick.timing.compute = 2e-4
+    msg = deserialize_message(cv.record_cdr(wire_values(tick)), Float64MultiArray)
     assert msg.layout.dim[0].label.split(',') == list(cv.RECORD_FIELDS)
     assert msg.layout.dim[0].size == len(msg.data) == len(cv.RECORD_FIELDS)
     rec = cv.record_from_msg(msg)
-    assert rec['t'] == 1.5 and rec['zmp_margin'] == 0.01 and rec['iterations'] == -1.0
+    assert rec['t'] == 1.5 and rec['zmp_margin'] == 0.01 and rec['compute'] == 2e-4
+    assert rec['guess_exact'] == rec['zmp_x'] == rec['status'] == rec['state_age'] == -1.0
 
 
 def test_active_edges_lie_on_their_polygons():
@@ -165,7 +175,7 @@ def test_trajectory_cdr_deserialises_to_the_message(frame, joint, n):
 
     rng = np.random.default_rng(n)
     points = [(k * 20_000_000 + 7, rng.standard_normal((3, 2))) for k in range(1, n + 1)]
-    msg = cv.trajectory_msg(EPOCH, frame, joint, 0.814, points)
+    msg = oracle.trajectory_msg(EPOCH, frame, joint, 0.814, points)
     raw = cv.trajectory_cdr(EPOCH, frame, joint, 0.814, points)
     assert deserialize_message(raw, MultiDOFJointTrajectory) == msg
 
@@ -178,7 +188,7 @@ def test_path_cdr_deserialises_to_the_message(frame):
     xy = np.random.default_rng(1).standard_normal((7, 2))
     stamps = [EPOCH + k * 20_000_001 for k in range(7)]
     raw = cv.path_cdr(stamps, xy, 0.814, frame)
-    assert deserialize_message(raw, Path) == cv.preview_path(stamps, xy, 0.814, frame)
+    assert deserialize_message(raw, Path) == oracle.preview_path(stamps, xy, 0.814, frame)
 
 
 def test_markers_of_a_span_keep_the_window():
@@ -198,11 +208,12 @@ def test_small_messages_cdr_deserialise_to_the_messages():
 
     for frame in ('world', 'ab', ''):
         raw = cv.zmp_cdr(np.array([0.1, -0.2]), EPOCH, frame)
-        assert deserialize_message(raw, PointStamped) == cv.zmp_msg(np.array([0.1, -0.2]),
-                                                                    EPOCH, frame)
+        assert deserialize_message(raw, PointStamped) == oracle.zmp_msg(np.array([0.1, -0.2]),
+                                                                        EPOCH, frame)
     values = {name: float(i) + 0.5 for i, name in enumerate(cv.RECORD_FIELDS)}
     raw = cv.record_cdr(list(values.values()))
-    assert deserialize_message(raw, Float64MultiArray) == cv.record_msg(values)
+    assert deserialize_message(raw, Float64MultiArray) == oracle.record_msg(
+        list(values.values()))
 
 
 def test_all_finite():

@@ -10,6 +10,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.parameter import Parameter
 
+from lmpc_walking_ros.bench_cdr import trajectory_msg
 from lmpc_walking_ros.core.footsteps import FootstepPlan
 from lmpc_walking_ros.core.plans import default_plan, walking_plan
 from lmpc_walking_ros.core.simulation import Push, initial_state
@@ -257,7 +258,7 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
     state = initial_state(h.node.engine.controller(walking_plan(4)).schedule)
     h.send_state(state, EPOCH)
     h.tick(0)
-    msg = cv.trajectory_msg(EPOCH + h.period_ns, 'world', 'com', 0.8, [(0, state)])
+    msg = trajectory_msg(EPOCH + h.period_ns, 'world', 'com', 0.8, [(0, state)])
     if bad == 'nan':
         msg.points[0].velocities[0].linear.y = float('nan')
     elif bad == 'no_point':

@@ -13,6 +13,7 @@ reports the idle share it found.
 
     lmpc-walking-bench-node [--duration 60] [--rate 200] [--executors single,events]
                             [--loads idle,busy] [--json out/bench_node.json]
+    lmpc-walking-bench-node --encoders     # the CDR encoders against message objects
 """
 
 from __future__ import annotations
@@ -185,8 +186,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--json', type=Path, default=None)
     parser.add_argument('--patience', type=float, default=600.0,
                         help='wait up to this long [s] for an idle machine before each run')
+    parser.add_argument('--encoders', action='store_true',
+                        help='instead: time the CDR encoders against message objects')
     parser.add_argument('--child', default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.encoders:
+        from . import bench_cdr
+        print(f'Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} '
+              f'cores, Python {platform.python_version()}; median thread CPU time of one '
+              'publication.\n')
+        print(bench_cdr.markdown(bench_cdr.measure()), end='')
+        return 0
     if args.child:
         print(json.dumps(measure(args.child, args.rate, args.duration, args.solver)))
         return 0

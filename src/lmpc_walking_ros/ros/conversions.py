@@ -1,34 +1,35 @@
-"""Messages <-> core types. Pure functions, no node state.
+"""Messages <-> core types, pure functions: plans and states in (``StampedPlan``, (3, 2)
+states), and the node's outputs as CDR bytes (``cdr.CdrWriter``) or, for the markers, message
+objects.
 
-Times: ROS stamps are integer nanoseconds; the core works in float seconds on its own axis,
-``t = (stamp_ns - epoch_ns) * 1e-9`` for an epoch the node chooses, so floats stay precise.
+Times: ROS stamps are integer nanoseconds; the loop works in float seconds on its own axis,
+``t = (stamp_ns - epoch_ns) * 1e-9`` for an epoch it chooses, so floats stay precise.
 States are ``(3, 2)`` arrays: rows position, velocity, acceleration; columns x, y.
 """
 
 from __future__ import annotations
 
 import math
-import struct
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point, PointStamped, PoseStamped, Quaternion, Transform, Twist
+from geometry_msgs.msg import Point, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from numpy.typing import NDArray
-from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+from std_msgs.msg import ColorRGBA, Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..core.controller import check_state
 from ..core.errors import InputError, PlanError
 from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array
 from ..core.polygons import foot_corners
 from ..loop.record import NAMES
 from ..loop.walking_loop import StampedPlan, TimedFootstep
-
-NS = 1_000_000_000
-
+from .cdr import NS, CdrWriter
 
 # -- time -------------------------------------------------------------------------------------
 
@@ -124,101 +125,56 @@ def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array]:
                          f'acceleration, got {len(p.transforms)}, {len(p.velocities)}, '
                          f'{len(p.accelerations)}')
     pos, vel, acc = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear
-    state = np.array([[pos.x, pos.y], [vel.x, vel.y], [acc.x, acc.y]], dtype=float)
-    if not np.all(np.isfinite(state)):
-        raise InputError(f'com_state has a non-finite value: {state.tolist()}')
+    state = check_state([[pos.x, pos.y], [vel.x, vel.y], [acc.x, acc.y]])  # finite (3, 2)
     return stamp_ns(msg.header.stamp), state
 
 
-def point_msg(state: Array, offset_ns: int, height: float) -> MultiDOFJointTrajectoryPoint:
-    """One trajectory point: CoM position (z = ``height``), velocity, acceleration."""
-    p = MultiDOFJointTrajectoryPoint()
-    tr = Transform()
-    tr.translation.x, tr.translation.y, tr.translation.z = (
-        float(state[0, 0]), float(state[0, 1]), float(height))
-    vel, acc = Twist(), Twist()
-    vel.linear.x, vel.linear.y = float(state[1, 0]), float(state[1, 1])
-    acc.linear.x, acc.linear.y = float(state[2, 0]), float(state[2, 1])
-    p.transforms = [tr]
-    p.velocities = [vel]
-    p.accelerations = [acc]
-    p.time_from_start = duration_msg(offset_ns)
-    return p
-
-
-def trajectory_msg(stamp: int, frame_id: str, joint: str, height: float,
-                   points: Sequence[tuple[int, Array]]) -> MultiDOFJointTrajectory:
-    """A ``MultiDOFJointTrajectory`` of one joint from (time_from_start [ns], state) pairs."""
-    msg = MultiDOFJointTrajectory()
-    msg.header.stamp = time_msg(stamp)
-    msg.header.frame_id = frame_id
-    msg.joint_names = [joint]
-    msg.points = [point_msg(s, off, height) for off, s in points]
-    return msg
-
-
-# A trajectory point in CDR (little endian): 1 transform (translation, rotation: 7 doubles),
-# 1 velocity twist and 1 acceleration twist (6 doubles each), time_from_start (int32, uint32).
-# Doubles align to 8 bytes from the payload start, so a point starting on an 8-byte boundary
-# has padding after each sequence length; one starting 4 bytes off has none before its first
-# doubles (and ends on a boundary).
-_POINT_ON_8 = struct.Struct('<I4x7dI4x6dI4x6diI')
-_POINT_OFF_8 = struct.Struct('<I7dI4x6dI4x6diI')
-_POINT_DTYPE = np.dtype([  # the same point as a numpy record (184 bytes, on 8)
+# A trajectory point in CDR: 1 transform (translation, rotation: 7 doubles), 1 velocity twist
+# and 1 acceleration twist (6 doubles each), time_from_start (int32, uint32). A point that
+# starts on 8 bytes is this numpy record (padding after each sequence length); any point ends
+# on 8 bytes, so after the first one every point is one.
+_POINT_DTYPE = np.dtype([
     ('n_tr', '<u4'), ('pad_tr', 'V4'), ('tr', '<f8', (7,)),
     ('n_vel', '<u4'), ('pad_vel', 'V4'), ('vel', '<f8', (6,)),
     ('n_acc', '<u4'), ('pad_acc', 'V4'), ('acc', '<f8', (6,)),
     ('sec', '<i4'), ('nanosec', '<u4')])
-_CDR_LE = b'\x00\x01\x00\x00'
+_NO_ANGULAR = (0.0, 0.0, 0.0, 0.0)
 
 
-def _cdr_string(buf: bytearray, text: str) -> None:
-    data = text.encode() + b'\0'
-    buf += bytes((-(len(buf) - 4)) % 4)
-    buf += struct.pack('<I', len(data))
-    buf += data
+@lru_cache(maxsize=16)
+def _head(frame_id: str) -> bytes:
+    """A ``std_msgs/Header`` in ``frame_id`` (stamp 0, set by ``CdrWriter.stamp``)."""
+    return CdrWriter().header(0, frame_id).bytes()
+
+
+@lru_cache(maxsize=16)
+def _trajectory_head(frame_id: str, joint: str) -> bytes:
+    """A ``MultiDOFJointTrajectory`` up to its points: header, ``joint_names = [joint]``."""
+    return CdrWriter(_head(frame_id)).u32(1).string(joint).bytes()
 
 
 def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
                    points: Sequence[tuple[int, Array]]) -> bytes:
-    """The serialized (CDR) ``MultiDOFJointTrajectory`` of :func:`trajectory_msg`.
-
-    Publishing these bytes costs a small part of building and converting the message object
-    (about 50 us a point), which matters at 200 Hz. Equal to rclpy's own serialization
-    except in padding bytes (checked by the tests through deserialisation).
-    """
-    if not points:
-        return trajectory_cdr_arrays(stamp, frame_id, joint, height, np.zeros(0, np.int64),
-                                     np.zeros((0, 3, 2)))
+    """A serialized ``MultiDOFJointTrajectory`` of one joint from (time_from_start [ns],
+    state (3, 2)) pairs: CoM position (z = ``height``), velocity, acceleration per point."""
     return trajectory_cdr_arrays(stamp, frame_id, joint, height,
                                  np.array([int(o) for o, _ in points], dtype=np.int64),
-                                 np.array([s for _, s in points], dtype=float))
+                                 np.array([s for _, s in points], dtype=float).reshape(-1, 3, 2))
 
 
 def trajectory_cdr_arrays(stamp: int, frame_id: str, joint: str, height: float,
                           offsets: NDArray[np.int64], states: Array) -> bytes:
     """:func:`trajectory_cdr` from arrays: ``offsets`` (k,) time_from_start [ns] and
     ``states`` (k, 3, 2); the points after the first one are written as one numpy block."""
-    points = list(zip(offsets[:1].tolist(), states[:1], strict=True))
-    buf = bytearray(_CDR_LE)
-    sec, nanosec = divmod(int(stamp), NS)
-    buf += struct.pack('<iI', sec, nanosec)
-    _cdr_string(buf, frame_id)
-    buf += bytes((-(len(buf) - 4)) % 4)
-    buf += struct.pack('<I', 1)
-    _cdr_string(buf, joint)
-    buf += bytes((-(len(buf) - 4)) % 4)
-    buf += struct.pack('<I', len(offsets))
+    w = CdrWriter(_trajectory_head(frame_id, joint)).stamp(stamp).u32(len(offsets))
     h = float(height)
-    for off, st in points:
-        sec, nanosec = divmod(int(off), NS)
-        packer = _POINT_ON_8 if (len(buf) - 4) % 8 == 0 else _POINT_OFF_8
-        buf += packer.pack(1, float(st[0, 0]), float(st[0, 1]), h, 0.0, 0.0, 0.0, 1.0,
-                           1, float(st[1, 0]), float(st[1, 1]), 0.0, 0.0, 0.0, 0.0,
-                           1, float(st[2, 0]), float(st[2, 1]), 0.0, 0.0, 0.0, 0.0,
-                           sec, nanosec)
+    if len(offsets):
+        (x, y), (vx, vy), (ax, ay) = states[0].tolist()
+        w.u32(1).f64((x, y, h, 0.0, 0.0, 0.0, 1.0))
+        w.u32(1).f64((vx, vy, *_NO_ANGULAR)).u32(1).f64((ax, ay, *_NO_ANGULAR))
+        w.time(int(offsets[0]))
     rest = len(offsets) - 1
-    if rest > 0:  # the first point ends on an 8-byte boundary: the others are 184 bytes each
+    if rest > 0:
         block = np.zeros(rest, dtype=_POINT_DTYPE)
         block['n_tr'] = block['n_vel'] = block['n_acc'] = 1
         block['tr'][:, 0:2] = states[1:, 0]
@@ -226,10 +182,9 @@ def trajectory_cdr_arrays(stamp: int, frame_id: str, joint: str, height: float,
         block['tr'][:, 6] = 1.0
         block['vel'][:, 0:2] = states[1:, 1]
         block['acc'][:, 0:2] = states[1:, 2]
-        sec, nanosec = np.divmod(offsets[1:], NS)
-        block['sec'], block['nanosec'] = sec, nanosec
-        buf += block.tobytes()
-    return bytes(buf)
+        block['sec'], block['nanosec'] = np.divmod(offsets[1:], NS)
+        w.raw(block.tobytes(), 8)
+    return w.bytes()
 
 
 def reference_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, int, Array]:
@@ -239,63 +194,23 @@ def reference_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, int, Array]:
     return stamp, duration_ns(msg.points[0].time_from_start), state
 
 
-def zmp_msg(zmp: Array, stamp: int, frame_id: str) -> PointStamped:
-    msg = PointStamped()
-    msg.header.stamp = time_msg(stamp)
-    msg.header.frame_id = frame_id
-    msg.point.x, msg.point.y = float(zmp[0]), float(zmp[1])
-    return msg
-
-
 def zmp_cdr(zmp: Array, stamp: int, frame_id: str) -> bytes:
-    """The serialized (CDR) ``PointStamped`` of :func:`zmp_msg`."""
-    buf = bytearray(_CDR_LE)
-    sec, nanosec = divmod(int(stamp), NS)
-    buf += struct.pack('<iI', sec, nanosec)
-    _cdr_string(buf, frame_id)
-    buf += bytes((-(len(buf) - 4)) % 8)
-    buf += struct.pack('<3d', float(zmp[0]), float(zmp[1]), 0.0)
-    return bytes(buf)
+    """A serialized ``geometry_msgs/PointStamped`` of the ZMP (z = 0)."""
+    return CdrWriter(_head(frame_id)).stamp(stamp).f64(
+        (float(zmp[0]), float(zmp[1]), 0.0)).bytes()
 
 
 # -- visualisation ---------------------------------------------------------------------------
 
-def preview_path(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> Path:
-    """A ``nav_msgs/Path`` through the points ``xy`` (k, 2) at height z, one stamp each."""
-    msg = Path()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = time_msg(stamps[0])
-    poses = []
-    for ns, (x, y) in zip(stamps, xy, strict=True):
-        p = PoseStamped()
-        p.header.frame_id = frame_id
-        p.header.stamp = time_msg(ns)
-        p.pose.position.x, p.pose.position.y, p.pose.position.z = float(x), float(y), z
-        p.pose.orientation.w = 1.0
-        poses.append(p)
-    msg.poses = poses
-    return msg
-
-
 def path_cdr(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> bytes:
-    """The serialized (CDR) ``nav_msgs/Path`` of :func:`preview_path` (a tenth of its cost)."""
-    frame = frame_id.encode() + b'\0'
-    head = struct.pack('<I', len(frame)) + frame
-    buf = bytearray(_CDR_LE)
-    sec, nanosec = divmod(int(stamps[0]), NS)
-    buf += struct.pack('<iI', sec, nanosec)
-    buf += head
-    buf += bytes((-(len(buf) - 4)) % 4)
-    buf += struct.pack('<I', len(stamps))
+    """A serialized ``nav_msgs/Path`` through the points ``xy`` (k, 2) at height z, one stamp
+    each (the path's header carries the first)."""
+    w = CdrWriter(_head(frame_id)).stamp(stamps[0]).u32(len(stamps))
+    frame = _head(frame_id)[12:]  # the same frame id string in every pose
     zf = float(z)
-    for ns, (x, y) in zip(stamps, xy, strict=True):
-        buf += bytes((-(len(buf) - 4)) % 4)
-        sec, nanosec = divmod(int(ns), NS)
-        buf += struct.pack('<iI', sec, nanosec)
-        buf += head
-        buf += bytes((-(len(buf) - 4)) % 8)
-        buf += struct.pack('<7d', float(x), float(y), zf, 0.0, 0.0, 0.0, 1.0)
-    return bytes(buf)
+    for ns, (x, y) in zip(stamps, xy.tolist(), strict=True):
+        w.time(ns).raw(frame, 4).f64((x, y, zf, 0.0, 0.0, 0.0, 1.0))
+    return w.bytes()
 
 
 def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
@@ -353,38 +268,15 @@ def support_markers(schedule: SupportSchedule, stamp: int, frame_id: str,
 # -- per-tick solver record ------------------------------------------------------------------
 
 RECORD_FIELDS: tuple[str, ...] = NAMES  # the record's wire fields (loop/record.py)
-
-
-def record_msg(values: dict[str, float]) -> Float64MultiArray:
-    """The per-tick record: one dimension labelled with the comma-separated field names."""
-    msg = Float64MultiArray()
-    n = len(RECORD_FIELDS)
-    msg.layout.dim = [MultiArrayDimension(label=','.join(RECORD_FIELDS), size=n, stride=n)]
-    msg.layout.data_offset = 0
-    msg.data = [float(values.get(name, -1.0)) for name in RECORD_FIELDS]
-    return msg
-
-
-def _record_head() -> bytes:
-    buf = bytearray(_CDR_LE)
-    buf += struct.pack('<I', 1)  # layout.dim: one dimension
-    _cdr_string(buf, ','.join(RECORD_FIELDS))
-    buf += bytes((-(len(buf) - 4)) % 4)
-    n = len(RECORD_FIELDS)
-    buf += struct.pack('<III', n, n, 0)  # size, stride, data_offset
-    buf += struct.pack('<I', n)  # data: n doubles
-    return bytes(buf)
-
-
-_RECORD_HEAD = _record_head()
-_RECORD_PAD = bytes((-(len(_RECORD_HEAD) - 4)) % 8)
-_RECORD_DATA = struct.Struct(f'<{len(RECORD_FIELDS)}d')
+# one labelled dimension (size = stride = the number of fields, data_offset 0), then the data
+_RECORD_HEAD = (CdrWriter().u32(1).string(','.join(NAMES)).u32(len(NAMES)).u32(len(NAMES))
+                .u32(0).u32(len(NAMES)).align(8).bytes())
 
 
 def record_cdr(values: Sequence[float]) -> bytes:
-    """The serialized (CDR) ``Float64MultiArray`` of :func:`record_msg`, from the values in
+    """A serialized ``std_msgs/Float64MultiArray`` of the per-tick record, from its values in
     ``RECORD_FIELDS`` order (``loop.record.wire_values``)."""
-    return _RECORD_HEAD + _RECORD_PAD + _RECORD_DATA.pack(*values)
+    return _RECORD_HEAD + np.asarray(values, dtype='<f8').tobytes()
 
 
 def record_from_msg(msg: Float64MultiArray) -> dict[str, float]:

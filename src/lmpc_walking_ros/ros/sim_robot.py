@@ -77,5 +77,5 @@ class SimulatedRobot(Node):
         self.steps += 1
 
     def publish_state(self) -> None:
-        self.pub.publish(cv.trajectory_msg(self.now_ns, self.frame_id, 'com', 0.0,
+        self.pub.publish(cv.trajectory_cdr(self.now_ns, self.frame_id, 'com', 0.0,
                                            [(0, self.sim.measure())]))
