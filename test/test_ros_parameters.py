@@ -137,14 +137,14 @@ def test_non_rebuild_parameters_apply_at_once(walking):
 
 
 def test_readme_lists_every_parameter_as_declared():
-    """The README's table is ``settings.markdown_table()``: names, types, defaults (from
-    config/hrp2.yaml), ranges and meanings cannot drift from the code."""
+    """The docs' parameter table (docs/interface.md, linked from the README) is
+    ``settings.markdown_table()``: names, types, defaults (from config/hrp2.yaml), ranges and
+    meanings cannot drift from the code."""
     from pathlib import Path
 
-    readme = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
-    assert settings.markdown_table() in readme, (
-        'regenerate the table: python -c "from lmpc_walking_ros.loop.settings import '
-        'markdown_table; print(markdown_table())"')
+    doc = (Path(__file__).resolve().parents[1] / 'docs' / 'interface.md').read_text()
+    assert settings.markdown_table() in doc, (
+        'regenerate the tables: python -m lmpc_walking_ros.doc_tables')
 
 
 @pytest.mark.parametrize('name', ['hrp2.yaml', 'hrp2_plain.yaml'])

@@ -1,5 +1,5 @@
-"""Running the node: the executor (``single`` or ``events``), the spin loop, and ``main``, the
-``walking_pattern_generator`` console script.
+"""Running a node: the executor (``single`` or ``events``), the spin loop, the process around
+them (``run``), and ``main``, the ``walking_pattern_generator`` console script.
 
     ros2 run lmpc_walking_ros walking_pattern_generator [--executor single|events] \
         --ros-args --params-file config/hrp2.yaml
@@ -38,22 +38,17 @@ def make_executor(name: str, context: Context | None = None) -> Executor:
     raise ValueError(f'unknown executor {name!r}: single or events')
 
 
-def main(args: list[str] | None = None) -> int:
-    """Create the node, configure and activate it if ``autostart``, spin until shutdown."""
-    about = ' '.join(node_module.__doc__.split('\n\n')[0].split())  # its first paragraph
-    parser = argparse.ArgumentParser(prog=NODE_NAME, description=about)
-    parser.add_argument('--executor', default='single', choices=('single', 'events'),
-                        help='rclpy executor (see docs/benchmarks.md for the measurement)')
-    opts = parser.parse_args(remove_ros_args(sys.argv if args is None else args)[1:])
+def run(make_node: Callable[[], Node], args: list[str] | None = None,
+        executor: str = 'single', start: Callable[[Node], None] = lambda node: None) -> int:
+    """``rclpy.init``, the node, ``start(node)``, spin until Ctrl-C or shutdown, clean up."""
     rclpy.init(args=args)
     node = None
     try:
-        node = WalkingPatternGenerator()
-        executor = make_executor(opts.executor)
-        executor.add_node(node)
-        if node.get_parameter('autostart').value and not node.start():
-            node.get_logger().error('autostart failed; waiting for lifecycle transitions')
-        spin(executor, node)
+        node = make_node()
+        spinner = make_executor(executor)
+        spinner.add_node(node)
+        start(node)
+        spin(spinner, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -61,6 +56,22 @@ def main(args: list[str] | None = None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def autostart(node: WalkingPatternGenerator) -> None:
+    """Configure and activate if the ``autostart`` parameter says so."""
+    if node.get_parameter('autostart').value and not node.start():
+        node.get_logger().error('autostart failed; waiting for lifecycle transitions')
+
+
+def main(args: list[str] | None = None) -> int:
+    """Create the node, configure and activate it if ``autostart``, spin until shutdown."""
+    about = ' '.join(node_module.__doc__.split('\n\n')[0].split())  # its first paragraph
+    parser = argparse.ArgumentParser(prog=NODE_NAME, description=about)
+    parser.add_argument('--executor', default='single', choices=('single', 'events'),
+                        help='rclpy executor (see docs/benchmarks.md for the measurement)')
+    opts = parser.parse_args(remove_ros_args(sys.argv if args is None else args)[1:])
+    return run(WalkingPatternGenerator, args, opts.executor, autostart)
 
 
 if __name__ == '__main__':

@@ -51,19 +51,6 @@ class PlanPublisher(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from .main import run
 
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlanPublisher()
-        node.publish_default()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(PlanPublisher, args, start=lambda node: node.publish_default())
