@@ -66,7 +66,7 @@ def test_core_and_loop_import_and_run_without_rclpy_loaded():
         'import lmpc_walking_ros.core as core\n'
         'from lmpc_walking_ros.core import controller, simulation, solvers, plans, config\n'
         'from lmpc_walking_ros.loop import engine, rebuild, record, settings, stats\n'
-        'from lmpc_walking_ros.loop import walking_loop\n'
+        'from lmpc_walking_ros.loop import inout, walking_loop\n'
         'loop = walking_loop.WalkingLoop(engine.build_engine(settings.Settings()))\n'
         'bad = [m for m in sys.modules if m.split(".")[0] in ("rclpy", "rosidl_parser",\n'
         '       "ament_index_python") or m.split(".")[0].endswith("_msgs")]\n'

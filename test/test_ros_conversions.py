@@ -20,7 +20,7 @@ from lmpc_walking_ros.core.simulation import initial_state
 from lmpc_walking_ros.core.solvers import make_solver
 from lmpc_walking_ros.loop import settings
 from lmpc_walking_ros.loop.handover import handover_error
-from lmpc_walking_ros.loop.walking_loop import active_edges, all_finite
+from lmpc_walking_ros.loop.inout import active_edges, all_finite
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros import parameters
 

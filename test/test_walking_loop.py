@@ -15,9 +15,10 @@ from lmpc_walking_ros.core.plans import default_plan, walking_plan
 from lmpc_walking_ros.core.solvers import SolverStatus
 from lmpc_walking_ros.loop import rebuild as rebuild_module
 from lmpc_walking_ros.loop.engine import build_engine
+from lmpc_walking_ros.loop.inout import Level, Source, StampedPlan
 from lmpc_walking_ros.loop.record import FIELDS, LoopMode, status_code, wire_values
 from lmpc_walking_ros.loop.settings import Settings
-from lmpc_walking_ros.loop.walking_loop import Level, Source, StampedPlan, WalkingLoop
+from lmpc_walking_ros.loop.walking_loop import WalkingLoop
 
 EPOCH = 7_000_000_000  # ROS time [ns] of the plans' time 0
 PERIOD = 20_000_000  # the loop of Settings(): constant 20 ms sampling, one tick per window

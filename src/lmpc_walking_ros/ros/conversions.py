@@ -27,8 +27,8 @@ from ..core.errors import InputError, PlanError
 from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array
 from ..core.polygons import foot_corners
+from ..loop.inout import StampedPlan, TimedFootstep
 from ..loop.record import NAMES
-from ..loop.walking_loop import StampedPlan, TimedFootstep
 from .cdr import NS, CdrWriter
 
 # -- time -------------------------------------------------------------------------------------

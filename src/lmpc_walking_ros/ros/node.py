@@ -23,10 +23,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
 from ..loop.engine import Engine, build_engine
+from ..loop.inout import Event, Level, Source, TickOutput
 from ..loop.record import TickRecord, wire_values
 from ..loop.settings import SPECS, Settings, cross_check, range_error
 from ..loop.stats import TickStats
-from ..loop.walking_loop import Event, Level, Source, TickOutput, WalkingLoop
+from ..loop.walking_loop import WalkingLoop
 from . import conversions as cv
 from . import interface as io
 from . import parameters

@@ -1,0 +1,142 @@
+"""What the walking loop takes in and gives out, as plain core types: a footstep plan with
+absolute stamps (:class:`StampedPlan`), the events it reports (:class:`Event`), and what one
+tick produces (:class:`TickOutput`: :class:`References`, the window, the record) or the
+visualisation reads (:class:`Preview`)."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.controller import ControlStep
+from ..core.footsteps import Footstep, FootstepPlan, SupportSchedule
+from ..core.lip import Array
+from .record import TickRecord
+
+NS = 1_000_000_000
+
+
+# -- inputs and events -------------------------------------------------------------------------
+
+class TimedFootstep(NamedTuple):
+    """A footstep as a planner sends it: sole centre, yaw, touchdown stamp [ns]."""
+
+    x: float  # [m]
+    y: float  # [m]
+    yaw: float  # [rad]
+    touchdown_ns: int  # absolute time (ROS time) of its touchdown t_i
+
+
+@dataclass(frozen=True)
+class StampedPlan:
+    """A footstep plan as it arrives: absolute touchdown stamps, its frame and stamp."""
+
+    footsteps: tuple[TimedFootstep, ...]
+    frame_id: str = ''  # '' counts as the world frame
+    stamp_ns: int = 0  # when it was made: a plan stamped before the one in use is stale
+
+    def on_axis(self, epoch_ns: int, double_support: float) -> FootstepPlan:
+        """The core's plan, touchdowns in seconds after ``epoch_ns`` (PlanError if invalid
+        with double support T_d)."""
+        return FootstepPlan([Footstep(float(s.x), float(s.y), float(s.yaw),
+                                      (s.touchdown_ns - epoch_ns) * 1e-9)
+                             for s in self.footsteps], double_support)
+
+    @classmethod
+    def of(cls, plan: FootstepPlan, start_ns: int, frame_id: str = '',
+           stamp_ns: int = 0) -> StampedPlan:
+        """A core plan whose times are seconds after ``start_ns``, stamped."""
+        return cls(tuple(TimedFootstep(s.x, s.y, s.yaw, start_ns + round(s.time * NS))
+                         for s in plan.footsteps), frame_id, stamp_ns)
+
+
+class Source(enum.Enum):
+    """What an event is about."""
+
+    PLAN = 'plan'
+    STATE = 'state'
+    PARAMETERS = 'parameters'
+    LOOP = 'loop'
+
+
+class Level(enum.Enum):
+    INFO = 'info'
+    WARN = 'warn'
+    REFUSED = 'refused'  # an input refused: the loop goes on with what it had
+    ERROR = 'error'
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the loop refused, warns of or reports; ``revert`` names the parameters to set
+    back (a failed rebuild)."""
+
+    level: Level
+    source: Source
+    text: str
+    revert: tuple[str, ...] = ()
+
+
+# -- outputs -----------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class References:
+    """The CoM and ZMP references of one control instant (finite, checked)."""
+
+    stamp_ns: int  # ROS time of the control instant t_k
+    offsets_ns: NDArray[np.int64]  # (k,) after t_k: [0] the control period, then previews
+    states: Array  # (k, 3, 2) CoM position, velocity, acceleration at those offsets
+    jerk: Array  # (2,) the jerk applied from t_k over the control period
+    zmp: Array  # (2,) the ZMP of point 0
+
+    @property
+    def zmp_stamp_ns(self) -> int:
+        return self.stamp_ns + int(self.offsets_ns[0])
+
+
+@dataclass(frozen=True, eq=False)
+class TickOutput:
+    """What one control instant produced."""
+
+    t_ns: int  # the control instant on the loop's axis [ns]
+    stamp_ns: int  # the same in ROS time
+    references: References | None  # None: non-finite, not to be published (ERROR reported)
+    step: ControlStep | None  # the window solved; None: the last good preview was followed
+    record: TickRecord  # mode, solver figures, timing (the caller completes publish/compute)
+
+
+@dataclass(frozen=True, eq=False)
+class Preview:
+    """The last good window, for visualisation: its samples, the supports, the active edges."""
+
+    stamps_ns: list[int]  # ROS time of each sample
+    com: Array  # (N, 2)
+    zmp: Array  # (N, 2)
+    schedule: SupportSchedule
+    window_stamp_ns: int  # ROS time of the window start
+    span: tuple[float, float]  # (first, last) time of the window on the loop's axis [s]
+    edges: list[tuple[Array, Array]]  # end points of the edge of every active row
+
+    @property
+    def finite(self) -> bool:
+        return all_finite(self.com, self.zmp)
+
+
+def all_finite(*arrays: Array) -> bool:
+    """Whether every value of every array is finite."""
+    return all(np.isfinite(a).all() for a in arrays)
+
+
+def active_edges(step: ControlStep) -> list[tuple[Array, Array]]:
+    """End points of the polygon edge of every active row of a window."""
+    rows = step.qp.rows
+    segments = []
+    for r in step.solution.active.tolist():
+        v = rows.phases[int(rows.sample[r])].polygon.vertices
+        e = int(rows.edge[r])
+        segments.append((v[e], v[(e + 1) % len(v)]))
+    return segments
