@@ -6,7 +6,9 @@ visualisation reads (:class:`Preview`)."""
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -15,7 +17,7 @@ from numpy.typing import NDArray
 from ..core.controller import ControlStep
 from ..core.footsteps import Footstep, FootstepPlan, SupportSchedule
 from ..core.lip import Array
-from .record import TickRecord
+from .record import TickRecord, TickTiming
 
 NS = 1_000_000_000
 
@@ -106,7 +108,14 @@ class TickOutput:
     stamp_ns: int  # the same in ROS time
     references: References | None  # None: non-finite, not to be published (ERROR reported)
     step: ControlStep | None  # the window solved; None: the last good preview was followed
-    record: TickRecord  # mode, solver figures, timing (the caller completes publish/compute)
+    timing: TickTiming  # the loop's parts; the caller adds its own (publish, compute, cpu)
+    make_record: Callable[[], TickRecord] = field(repr=False)
+
+    @cached_property
+    def record(self) -> TickRecord:
+        """Mode, solver figures, timing: built when first read, so that a caller publishes the
+        references first (it completes ``record.timing`` with its own figures)."""
+        return self.make_record()
 
 
 @dataclass(frozen=True, eq=False)

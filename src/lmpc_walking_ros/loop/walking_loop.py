@@ -304,7 +304,7 @@ class WalkingLoop:
         sol = step.solution if step is not None else None
         timing.solve = sol.solve_time if sol is not None else 0.0
         timing.window = step_time - timing.solve
-        delta = 0 if step is None else active_set_delta(self.last_step, step)
+        previous = self.last_step
         if step is None:
             refs = self._fallback_references(t_ns, state)
         else:
@@ -313,24 +313,35 @@ class WalkingLoop:
         if refs is None:
             self._report(Level.ERROR, Source.LOOP,
                          f'non-finite references at t = {t:.3f} s were not published')
+        facts = (t, mode, age, step, reason, previous, self.jerk, self._last_refs,
+                 self.controller.schedule, timing)
+        timing.loop = time.perf_counter() - started - timing.state_read - step_time
+        return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=refs,
+                          step=step, timing=timing, make_record=lambda: self._record(*facts))
+
+    def _record(self, t: float, mode: LoopMode, age: float | None, step: ControlStep | None,
+                reason: str, previous: ControlStep | None, jerk: Array,
+                last_refs: tuple[int, Array] | None, schedule: SupportSchedule,
+                timing: TickTiming) -> TickRecord:
+        """The record of a tick (built when it is first read, after the references are out:
+        its bookkeeping, the active-set delta and the ZMP margin, is off the control path)."""
+        sol = step.solution if step is not None else None
         rec = TickRecord(
             t=t, period=self.engine.control_period, mode=mode, state_age=age,
             status=sol.status if sol else None, iterations=sol.iterations if sol else 0,
             active_set_changes=sol.active_set_changes if sol else 0,
-            active_constraints=len(sol.active) if sol else 0, active_set_delta=delta,
+            active_constraints=len(sol.active) if sol else 0,
+            active_set_delta=0 if step is None else active_set_delta(previous, step),
             guess_exact=step.guess_exact if step else None,
             over_budget=bool(sol and sol.solve_time > self.engine.settings.solve_budget),
             fallback=reason, sequence=step.sequence if step else 'n/a',
             rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
-            jerk=self.jerk.copy(), timing=timing)
-        if self._last_refs is not None:
-            t_ref, zmp = self._last_refs
+            jerk=jerk.copy(), timing=timing)
+        if last_refs is not None:
+            t_ref, zmp = last_refs
             rec.zmp = zmp
-            rec.zmp_margin = float(
-                self.controller.schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp))
-        timing.loop = time.perf_counter() - started - timing.state_read - step_time
-        return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=refs,
-                          step=step, record=rec)
+            rec.zmp_margin = float(schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp))
+        return rec
 
     def prepare_next(self) -> None:
         """After the references are out: the next window's rows and warm start (off the

@@ -317,7 +317,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self._follow_control_period()
         if out is None:
             return False
-        timing = out.record.timing
+        timing = out.timing
         mark = time.perf_counter()
         self._publish_references(out)
         timing.publish = time.perf_counter() - mark
