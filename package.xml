@@ -31,9 +31,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>proxsuite</exec_depend>
+  <exec_depend>quadprog-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>quadprog-pip</test_depend>
   <test_depend>ament_flake8</test_depend>
 
   <export>

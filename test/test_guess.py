@@ -76,10 +76,15 @@ def test_a_time_capped_solve_carries_its_working_set_into_the_next_guess(params)
     assert stopped, 'the push should need more than 6 iterations'
     i = stopped[0]
     a, b = log.steps[i], log.steps[i + 1]
-    working = {key for key in a.solution.active_keys(a.qp) if key in b.qp.rows.index}
+    # rows at the window's last sample are held by the end of the horizon: the guess moves
+    # them to the new last sample (guess.py); the others keep their absolute time
+    t_last, t_new = a.qp.rows.keys[-1][0], b.qp.rows.keys[-1][0]
+    working = {(t_new, key[1]) if key[0] == t_last else key
+               for key in a.solution.active_keys(a.qp)}
+    working = {key for key in working if key in b.qp.rows.index}
     g = ActiveSetGuess()
     g.update(a.qp, a.solution)
-    assert working <= g.guess(b.qp.rows, b.qp.t0)
+    assert working and working <= g.guess(b.qp.rows, b.qp.t0)
     # and the walk still never leaves the polygon: capped iterates are feasible
     assert log.worst_margin > -1e-3
 

@@ -3,22 +3,32 @@ first jerk."""
 
 from __future__ import annotations
 
+import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
 from .constraints import window_constraints
-from .errors import InputError
-from .feasible import feasible_point, into_polygons, reach
+from .errors import InputError, SolverError
+from .feasible import feasible_point, shifted_feasible
 from .footsteps import FootstepPlan, SupportSchedule
 from .lip import Array, integrate
 from .params import WalkingParams
 from .qp import WindowQP
+from .recovery import RecoveryQP
 from .sampling import SamplingScheme, make_scheme
-from .solvers.base import QPSolution, QPSolver
-from .warm import WarmStarter
+from .solvers.base import QPSolution, QPSolver, SolverStatus
+from .warm import WarmStarter, shift_jerks
+
+
+class ControlMode(enum.Enum):
+    """Which problem gave a tick's jerks."""
+
+    HARD = 'hard'  # the hard QP: its optimum, or a capped iterate no worse than the shifted plan
+    RECOVERY = 'recovery'  # the soft QP (recovery.py), after the hard one failed
+    FALLBACK = 'fallback'  # neither: the shifted previous plan made feasible, or eq. 14's point
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,8 +47,9 @@ class ControlStep:
     qp: WindowQP
     U: Array  # (2N,) the jerks used: the solution's, or the fallback's
     guess_exact: bool | None = None  # the window's guessed active set was the optimal one
-    fallback: str = ''  # why the solver's U was not used ('' when it was)
+    fallback: str = ''  # why the hard solver's U was not used ('' when it was)
     sequence: str = ''  # label of the sampling sequence
+    mode: ControlMode = ControlMode.HARD
 
     def __repr__(self) -> str:
         return (f'ControlStep(t={self.t:.4f}, tick={self.tick}, jerk={self.jerk.tolist()}, '
@@ -143,12 +154,19 @@ class RecedingHorizonController:
 
     With ``warm_start`` (default), each solve gets the guessed active set and the shifted
     previous solution (``WarmStarter``); backends use what they can.
+
+    Every tick solves the hard QP first; ``ControlStep.mode`` tells what was used (see
+    ``_usable``): the hard solution, the ``recovery`` QP (default: ``RecoveryQP()``; None
+    or False: none) when the hard solve failed, or a fallback. A failed tick does not
+    change what the next one tries: the hard QP again.
     """
 
     def __init__(self, params: WalkingParams, plan: FootstepPlan, solver: QPSolver,
-                 scheme: SamplingScheme | None = None, warm_start: bool = True) -> None:
+                 scheme: SamplingScheme | None = None, warm_start: bool = True,
+                 recovery: RecoveryQP | None | bool = True) -> None:
         self.params = params
         self.solver = solver
+        self.recovery = RecoveryQP() if recovery is True else (recovery or None)
         self.scheme = scheme or make_scheme(params)
         self.sub_intervals = self.scheme.sub_intervals
         self.schedule = SupportSchedule(plan, params.timing.double_support_duration, params.foot)
@@ -249,45 +267,95 @@ class RecedingHorizonController:
                 window_state = integrate(window_state, jerk, -tau)
         qp = self.window(t0, window_state, pins)
         warm = self.warm_starter.warm(qp) if self.warm_starter else None
-        sol = self.solver.solve(qp, warm)
-        U, fallback = self._usable(qp, sol)
-        exact = self.warm_starter.update(qp, sol, U) if self.warm_starter else None
-        out = self._outcome(t, j, qp, sol, U, state, window_state, exact, fallback)
+        try:
+            sol = self.solver.solve(qp, warm)
+        except SolverError as exc:  # a backend's own failure: a status here, like the rest
+            sol = QPSolution(U=np.full(qp.n, np.nan), multipliers=np.zeros(qp.m),
+                             active=np.zeros(0, dtype=np.intp),
+                             status=SolverStatus.NUMERICAL_ERROR, iterations=0,
+                             solve_time=0.0, solver=f'{self.solver.name} ({exc})')
+        U, mode, fallback, carried = self._usable(qp, sol)
+        exact = None
+        if self.warm_starter:
+            if carried is None:  # the working set carried on: the used jerks' tight rows
+                carried = replace(sol, U=U, multipliers=np.zeros(qp.m),
+                                  active=np.flatnonzero(qp.constraint_values(U) <= 1e-9))
+            exact = self.warm_starter.update(qp, carried, U)
+        out = self._outcome(t, j, qp, sol, U, state, window_state, exact, fallback, mode)
         if self._window_t0 is not None:
             self._applied = self._applied[:j] + [out.jerk]
         self._last = out
         return out
 
-    def _usable(self, qp: WindowQP, sol: QPSolution) -> tuple[Array, str]:
-        """The jerks to use: the solver's when they are finite and feasible (an optimal
-        solution, or a primal iterate stopped at a cap), else the previous plan's ZMP path
-        reached from the current state, else the feasible point of eq. 14."""
+    def _usable(self, qp: WindowQP, sol: QPSolution
+                ) -> tuple[Array, ControlMode, str, QPSolution | None]:
+        """The jerks to use, the mode, why the hard solution was not used ('' when it was),
+        and the solution the warm start carries on (None: the jerks' tight rows).
+
+        HARD: the hard solver's U when it is optimal, or when it stopped at a cap with a
+        feasible iterate no worse than the shifted previous plan (the active-set solver
+        guarantees it; other backends are checked here). RECOVERY: when the hard solve
+        failed (infeasible, numerical error, non-finite or infeasible iterate), the soft
+        QP of ``recovery.py``. FALLBACK: when that fails too, or the iterate is worse
+        than the shifted previous plan, that plan made feasible (``shifted_feasible``: the
+        previous jerks, which keep the CoM on the previous plan's course, not only its
+        ZMP), else the feasible point of eq. 14.
+        """
         tol = 1e-6
-        if np.all(np.isfinite(sol.U)) and (
-                sol.ok or (sol.status.stopped_early and _feasible(qp, sol.U, tol))):
-            return sol.U, ''
+        finite = bool(np.all(np.isfinite(sol.U)))
+        if finite and sol.ok:
+            return sol.U, ControlMode.HARD, '', sol
+        shifted = self._shifted(qp)
+        if finite and sol.status.stopped_early and _feasible(qp, sol.U, tol):
+            if shifted is None or qp.objective(sol.U) <= _objective_bound(qp, shifted):
+                return sol.U, ControlMode.HARD, '', sol
+            return shifted, ControlMode.FALLBACK, (f'solver {sol.status.value} above the '
+                                                   'shifted previous plan: shifted plan'), None
         reason = f'solver {sol.status.value}'
-        last = self._last
-        if last is not None:
-            # the previous plan's ZMP path at this window's samples, kept inside the polygons,
-            # reached from the current state (eq. 14)
-            Z = last.zmp_at(qp.t0 + qp.seq.prediction.times)
-            U = reach(qp, into_polygons(qp, Z))
-            if _feasible(qp, U, tol):
-                return U, reason + ': shifted previous plan'
+        if self.recovery is not None:
+            try:
+                rec = self.recovery.solve(qp)
+            except SolverError as exc:
+                reason += f', recovery QP failed ({exc})'
+            else:
+                r = rec.solution
+                usable = r.ok and bool(np.all(np.isfinite(r.U)))
+                if usable and (rec.violation <= tol or shifted is None
+                               or not _feasible(qp, shifted, tol)):
+                    what = ('hard solution' if rec.violation <= tol else
+                            f'ZMP up to {rec.violation * 1e3:.1f} mm outside')
+                    return r.U, ControlMode.RECOVERY, f'{reason}: recovery QP ({what})', r
+                reason += f', recovery QP {r.status.value}'
+        if shifted is not None and _feasible(qp, shifted, tol):
+            return shifted, ControlMode.FALLBACK, reason + ': shifted previous plan', None
         U0, _ = feasible_point(qp)
-        return U0, reason + ': feasible point (eq. 14)'
+        return U0, ControlMode.FALLBACK, reason + ': feasible point (eq. 14)', None
+
+    def _shifted(self, qp: WindowQP) -> Array | None:
+        """The previous tick's jerks resampled on this window and made feasible from its
+        state (None before the first tick)."""
+        last = self._last
+        if last is None:
+            return None
+        U = shift_jerks(last.U, last.qp.t0, last.qp.seq.intervals, qp.t0, qp.seq)
+        return shifted_feasible(qp, U)[0]
 
     def _outcome(self, t: float, j: int, qp: WindowQP, sol: QPSolution, U: Array,
                  state: Array, window_state: Array, exact: bool | None,
-                 fallback: str) -> ControlStep:
+                 fallback: str, mode: ControlMode) -> ControlStep:
         seq, N = qp.seq, qp.seq.N
         jerk = np.array([U[j], U[N + j]])
         tau = seq.intervals[j]
         return ControlStep(
             t=t, t0=qp.t0, tick=j, state=state, window_state=window_state, jerk=jerk,
             interval=tau, next_state=integrate(state, jerk, tau), solution=sol, qp=qp, U=U,
-            guess_exact=exact, fallback=fallback, sequence=seq.label)
+            guess_exact=exact, fallback=fallback, sequence=seq.label, mode=mode)
+
+
+def _objective_bound(qp: WindowQP, U: Array) -> float:
+    """The objective of U (eq. 12) with a relative rounding allowance."""
+    q = qp.objective(U)
+    return q + 1e-9 * max(1.0, abs(q))
 
 
 def _feasible(qp: WindowQP, U: Array, tol: float) -> bool:

@@ -77,9 +77,10 @@ def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list
     return reach(qp, zmp_targets(qp, kept)), kept
 
 
-def into_polygons(qp: WindowQP, Z: Array) -> Array:
-    """Z (N, 2) with every sample's point moved towards its polygon's centre until inside
-    (unchanged where it already is)."""
+def into_polygons(qp: WindowQP, Z: Array, margin: float = 0.0) -> Array:
+    """Z (N, 2) with every sample's point outside its polygon moved towards the polygon's
+    centre until inside, ``margin`` [m] (at most the centre's own distance) from the nearest
+    edge it crossed (unchanged where it already is inside)."""
     rows = qp.rows
     out = np.array(Z, dtype=float)
     c = rows.centres
@@ -89,8 +90,13 @@ def into_polygons(qp: WindowQP, Z: Array) -> Array:
     room = np.einsum('ij,ij->i', rows.normals, c.take(k, 0)) + rows.e  # > 0: centre inside
     with np.errstate(divide='ignore', invalid='ignore'):
         s = np.where(nd < 0.0, room / -nd, np.inf)
+        inner = np.where(nd < 0.0, np.maximum(room - margin, 0.0) / -nd, np.inf)
     scale = np.ones(len(out))
     np.minimum.at(scale, k, s)
+    if margin > 0.0:  # the samples outside go ``margin`` inside
+        deeper = np.ones(len(out))
+        np.minimum.at(deeper, k, inner)
+        scale = np.where(scale < 1.0, deeper, scale)
     return c + np.minimum(scale, 1.0)[:, None] * d
 
 
@@ -106,3 +112,26 @@ def reach(qp: WindowQP, Z: Array) -> Array:
     U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
     U[p:N], U[N + p:] = free[:, 0], free[:, 1]
     return U
+
+
+def shifted_feasible(qp: WindowQP, U: Array, tight_tol: float = 1e-9,
+                     margin: float = 0.0) -> tuple[Array, Array]:
+    """The previous plan's jerks ``U`` (2N,), shifted to this window (``warm.shift_jerks``)
+    and applied from its state, made feasible: where their ZMP leaves a sample's polygon,
+    that sample's ZMP is moved inside (``into_polygons``) and the jerks are re-derived from
+    there on (eq. 14, ``reach``), so the point keeps the shifted plan's ZMP wherever it was
+    feasible, and its jerks up to the first sample that was not. The pins are imposed.
+
+    Returns the point and the rows tight at it (within ``tight_tol`` [m]: the edges the
+    moved samples now sit on, and those the shifted plan already touched), a working set a
+    primal active-set method can start from.
+    """
+    U = np.array(U, dtype=float)
+    if qp.n_pins:
+        U[qp.pinned_vars] = qp.b_eq
+    c = qp.constraint_values(U)
+    if qp.m and float(c.min()) < 0.0:
+        U = reach(qp, into_polygons(qp, np.stack(qp.zmp(U), axis=1), margin))
+        c = qp.constraint_values(U)
+    return U, np.flatnonzero(c <= tight_tol)
+

@@ -10,21 +10,28 @@ is solved through its Schur complement S = A_W H^-1 A_W^T, whose entries are rea
 H^-1 Pu^T for the pinned jerks (eq. 16c). The Cholesky factor of S is extended by one row per
 added constraint (O(|W|^2)) and rebuilt only when a constraint is dropped: no factorisation of
 H or of the full KKT system during a solve. Everything is tracked through the ZMP, as (N, 2)
-arrays (columns x, y), so that one step evaluates all m rows with one gather. Iterates stay
-feasible, so a solve stopped at an iteration or time cap returns a feasible U and its working
-set. U_0 of eq. 14 is formed only if the first step is blocked: when the guess is right, the
-step from any feasible U_0 ends at the minimiser on W.
+arrays (columns x, y), so that one step evaluates all m rows with one gather.
+
+Anytime safety. The first iteration is the hot start: the minimiser U_W on the guessed W.
+When it is feasible with no negative multiplier it is the optimum (a right guess). Otherwise
+the iterates start from the better of U_W (if feasible) and the shifted previous plan made
+feasible for this window (``feasible.shifted_feasible``, from ``warm.U``), the latter with
+the rows tight at it as W. Every later step descends on its own W, so a solve stopped at an
+iteration or time cap returns a feasible U, its working set (rows tight at U), and an
+objective no worse than the shifted previous plan's. Without ``warm.U`` (a cold solve) a
+blocked first step starts from U_0 of eq. 14 with the guess active.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from ..feasible import feasible_point, select_guess
+from ..feasible import feasible_point, select_guess, shifted_feasible
 from ..lip import Array
 from ..qp import WindowQP
 from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
@@ -34,6 +41,9 @@ from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 class ActiveSetSettings:
     max_iter: int = 500  # iterations (each one a step, an addition or a removal)
     time_limit: float = float('inf')  # [s] per solve; stop there with a feasible iterate
+    clock: Callable[[], float] = time.perf_counter  # [s] read against time_limit
+    # start from the shifted previous plan (warm.U) when the hot start is not optimal at once
+    anchored: bool = True
     primal_tol: float = 1e-10  # [m] a row is violated below -primal_tol
     dual_tol: float = 1e-9  # relative: lam >= -dual_tol * max(1, |lam|_inf) is optimal
     dependent_tol: float = 1e-12  # relative pivot below which an added row is dependent
@@ -173,9 +183,11 @@ class _WorkingSet:
 class ActiveSetSolver:
     """Primal active-set QP solver, hot-started from a guessed working set (Sec. III-C, IV).
 
-    ``solve(qp, warm)`` starts from the feasible point of eq. 14 with the rows of
-    ``warm.active_keys`` (those that exist in ``qp``) active at it, or from the polygons'
-    centres with an empty working set when there is no guess ("cold").
+    ``solve(qp, warm)`` hot-starts from the rows of ``warm.active_keys`` (those that exist
+    in ``qp``) or ``warm.active_rows``, and from ``warm.U`` (the shifted previous plan) when
+    that guess is not optimal at once (see the module's docstring); with no warm start it
+    starts from the polygons' centres with an empty working set ("cold"). ``settings.clock``
+    is what ``time_limit`` is read against (injectable, for deterministic tests).
     """
 
     name = 'active-set'
@@ -197,8 +209,9 @@ class ActiveSetSolver:
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
         rows = qp.rows
         E, e = qp.E_interleaved, rows.e  # problem data, like E_bar for the dense backends
-        t_start = time.perf_counter()
         cfg = self.settings
+        clock = cfg.clock
+        t_start = clock()
         guess: list[int] = []
         if warm is not None and warm.active_rows is not None:
             guess = warm.active_rows.tolist()  # a working set of this window: usable as it is
@@ -206,20 +219,44 @@ class ActiveSetSolver:
             index = rows.index
             found = [index.get(k) for k in warm.active_keys]
             guess = select_guess(qp, [r for r in found if r is not None])
+        shifted = warm.U if warm is not None and cfg.anchored else None
         seq, p = qp.seq, qp.n_eq
         N = seq.N
         Pu = seq.prediction.Pu
+        H, g2 = seq.H_axis, qp.g.reshape(2, N).T
         # the unconstrained minimiser and its ZMP, as (N, 2) arrays
-        U_unc = -(seq.H_inv_axis @ qp.g.reshape(2, N).T)
+        U_unc = -(seq.H_inv_axis @ g2)
         Z_unc = qp.Zs2 + Pu @ U_unc
 
         def values(Z: Array) -> Array:  # E Z + e (eq. 9), all rows at once
             return np.dot(E, Z.ravel()) + e
 
+        def objective(U2: Array) -> float:  # eq. 12 on (N, 2) jerks
+            return float(0.5 * np.vdot(U2, H @ U2) + np.vdot(g2, U2))
+
+        anchor: _Anchor | None = None
+
+        def anchored() -> _Anchor:
+            nonlocal anchor
+            if anchor is None:
+                U0, tight = shifted_feasible(qp, shifted)
+                U2 = U0.reshape(2, N).T
+                anchor = _Anchor(U2, qp.Zs2 + Pu @ U2, objective(U2), tight)
+            return anchor
+
         ws = _WorkingSet(qp, Z_unc, U_unc)
         ws.start(guess, cfg.dependent_tol)
         excluded = np.zeros(qp.m, dtype=bool)  # rows in W, or found dependent on W
         excluded.put(ws.members, True)
+
+        def restart(a: _Anchor) -> tuple[_WorkingSet, Array]:
+            """W := the rows tight at the anchored point (a valid primal start)."""
+            w = _WorkingSet(qp, Z_unc, U_unc)
+            w.start(a.tight.tolist(), cfg.dependent_tol)
+            ex = np.zeros(qp.m, dtype=bool)
+            ex.put(w.members, True)
+            return w, ex
+
         tol = cfg.primal_tol
         U: Array | None = None
         Z = c = Z_unc
@@ -227,7 +264,7 @@ class ActiveSetSolver:
         status = SolverStatus.MAX_ITER
         lam = np.zeros(0)
         while iterations < cfg.max_iter:
-            if time.perf_counter() - t_start > cfg.time_limit:
+            if clock() - t_start > cfg.time_limit:
                 status = SolverStatus.TIME_LIMIT
                 break
             iterations += 1
@@ -242,11 +279,14 @@ class ActiveSetSolver:
             r, alpha = -1, 1.0
             # rows in W sit at zero, so one minimum tells whether the step is blocked
             violated = None if c_w.min() >= -tol else (c_w < -tol) & ~excluded
-            if violated is not None and violated.any():  # the step towards U_W is blocked
-                if U is None:
-                    U0, _ = feasible_point(qp, ws.members)  # eq. 14
-                    U = U0.reshape(2, N).T
-                    Z = qp.Zs2 + Pu @ U
+            blocked = violated is not None and bool(violated.any())
+            start = U is None  # the first step, from the hot start
+            U_from = U
+            if blocked:  # the step towards U_W is blocked
+                if U_from is None:  # U_0 of eq. 14 with the guess active
+                    U0, _ = feasible_point(qp, ws.members)
+                    U_from = U0.reshape(2, N).T
+                    Z = qp.Zs2 + Pu @ U_from
                     c = values(Z)
                 decrease = c - c_w
                 idx = np.flatnonzero(violated & (decrease > 0.0))
@@ -255,33 +295,50 @@ class ActiveSetSolver:
                     j = int(ratios.argmin())
                     alpha = min(1.0, max(0.0, float(ratios[j])))
                     r = int(idx[j])
-            if alpha > 0.0:
-                U_w = U_unc if dU is None else U_unc + dU
-                if alpha == 1.0:
-                    U, Z, c = U_w, Z_w, c_w
-                else:
-                    U = U + alpha * (U_w - U)
-                    Z = Z + alpha * (Z_w - Z)
-                    c = c + alpha * (c_w - c)
+            U_w = U_unc if dU is None else U_unc + dU
+            if alpha == 1.0:
+                U_new, Z_new, c_new = U_w, Z_w, c_w
+            elif alpha > 0.0:
+                U_new = U_from + alpha * (U_w - U_from)
+                Z_new, c_new = Z + alpha * (Z_w - Z), c + alpha * (c_w - c)
+            else:
+                U_new, Z_new, c_new = U_from, Z, c
+            if start and shifted is not None and (blocked or not self._optimal(lam, p)):
+                # Anytime safety: the hot start did not end at the optimum. Iterate from
+                # the better of its first step and the shifted previous plan made feasible,
+                # with the rows tight there as W: every later step descends on its own W,
+                # so an early stop never does worse than the previous plan (suboptimal
+                # MPC's "feasibility + cost decrease", Scokaert, Mayne & Rawlings, IEEE TAC
+                # 44(3), 1999). From a point off W's affine set the step towards U_W need
+                # not descend, hence the restart with a new W rather than a step.
+                a = anchored()
+                if objective(U_new) > a.q:
+                    ws, excluded = restart(a)
+                    U, Z, c = a.U.copy(), a.Z, values(a.Z)
+                    lam = np.zeros(0)
+                    iterations -= 1  # the hot start made no step
+                    continue
+            U, Z, c = U_new, Z_new, c_new
             if r >= 0:  # a blocking row joins W (or is dependent on it and cannot block)
                 changes += ws.add(r, cfg.dependent_tol)
                 excluded[r] = True
                 continue
+            if self._optimal(lam, p):
+                status = SolverStatus.OPTIMAL
+                break
             lam_in = lam[p:].tolist()
-            if not lam_in:
-                status = SolverStatus.OPTIMAL
-                break
-            low, high = min(lam_in), max(lam_in)
-            worst = lam_in.index(low)
-            if low >= -cfg.dual_tol * max(1.0, high, -low):
-                status = SolverStatus.OPTIMAL
-                break
+            worst = lam_in.index(min(lam_in))
             excluded[ws.members[worst]] = False  # the most negative multiplier leaves W
             ws.remove(worst)
             changes += 1
-        if U is None:  # stopped before the first step: U_0 is the feasible iterate
-            U0, _ = feasible_point(qp, ws.members)
-            U = U0.reshape(2, N).T
+        if U is None:  # stopped before the first step
+            if shifted is not None:  # the shifted plan, made feasible, with its tight rows
+                a = anchored()
+                ws, _ = restart(a)
+                U = a.U
+            else:  # U_0 of eq. 14 with the guess active
+                U0, _ = feasible_point(qp, ws.members)
+                U = U0.reshape(2, N).T
             lam = np.zeros(0)
         multipliers = np.zeros(qp.m)
         eq = np.zeros(p)
@@ -290,5 +347,23 @@ class ActiveSetSolver:
             eq = lam[:p]
         return QPSolution(U=U.T.ravel(), multipliers=multipliers,
                           active=np.array(sorted(ws.members), dtype=np.intp), status=status,
-                          iterations=iterations, solve_time=time.perf_counter() - t_start,
+                          iterations=iterations, solve_time=clock() - t_start,
                           solver=self.name, active_set_changes=changes, eq_multipliers=eq)
+
+    def _optimal(self, lam: Array, p: int) -> bool:
+        """The minimiser on W is optimal: no multiplier of a ZMP row is negative."""
+        lam_in = lam[p:]
+        if not len(lam_in):
+            return True
+        low, high = float(lam_in.min()), float(lam_in.max())
+        return low >= -self.settings.dual_tol * max(1.0, high, -low)
+
+
+@dataclass(frozen=True, eq=False)
+class _Anchor:
+    """The shifted previous plan made feasible (``feasible.shifted_feasible``)."""
+
+    U: Array  # (N, 2)
+    Z: Array  # (N, 2) its ZMP
+    q: float  # its objective (eq. 12)
+    tight: Array  # rows tight at it

@@ -1,0 +1,196 @@
+"""Viability of a walk on fixed footsteps: the capture point and the region it must stay in.
+
+The capture point (divergent component of motion) of a LIP state is xi = c + c_dot / omega,
+omega = sqrt(g / h); it obeys xi_dot = omega (xi - z) whatever the ZMP z does, so the CoM
+stays bounded exactly when
+
+    xi(t) = integral_t^inf omega e^(-omega (s - t)) z(s) ds
+
+for the ZMP path z(s) the robot will follow. With the footsteps and timings fixed (a1, a4)
+and the ZMP inside the support polygon P(s) at every instant (eq. 5), the capture points
+from which the robot can still be brought to rest are therefore the weighted Minkowski sum
+
+    V(t) = sum_i w_i(t) P_i,   w_i(t) = e^(-omega (a_i - t)^+) - e^(-omega (b_i - t))
+
+over the phases [a_i, b_i) still to come (the last one, at rest on the final stance, lasts
+for ever; the weights sum to 1): the current polygon with the weight of the time left in it,
+then each next support with the weight of its own interval. It is the viability kernel of the
+LIP with the ZMP as input (Wieber, "Viability and predictive control for safe locomotion",
+IROS 2008), exact, not a hull with a hand-tuned margin: a capture point outside V(t) cannot
+be brought back by any ZMP the plan's feet allow (N-step capturability with the N steps
+given, Koolen et al., IJRR 2012); one inside can. The only approximations are the model's:
+the LIP, and a ZMP that can move as fast as needed (with a jerk input it is continuous, which
+any ZMP path can be approached by). No extra margin is added to V: the node may ask for one
+(``margin_required``), e.g. for tracking errors of the real robot.
+
+A convex polygon's support function adds up under Minkowski sums, and the facets of V(t) have
+the outward normals of the facets of its terms, so a capture point's margin (its distance to
+the boundary of V when inside, minus its largest facet violation when outside) is
+
+    min_u  sum_i w_i(t) h_{P_i}(u) - u . xi,    u over the edge normals of the P_i,
+
+one small matrix product for all the states of a preview.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .footsteps import SupportSchedule
+from .lip import Array
+from .polygons import Polygon
+
+# phases starting later than this many time constants 1/omega after the last instant checked
+# weigh less than e^-25 ~ 1.4e-11 in total: their weight is given to the last phase kept
+_TAIL = 25.0
+
+
+def capture_point(state: Array, omega: float) -> Array:
+    """xi = c + c_dot / omega of states (..., 3, 2) [position, velocity, acceleration] x
+    [x, y]: (..., 2)."""
+    s = np.asarray(state, dtype=float)
+    return s[..., 0, :] + s[..., 1, :] / omega
+
+
+def distance_to_polygon(polygon: Polygon, z: Array) -> Array | float:
+    """Euclidean distance of point(s) z (..., 2) to the polygon (0 inside)."""
+    z = np.asarray(z, dtype=float)
+    inside = polygon.margin(z) >= 0.0
+    a, b = polygon.vertices, polygon.ends  # edges a -> b
+    d = b - a
+    p = z[..., None, :] - a  # (..., p, 2)
+    s = np.clip(np.einsum('...ij,ij->...i', p, d) / np.einsum('ij,ij->i', d, d), 0.0, 1.0)
+    dist = np.linalg.norm(p - s[..., None] * d, axis=-1).min(axis=-1)
+    return np.where(inside, 0.0, dist) if dist.ndim else (0.0 if inside else float(dist))
+
+
+class CaptureRegion:
+    """V(t) of a support schedule (see the module's docstring), evaluated for many (t, xi)
+    at once. Cheap to make: the phases' support values are computed for the phases a check
+    reaches, and cached."""
+
+    def __init__(self, schedule: SupportSchedule, omega: float) -> None:
+        self.schedule = schedule
+        self.omega = float(omega)
+        self._a = np.array([p.start for p in schedule.phases])
+        self._b = np.array([p.end for p in schedule.phases])
+
+    def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
+        """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""
+        i0 = self.schedule.index_at(t_min)
+        cut = t_max + _TAIL / self.omega
+        i1 = max(i0 + 1, int(np.searchsorted(self._a, cut, side='right')))
+        return i0, min(i1, len(self._a))
+
+    @lru_cache(maxsize=8)  # noqa: B019 (a few spans per plan, lives with the region)
+    def _supports(self, i0: int, i1: int) -> tuple[Array, Array]:
+        """Outward unit normals u (q, 2) of every edge of phases i0..i1-1 (duplicates merged)
+        and the support values h_{P_i}(u) (i1 - i0, q)."""
+        phases = self.schedule.phases[i0:i1]
+        u = -np.concatenate([p.polygon.normals for p in phases])
+        u = np.unique(np.round(u, 12), axis=0)
+        h = np.array([np.max(p.polygon.vertices @ u.T, axis=0) for p in phases])
+        u.setflags(write=False)
+        h.setflags(write=False)
+        return u, h
+
+    def weights(self, t: Array, i0: int, i1: int) -> Array:
+        """w_i(t) (k, i1 - i0) of phases i0..i1-1; the weight of the phases after i1 - 1 is
+        added to the last one, so each row sums to 1."""
+        t = np.asarray(t, dtype=float)[:, None]
+        a, b = self._a[i0:i1], self._b[i0:i1]
+        with np.errstate(over='ignore'):
+            upper = np.exp(-self.omega * np.maximum(a - t, 0.0))
+            lower = np.exp(-self.omega * np.maximum(b - t, 0.0))
+        w = np.where(b > t, upper - lower, 0.0)
+        w[:, -1] = np.where(b[-1] > t[:, 0], upper[:, -1], 0.0)  # and all phases after it
+        return w
+
+    def margins(self, t: Array, xi: Array) -> Array:
+        """Signed margins [m] of capture points xi (k, 2) in V(t) (k,): the distance to the
+        boundary when inside (>= 0), minus the largest facet violation when outside."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        xi = np.asarray(xi, dtype=float).reshape(-1, 2)
+        if not np.all(np.isfinite(t)) or not np.all(np.isfinite(xi)):
+            return np.full(len(t), -math.inf)
+        i0, i1 = self._span(float(t.min()), float(t.max()))
+        u, h = self._supports(i0, i1)
+        hv = self.weights(t, i0, i1) @ h  # (k, q): h_V(t_k)(u)
+        return np.min(hv - xi @ u.T, axis=1)
+
+    def polygon(self, t: float) -> Array:
+        """Vertices (counter-clockwise) of V(t), for plots and tests."""
+        i0, i1 = self._span(t, t)
+        w = self.weights(np.array([t]), i0, i1)[0]
+        vertices = np.zeros((1, 2))
+        for wi, p in zip(w, self.schedule.phases[i0:i1], strict=True):
+            if wi > 0.0:  # Minkowski sum of convex polygons: sums of vertices, then the hull
+                pts = (vertices[:, None, :] + wi * p.polygon.vertices[None]).reshape(-1, 2)
+                vertices = pts[_hull(pts)]
+        return vertices
+
+
+def _hull(points: Array) -> Array:
+    from scipy.spatial import ConvexHull
+
+    return ConvexHull(points).vertices
+
+
+@dataclass(frozen=True)
+class ViabilityReport:
+    """The check of one published reference (``check_step``)."""
+
+    viable: bool
+    margin: float  # [m] the worst capture-point margin in V(t) (>= 0: inside)
+    time: float  # [s] absolute time of the worst one
+    com_distance: float  # [m] the CoM's distance to the support polygon at the tick
+    reason: str  # '' when viable, else what failed, where and when
+
+    def __bool__(self) -> bool:
+        return self.viable
+
+
+def check_step(step, region: CaptureRegion, margin_required: float = 0.0,
+               com_limit: float = math.inf) -> ViabilityReport:
+    """Is the reference of a ``ControlStep`` still followable on the plan's footsteps?
+
+    The capture points of the state at the tick and of every previewed state after it
+    must lie in V(t) with at least ``margin_required`` [m] (negative: a tolerance), and the
+    CoM at the tick at most ``com_limit`` [m] from the support polygon. Any non-finite value
+    is not viable.
+
+    Parameters
+    ----------
+    step : ControlStep
+        The tick's outcome (state at ``step.t``, previews at ``step.times``).
+    region : CaptureRegion
+        Of the schedule ``step`` was computed on.
+    """
+    times = step.times
+    later = times > step.t + 1e-12
+    t = np.concatenate(([step.t], times[later]))
+    states = np.concatenate((step.state[None], np.stack(
+        (step.com[later], step.com_velocity[later], step.com_acceleration[later]), axis=1)))
+    xi = capture_point(states, region.omega)
+    m = region.margins(t, xi)
+    k = int(np.argmin(m))
+    worst, when = float(m[k]), float(t[k])
+    com = step.state[0]
+    support = region.schedule.phase_at(step.t)
+    d = float(distance_to_polygon(support.polygon, com)) if np.all(np.isfinite(com)) else math.inf
+    reasons = []
+    if not worst >= margin_required:
+        what = 'the state at the tick' if k == 0 else f'the previewed state at t = {when:.3f} s'
+        reasons.append(f'capture point of {what} is {-worst * 1e3:.1f} mm outside the region '
+                       f'the footsteps can still reach' if worst < 0 else
+                       f'capture point of {what} is {worst * 1e3:.1f} mm inside the region the '
+                       f'footsteps can still reach, less than {margin_required * 1e3:.1f} mm')
+    if not d <= com_limit:
+        reasons.append(f'CoM {d:.3f} m from the support polygon {support.label} (limit '
+                       f'{com_limit:.3f} m)')
+    return ViabilityReport(viable=not reasons, margin=worst, time=when, com_distance=d,
+                           reason='; '.join(reasons))
