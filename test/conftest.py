@@ -56,5 +56,18 @@ def variable_oracle_walk(params):
     return simulate(controller, plan.last_touchdown + 1.0, pushes=[Push(2.81, (0.0, 0.12))])
 
 
+class TickingClock:
+    """A clock that advances by ``step`` [s] each time it is read: a solver's time cap of
+    k.5 steps then stops a solve after the same work on every machine."""
+
+    def __init__(self, step: float = 1e-4) -> None:
+        self.step = step
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        self.now += self.step
+        return self.now
+
+
 def rng(seed: int = 0) -> np.random.Generator:
     return np.random.default_rng(seed)

@@ -6,6 +6,7 @@ sampling, the 5 ms loop, the active-set solver), ROS-free and deterministic."""
 import numpy as np
 import pytest
 
+from conftest import TickingClock
 from lmpc_walking_ros.core.config import load_walking_params
 from lmpc_walking_ros.core.controller import ControlMode, RecedingHorizonController
 from lmpc_walking_ros.core.feasible import shifted_feasible
@@ -16,20 +17,6 @@ from lmpc_walking_ros.core.simulation import Push, initial_state
 from lmpc_walking_ros.core.solvers import SolverOptions, SolverStatus, WarmStart, make_solver
 from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings
 from lmpc_walking_ros.core.warm import shift_jerks
-
-
-class TickingClock:
-    """A clock that advances by ``step`` [s] each time it is read: a time cap of k.5 steps
-    stops a solve after the same work on every machine."""
-
-    def __init__(self, step: float = 1e-4) -> None:
-        self.step = step
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        self.now += self.step
-        return self.now
-
 
 CAPS = {  # name: (max_iterations, time_limit, clock)
     '1 iteration': (1, None, None),
@@ -124,24 +111,25 @@ def test_the_time_cap_is_deterministic_and_reported():
     assert runs[0][0].count(SolverStatus.TIME_LIMIT) > 40
 
 
-def test_a_zero_time_budget_returns_the_shifted_plan_itself():
-    """With no time at all, the solver returns the shifted previous plan made feasible (and
-    its tight rows), not the cost-blind feasible point of eq. 14."""
+def test_a_zero_time_budget_still_makes_one_step_from_the_better_start():
+    """With no time at all, one step: from the better of the hot start and the shifted
+    previous plan made feasible, so no worse than that plan (with less than one step a
+    plan would freeze at the shifted one, tick after tick)."""
     starved = make_solver('active-set', SolverOptions(time_limit=0.0))
     previous = []
-    checked = []
+    stopped = []
 
     def check(step):
         if len(previous) and 790 < round(step.t / 0.005) < 830:
             prev, qp = previous[0], step.qp
             U_s = shift_jerks(prev.U, prev.qp.t0, prev.qp.seq.intervals, qp.t0, qp.seq)
-            X, tight = shifted_feasible(qp, U_s)
-            sol = starved.solve(qp, WarmStart(U=U_s))
-            assert sol.status is SolverStatus.TIME_LIMIT and sol.iterations == 0
-            np.testing.assert_allclose(sol.U, X, atol=1e-12)
-            assert set(sol.active.tolist()) <= set(tight.tolist())
-            checked.append(step.t)
+            X, _ = shifted_feasible(qp, U_s)
+            sol = starved.solve(qp, WarmStart(U=U_s))  # no guess: W from the start point
+            assert sol.iterations == 1
+            assert qp.objective(sol.U) <= qp.objective(X) + 1e-9 * abs(qp.objective(X))
+            assert qp.constraint_values(sol.U).min() > -1e-9
+            stopped.append(sol.status is SolverStatus.TIME_LIMIT)
         previous[:] = [step]
 
     repro(shipped(), 830, check)
-    assert len(checked) == 39
+    assert len(stopped) == 39 and sum(stopped) > 5

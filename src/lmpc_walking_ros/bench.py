@@ -8,6 +8,7 @@ the oracle (quadprog), so every mode sees the same windows. Writes a markdown ta
 (the paper's Fig. 2, 3 and 4) and, with --json, the summary.
 
     lmpc-walking-bench [--quick] [--json PATH] [--out DIR]
+    lmpc-walking-bench --pushes [...]      the push benchmark (bench_pushes.py)
 """
 
 from __future__ import annotations
@@ -291,7 +292,16 @@ def plots(runs: list[Run], out: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if '--pushes' in argv:
+        from . import bench_pushes
+
+        return bench_pushes.main([a for a in argv if a != '--pushes'])
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--pushes', action='store_true',
+                        help='the push benchmark instead (see lmpc-walking-bench --pushes -h)')
     parser.add_argument('--quick', action='store_true', help='a reduced walk (< 1 min)')
     parser.add_argument('--json', type=Path, default=None, help='write the summary here')
     parser.add_argument('--out', type=Path, default=Path('out/bench'),

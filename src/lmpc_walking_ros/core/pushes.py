@@ -27,9 +27,9 @@ from .controller import ControlMode, RecedingHorizonController
 from .footsteps import FootstepPlan
 from .lip import Array
 from .simulation import LipSimulator, Push, initial_state
-from .viability import CaptureRegion, capture_point
+from .viability import TOLERANCE, CaptureRegion, capture_point
 
-TOLERANCE = 1e-3  # [m] on the capture point's margin and on the simulated ZMP's
+# TOLERANCE [m]: on the capture point's margin (viability.TOLERANCE) and the simulated ZMP's
 REST_SPEED = 0.05  # [m/s]
 SETTLE = 2.0  # [s] after the last touchdown
 

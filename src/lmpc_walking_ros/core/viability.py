@@ -20,8 +20,10 @@ IROS 2008), exact, not a hull with a hand-tuned margin: a capture point outside 
 be brought back by any ZMP the plan's feet allow (N-step capturability with the N steps
 given, Koolen et al., IJRR 2012); one inside can. The only approximations are the model's:
 the LIP, and a ZMP that can move as fast as needed (with a jerk input it is continuous, which
-any ZMP path can be approached by). No extra margin is added to V: the node may ask for one
-(``margin_required``), e.g. for tracking errors of the real robot.
+any ZMP path can be approached by). So no margin is added to V for approximations; the check
+allows ``TOLERANCE`` = 1 mm outside it (the QP keeps the ZMP inside at its samples only, and
+the walks the solvers absorb come within 1-3 mm of the boundary), and a node may require a
+margin inside instead (a negative tolerance) for the tracking errors of a real robot.
 
 A convex polygon's support function adds up under Minkowski sums, and the facets of V(t) have
 the outward normals of the facets of its terms, so a capture point's margin (its distance to
@@ -43,6 +45,9 @@ import numpy as np
 from .footsteps import SupportSchedule
 from .lip import Array
 from .polygons import Polygon
+
+HORIZON = 0.12  # [s] previewed states checked by default (see ``check_step``)
+TOLERANCE = 1e-3  # [m] a capture point may be this far outside V(t) (the model's rounding)
 
 # phases starting later than this many time constants 1/omega after the last instant checked
 # weigh less than e^-25 ~ 1.4e-11 in total: their weight is given to the last phase kept
@@ -154,14 +159,21 @@ class ViabilityReport:
         return self.viable
 
 
-def check_step(step, region: CaptureRegion, margin_required: float = 0.0,
-               com_limit: float = math.inf) -> ViabilityReport:
+def check_step(step, region: CaptureRegion, horizon: float = HORIZON,
+               tolerance: float = TOLERANCE, com_limit: float = math.inf) -> ViabilityReport:
     """Is the reference of a ``ControlStep`` still followable on the plan's footsteps?
 
-    The capture points of the state at the tick and of every previewed state after it
-    must lie in V(t) with at least ``margin_required`` [m] (negative: a tolerance), and the
-    CoM at the tick at most ``com_limit`` [m] from the support polygon. Any non-finite value
-    is not viable.
+    The capture points of the state at the tick and of the previewed states up to
+    ``horizon`` [s] ahead must lie in V(t), at most ``tolerance`` [m] outside (negative:
+    a margin required inside), and the CoM at the tick at most ``com_limit`` [m] from the
+    support polygon. Any non-finite value is not viable.
+
+    The state's test is exact: outside V(t), no ZMP the feet allow brings the robot to rest.
+    The previews are plans, made again at every tick; the paper's QP has no terminal
+    constraint, so the end of its preview is not viable even on an unperturbed walk (from
+    about 0.9 s ahead on the shipped configuration, ``test_viability``). Check what is
+    published: the default ``HORIZON`` covers the node's preview points on the shipped
+    configuration (8 samples, 0.12 s).
 
     Parameters
     ----------
@@ -171,7 +183,7 @@ def check_step(step, region: CaptureRegion, margin_required: float = 0.0,
         Of the schedule ``step`` was computed on.
     """
     times = step.times
-    later = times > step.t + 1e-12
+    later = (times > step.t + 1e-12) & (times <= step.t + horizon + 1e-12)
     t = np.concatenate(([step.t], times[later]))
     states = np.concatenate((step.state[None], np.stack(
         (step.com[later], step.com_velocity[later], step.com_acceleration[later]), axis=1)))
@@ -183,12 +195,12 @@ def check_step(step, region: CaptureRegion, margin_required: float = 0.0,
     support = region.schedule.phase_at(step.t)
     d = float(distance_to_polygon(support.polygon, com)) if np.all(np.isfinite(com)) else math.inf
     reasons = []
-    if not worst >= margin_required:
+    if not worst >= -tolerance:
         what = 'the state at the tick' if k == 0 else f'the previewed state at t = {when:.3f} s'
         reasons.append(f'capture point of {what} is {-worst * 1e3:.1f} mm outside the region '
-                       f'the footsteps can still reach' if worst < 0 else
-                       f'capture point of {what} is {worst * 1e3:.1f} mm inside the region the '
-                       f'footsteps can still reach, less than {margin_required * 1e3:.1f} mm')
+                       'the footsteps can still reach' if worst < 0 else
+                       f'capture point of {what} is only {worst * 1e3:.1f} mm inside the region '
+                       f'the footsteps can still reach (required {-tolerance * 1e3:.1f} mm)')
     if not d <= com_limit:
         reasons.append(f'CoM {d:.3f} m from the support polygon {support.label} (limit '
                        f'{com_limit:.3f} m)')

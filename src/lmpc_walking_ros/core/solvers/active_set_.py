@@ -40,7 +40,7 @@ from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 @dataclass(frozen=True)
 class ActiveSetSettings:
     max_iter: int = 500  # iterations (each one a step, an addition or a removal)
-    time_limit: float = float('inf')  # [s] per solve; stop there with a feasible iterate
+    time_limit: float = float('inf')  # [s] per solve, read after each step (at least one)
     clock: Callable[[], float] = time.perf_counter  # [s] read against time_limit
     # start from the shifted previous plan (warm.U) when the hot start is not optimal at once
     anchored: bool = True
@@ -264,7 +264,9 @@ class ActiveSetSolver:
         status = SolverStatus.MAX_ITER
         lam = np.zeros(0)
         while iterations < cfg.max_iter:
-            if clock() - t_start > cfg.time_limit:
+            # at least one step, whatever the time: else a budget below the cost of one
+            # iteration would freeze the plan at the shifted previous one, tick after tick
+            if iterations and clock() - t_start > cfg.time_limit:
                 status = SolverStatus.TIME_LIMIT
                 break
             iterations += 1

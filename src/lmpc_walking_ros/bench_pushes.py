@@ -1,0 +1,401 @@
+"""Push benchmark (a script, not a test): how often lateral pushes lose the walk, and the
+largest push the closed loop absorbs with fixed footsteps.
+
+On the shipped parameters (config/hrp2.yaml: variable sampling, the 5 ms loop, the
+active-set solver) and the default walk, the CoM velocity jumps sideways (across footstep
+5's heading, to the left or the right) at phases 0.0-0.7 s after footstep 5's touchdown (0.0:
+double support, then single support). A walk is lost when the measured state's capture point
+leaves the region the footsteps can still reach, when the simulated ZMP leaves its polygon,
+or when it does not end at rest over the final stance (``core.pushes``).
+
+1. Walk-loss rates over push sizes x phases x sides for the optimal solver, the active-set
+   capped at 1, 2 and 3 iterations, and time-capped (``--time-cap``, CPU time of the
+   solve's thread: the only figures here that depend on the machine), in one run.
+2. The largest push absorbed at each phase and side (bisection to ``--resolution``): the
+   physical limit of the fixed footsteps (the capture region of ``core.viability``, from
+   the unpushed state), the paper's QP with and without the recovery QP, and, to settle
+   the design question of issue 7, a reference QP with the terminal capture point
+   constrained to that region (dense, quadprog) with and without a soft recovery.
+3. The viability check's cost per tick.
+
+    lmpc-walking-bench --pushes [--quick] [--json PATH] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import quadprog
+
+from .core.config import load_walking_params
+from .core.controller import RecedingHorizonController
+from .core.plans import default_plan
+from .core.polygons import Polygon
+from .core.pushes import Outcome, lateral, push_trial
+from .core.qp import WindowQP
+from .core.recovery import PENALTY, Recovery
+from .core.simulation import Push
+from .core.solvers import QPSolution, SolverOptions, SolverStatus, make_solver
+from .core.solvers.active_set_ import ActiveSetSettings
+from .core.viability import CaptureRegion, capture_point, check_step
+
+STEP = 5
+SIDES = {'left': 1.0, 'right': -1.0}
+GRID_PHASES = tuple(round(0.1 * i, 2) for i in range(8))
+LIMIT_PHASES = {'double support': (0.0, 0.05),
+                'single support': tuple(round(0.1 * i, 2) for i in range(1, 8))}
+
+
+# ---- the reference: the paper's QP with a terminal capture-point constraint -------------
+
+def _terminal_rows(qp: WindowQP, region: CaptureRegion) -> tuple[np.ndarray, np.ndarray]:
+    """Rows a U + b >= 0 of xi_N in V(t_N): xi_N = (Pps + Pvs / omega)[N] x_hat +
+    (Ppu + Pvu / omega)[N] U per axis, V's facets from its vertices."""
+    pr, w = qp.seq.prediction, region.omega
+    V = region.polygon(qp.t0 + pr.times[-1])
+    poly = Polygon.from_vertices(V, tuple((0, i) for i in range(len(V))))
+    Pxs, Pxu = pr.Pps[-1] + pr.Pvs[-1] / w, pr.Ppu[-1] + pr.Pvu[-1] / w
+    n = poly.normals
+    A = np.hstack((n[:, [0]] * Pxu, n[:, [1]] * Pxu))
+    return A, n @ (Pxs @ qp.state) + poly.offsets
+
+
+class CaptureConstrained:
+    """quadprog on the window's QP plus the terminal capture rows (hard): INFEASIBLE when
+    the fixed footsteps cannot stop the previewed CoM."""
+
+    name = 'capture-quadprog'
+
+    def __init__(self, region: CaptureRegion) -> None:
+        self.region = region
+
+    def solve(self, qp: WindowQP, warm=None) -> QPSolution:
+        A, b = _terminal_rows(qp, self.region)
+        E, e = np.vstack((qp.E_bar, A)), np.concatenate((qp.e_bar, b))
+        p = qp.n_eq
+        C = np.vstack((qp.A_eq, E)).T if p else E.T
+        rhs = np.concatenate((qp.b_eq, -e)) if p else -e
+        t = time.perf_counter()
+        try:
+            U, *_, lam, _ = quadprog.solve_qp(np.array(qp.seq.H), -qp.g,
+                                              np.ascontiguousarray(C), rhs, p)
+        except ValueError:
+            return QPSolution(U=np.full(qp.n, np.nan), multipliers=np.zeros(qp.m),
+                              active=np.zeros(0, dtype=np.intp),
+                              status=SolverStatus.INFEASIBLE, iterations=0,
+                              solve_time=time.perf_counter() - t, solver=self.name)
+        lam = lam[p:p + qp.m]
+        return QPSolution(U=U, multipliers=lam, active=np.flatnonzero(lam > 1e-10),
+                          status=SolverStatus.OPTIMAL, iterations=0,
+                          solve_time=time.perf_counter() - t, solver=self.name)
+
+
+class CaptureSoft:
+    """Its recovery: the terminal rows softened by one slack with an exact penalty (the ZMP
+    rows kept hard), so that the previewed capture point ends as close to the region as the
+    feet allow."""
+
+    name = 'capture-soft'
+
+    def __init__(self, region: CaptureRegion, penalty: float = PENALTY) -> None:
+        self.region, self.penalty = region, penalty
+
+    def solve(self, qp: WindowQP) -> Recovery:
+        A, b = _terminal_rows(qp, self.region)
+        n, m, p, q = qp.n, qp.m, qp.n_eq, len(b)
+        H = np.zeros((n + 1, n + 1))
+        H[:n, :n] = qp.seq.H
+        H[n, n] = 1.0  # the penalty stays exact with a curvature on the slack
+        a = -np.concatenate((qp.g, [self.penalty]))
+        rows = np.zeros((p + m + q + 1, n + 1))
+        if p:
+            rows[:p, :n] = qp.A_eq
+        rows[p:p + m, :n] = qp.E_bar
+        rows[p + m:p + m + q, :n] = A
+        rows[p + m:p + m + q, n] = 1.0
+        rows[-1, n] = 1.0
+        rhs = np.concatenate((qp.b_eq, -qp.e_bar, -b, [0.0]))
+        t = time.perf_counter()
+        x, *_, lam, _ = quadprog.solve_qp(H, a, np.ascontiguousarray(rows.T), rhs, p)
+        sol = QPSolution(U=x[:n], multipliers=lam[p:p + m], active=np.zeros(0, dtype=np.intp),
+                         status=SolverStatus.OPTIMAL, iterations=0,
+                         solve_time=time.perf_counter() - t, solver=self.name)
+        return Recovery(solution=sol, slack=np.zeros(qp.seq.N))  # the ZMP stays inside
+
+
+# ---- the solvers compared ---------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Mode:
+    name: str
+    make: Callable[[object], RecedingHorizonController]  # plan -> controller
+
+
+def _active_set(max_iterations: int | None = None, time_cap: float | None = None):
+    settings = ActiveSetSettings(clock=time.thread_time) if time_cap is not None else None
+    return make_solver('active-set', SolverOptions(max_iterations=max_iterations,
+                                                   time_limit=time_cap), settings=settings)
+
+
+def grid_modes(time_cap: float) -> list[Mode]:
+    params = load_walking_params()
+
+    def mode(name, **kw):
+        return Mode(name, lambda plan: RecedingHorizonController(params, plan,
+                                                                 _active_set(**kw)))
+
+    return [mode('optimal'), mode('1 iteration', max_iterations=1),
+            mode('2 iterations', max_iterations=2), mode('3 iterations', max_iterations=3),
+            mode(f'time cap {time_cap * 1e6:.0f} us', time_cap=time_cap)]
+
+
+def limit_modes() -> list[Mode]:
+    params = load_walking_params()
+
+    def paper(recovery):
+        return lambda plan: RecedingHorizonController(params, plan, _active_set(),
+                                                      recovery=recovery)
+
+    def capture(soft):
+        def make(plan):
+            c = RecedingHorizonController(params, plan, make_solver('quadprog'),
+                                          recovery=None)
+            region = CaptureRegion(c.schedule, params.lip.omega)
+            c.solver = CaptureConstrained(region)
+            c.recovery = CaptureSoft(region) if soft else None
+            return c
+        return make
+
+    return [Mode('paper QP, hard only', paper(None)),
+            Mode('paper QP + recovery QP', paper(True)),
+            Mode('terminal capture, hard only', capture(False)),
+            Mode('terminal capture + soft recovery', capture(True))]
+
+
+# ---- trials --------------------------------------------------------------------------------
+
+class Walks:
+    """The default walk, unpushed (optimal solver): trials start from its state shortly
+    before their push, so that the solver under test is warm when the push lands."""
+
+    def __init__(self) -> None:
+        self.plan = default_plan()
+        self.params = load_walking_params()
+        c = RecedingHorizonController(self.params, self.plan, _active_set())
+        self.tick = c.control_period
+        self.window = c.scheme.period
+        self.states: dict[int, np.ndarray] = {}  # by tick index
+        push_trial(c, None, on_tick=lambda s: self.states.__setitem__(
+            round(s.t / self.tick), s.state))
+        self.region = CaptureRegion(c.schedule, self.params.lip.omega)
+
+    def start(self, t: float, lead: float = 0.5) -> tuple[float, np.ndarray]:
+        """A window start ``lead`` before t, and the state there."""
+        t0 = math.floor((t - lead) / self.window + 1e-6) * self.window
+        return t0, self.states[round(t0 / self.tick)].copy()
+
+    def push(self, phase: float, side: float, speed: float) -> Push:
+        return Push(self.plan[STEP].time + phase, lateral(self.plan, STEP, side * speed))
+
+    def trial(self, mode: Mode, phase: float, side: float, speed: float) -> Outcome:
+        push = self.push(phase, side, speed)
+        return push_trial(mode.make(self.plan), push, start=self.start(push.time))
+
+    def physical_limit(self, phase: float, side: float) -> float:
+        """The largest push whose capture point stays in the region the footsteps can reach
+        (from the unpushed state at the tick the push lands on)."""
+        t = self.plan[STEP].time + phase
+        x = self.states[round(t / self.tick)]
+        d = np.asarray(lateral(self.plan, STEP, side))
+        w = self.params.lip.omega
+        xi = capture_point(x, w)
+        lo, hi = 0.0, 2.0
+        for _ in range(50):
+            mid = (lo + hi) / 2
+            inside = self.region.margins([t], [xi + mid / w * d])[0] >= 0.0
+            lo, hi = (mid, hi) if inside else (lo, mid)
+        return lo
+
+
+def largest_absorbed(walks: Walks, mode: Mode, phase: float, side: float,
+                     resolution: float, high: float = 0.8) -> float:
+    """Bisection on the push size: the largest kept (kept at 0 by construction)."""
+    lo, hi = 0.0, high
+    while hi - lo > resolution:
+        mid = (lo + hi) / 2
+        if walks.trial(mode, phase, side, mid).lost:
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+def viability_cost(walks: Walks, ticks: int = 2000) -> dict:
+    """CPU time of ``check_step`` per tick [us], on the unpushed walk's ticks."""
+    c = RecedingHorizonController(walks.params, walks.plan, _active_set())
+    steps = []
+    push_trial(c, None, on_tick=steps.append)
+    region = CaptureRegion(c.schedule, walks.params.lip.omega)
+    steps = steps[:ticks]
+    times = []
+    for s in steps:
+        t = time.thread_time()
+        check_step(s, region)
+        times.append(time.thread_time() - t)
+    t = np.array(times) * 1e6
+    return {'ticks': len(t), 'p50_us': float(np.median(t)), 'p99_us': float(np.percentile(t, 99)),
+            'share_of_tick_p50': float(np.median(t) / (c.control_period * 1e6))}
+
+
+# ---- report ----------------------------------------------------------------------------------
+
+def _floats(text: str) -> tuple[float, ...]:
+    return tuple(float(v) for v in text.split(','))
+
+
+def grid(walks: Walks, modes: list[Mode], sizes: tuple[float, ...],
+         phases: tuple[float, ...], sides: dict[str, float]) -> dict:
+    out = {}
+    for speed in sizes:
+        for mode in modes:
+            lost = [(phase, side) for side in sides for phase in phases
+                    if walks.trial(mode, phase, sides[side], speed).lost]
+            out[(speed, mode.name)] = lost
+            print(f'  {speed:.2f} m/s, {mode.name}: lost {len(lost)} of '
+                  f'{len(sides) * len(phases)}', flush=True)
+    return out
+
+
+def grid_table(result: dict, modes: list[Mode], sizes, phases, sides) -> str:
+    n = len(sides) * len(phases)
+    lines = ['| push [m/s] | ' + ' | '.join(m.name for m in modes) + ' |',
+             '|---|' + '---|' * len(modes)]
+    for speed in sizes:
+        cells = [f'{len(result[(speed, m.name)])}/{n} '
+                 f'({100 * len(result[(speed, m.name)]) / n:.0f}%)' for m in modes]
+        lines.append(f'| {speed:.2f} | ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines) + '\n'
+
+
+def limits_table(limits: dict, modes: list[Mode]) -> str:
+    head = '| support | phase [s] | side | physical limit | ' + ' | '.join(
+        m.name for m in modes) + ' |'
+    lines = [head, '|---|---|---|---|' + '---|' * len(modes)]
+    for (kind, phase, side), row in limits.items():
+        lines.append(f'| {kind} | {phase:.2f} | {side} | {row["physical"]:.3f} | '
+                     + ' | '.join(f'{row[m.name]:.3f}' for m in modes) + ' |')
+    lines.append('')
+    lines.append('| support | ' + 'physical limit | ' + ' | '.join(m.name for m in modes)
+                 + ' |')
+    lines.append('|---|---|' + '---|' * len(modes))
+    for kind in LIMIT_PHASES:
+        rows = [r for (k, _, _), r in limits.items() if k == kind]
+        if not rows:
+            continue
+        cells = [f'{min(r[m.name] for r in rows):.3f} / '
+                 f'{np.mean([r[m.name] / r["physical"] for r in rows]) * 100:.0f}%'
+                 for m in modes]
+        lines.append(f'| {kind}: smallest / mean share of the limit | '
+                     f'{min(r["physical"] for r in rows):.3f} / 100% | ' + ' | '.join(cells)
+                     + ' |')
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='lmpc-walking-bench --pushes',
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument('--quick', action='store_true',
+                        help='one push size, four phases, a coarse bisection (a few minutes)')
+    parser.add_argument('--sizes', type=_floats, default=None,
+                        help='push sizes of the walk-loss grid [m/s], e.g. 0.05,0.1')
+    parser.add_argument('--phases', type=_floats, default=None,
+                        help='phases of the grid [s after the touchdown]')
+    parser.add_argument('--sides', default='left,right', help='left, right or both')
+    parser.add_argument('--limit-phases', type=_floats, default=None,
+                        help='phases of the largest-push search (< 0.1: double support)')
+    parser.add_argument('--time-cap', type=float, default=1e-4,
+                        help='CPU time per solve of the time-capped solver [s]')
+    parser.add_argument('--resolution', type=float, default=None,
+                        help='of the largest push absorbed [m/s] (default 0.005)')
+    parser.add_argument('--json', type=Path, default=None, help='write the figures here')
+    parser.add_argument('--out', type=Path, default=Path('out/bench'),
+                        help='directory for pushes.md')
+    args = parser.parse_args(argv)
+    started = time.perf_counter()
+    sides = {k: SIDES[k] for k in args.sides.split(',')}
+    sizes = args.sizes or ((0.10,) if args.quick else (0.05, 0.10, 0.15))
+    phases = args.phases or (GRID_PHASES[::2] if args.quick else GRID_PHASES)
+    if args.limit_phases is not None:
+        limit_phases = {kind: tuple(p for p in args.limit_phases if (p < 0.1) == (i == 0))
+                        for i, kind in enumerate(LIMIT_PHASES)}
+    else:
+        limit_phases = ({k: v[:1] for k, v in LIMIT_PHASES.items()} if args.quick
+                        else LIMIT_PHASES)
+    resolution = args.resolution or (0.05 if args.quick else 0.005)
+    walks = Walks()
+    modes = grid_modes(args.time_cap)
+    print('walk-loss grid:', flush=True)
+    result = grid(walks, modes, sizes, phases, sides)
+    lmodes = limit_modes()
+    limits: dict = {}
+    print('largest push absorbed:', flush=True)
+    for kind, kind_phases in limit_phases.items():
+        for phase in kind_phases:
+            for side, sign in sides.items():
+                row = {'physical': walks.physical_limit(phase, sign)}
+                for mode in lmodes:
+                    row[mode.name] = largest_absorbed(walks, mode, phase, sign, resolution)
+                limits[(kind, phase, side)] = row
+                print(f'  {kind} {phase:.2f} s {side}: ' + ', '.join(
+                    f'{k} {v:.3f}' for k, v in row.items()), flush=True)
+    cost = viability_cost(walks)
+    lost_optimal = {speed: result[(speed, 'optimal')] for speed in sizes}
+    lines = [f'lmpc-walking-bench --pushes{" --quick" * args.quick}: {platform.machine()}, '
+             f'Python {platform.python_version()}, {time.perf_counter() - started:.0f} s; the '
+             'shipped parameters (config/hrp2.yaml), the default walk, lateral pushes across '
+             f'footstep {STEP} at phases {", ".join(f"{p:.2f}" for p in phases)} s after its '
+             f'touchdown, to the {" and the ".join(sides)}; lost: the capture point leaves the '
+             'region the footsteps can reach, the ZMP its polygon (by more than 1 mm), or the '
+             'walk does not end at rest over the final stance.', '',
+             '## Walk-loss rate (lost / trials)', '',
+             grid_table(result, modes, sizes, phases, sides)]
+    for speed, lost in lost_optimal.items():
+        if lost:
+            where = ', '.join(f'{side} at {phase:.1f} s (physical limit '
+                              f'{walks.physical_limit(phase, SIDES[side]):.3f} m/s)'
+                              for phase, side in lost)
+            lines.append(f'- optimal solver, {speed:.2f} m/s: lost {where}')
+    for (speed, name), lost in result.items():
+        extra = sorted(set(lost) - set(lost_optimal[speed]))
+        if extra:
+            lines.append(f'- {name}, {speed:.2f} m/s, lost where the optimal solver is not: '
+                         + ', '.join(f'{side} at {phase:.1f} s' for phase, side in extra))
+    lines += ['', f'## Largest lateral push absorbed [m/s] (bisection to {resolution} m/s)', '',
+              limits_table(limits, lmodes),
+              f'## Viability check: {cost["p50_us"]:.0f} us per tick (p50, CPU time), p99 '
+              f'{cost["p99_us"]:.0f} us, {100 * cost["share_of_tick_p50"]:.1f}% of the 5 ms '
+              'tick', '']
+    text = '\n'.join(lines)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / 'pushes.md').write_text(text)
+    print(text)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({
+            'grid': {f'{s:.2f} {n}': [[p, side] for p, side in v]
+                     for (s, n), v in result.items()},
+            'limits': {f'{k} {p:.2f} {side}': v for (k, p, side), v in limits.items()},
+            'viability_check': cost}, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
