@@ -34,6 +34,7 @@
   <exec_depend>quadprog-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
   <test_depend>ament_flake8</test_depend>
 
   <export>

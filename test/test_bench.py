@@ -27,3 +27,24 @@ def test_every_mode_solves_every_window_of_a_quick_walk():
     rec = nominal.records['active-set-guess']
     assert nominal.push_window is None
     assert bench.summarise(nominal, 'active-set-guess', rec)['guess_exact_share'] > 0.97
+
+
+def test_the_push_benchmark_on_a_tiny_grid(tmp_path):
+    """``lmpc-walking-bench --pushes``: a short walk, one push size, one phase, one side, a
+    coarse bisection; every table is written and the figures are consistent."""
+    import json
+
+    rc = bench.main(['--pushes', '--steps', '5', '--sizes', '0.1', '--phases', '0.4',
+                     '--sides', 'right', '--limit-phases', '0.4', '--resolution', '0.2',
+                     '--time-cap', '1e-3',
+                     '--out', str(tmp_path), '--json', str(tmp_path / 'pushes.json')])
+    assert rc == 0
+    text = (tmp_path / 'pushes.md').read_text()
+    for part in ('Walk-loss rate', 'Largest lateral push', 'Viability check', '| 0.10 |'):
+        assert part in text
+    data = json.loads((tmp_path / 'pushes.json').read_text())
+    assert len(data['grid']) == 5 and all(v == [] for v in data['grid'].values())
+    (row,) = data['limits'].values()
+    assert 0.2 < row['physical'] < 0.6  # single support, outwards
+    assert all(0.1 < v <= row['physical'] + 0.2 for v in row.values())
+    assert data['viability_check']['share_of_tick_p50'] < 0.1

@@ -37,8 +37,7 @@ import quadprog
 
 from .core.config import load_walking_params
 from .core.controller import RecedingHorizonController
-from .core.plans import default_plan
-from .core.polygons import Polygon
+from .core.plans import default_plan, walking_plan
 from .core.pushes import Outcome, lateral, push_trial
 from .core.qp import WindowQP
 from .core.recovery import PENALTY, Recovery
@@ -57,15 +56,13 @@ LIMIT_PHASES = {'double support': (0.0, 0.05),
 # ---- the reference: the paper's QP with a terminal capture-point constraint -------------
 
 def _terminal_rows(qp: WindowQP, region: CaptureRegion) -> tuple[np.ndarray, np.ndarray]:
-    """Rows a U + b >= 0 of xi_N in V(t_N): xi_N = (Pps + Pvs / omega)[N] x_hat +
-    (Ppu + Pvu / omega)[N] U per axis, V's facets from its vertices."""
+    """Rows A U + b >= 0 of xi_N in V(t_N): xi_N = (Pps + Pvs / omega)[N] x_hat +
+    (Ppu + Pvu / omega)[N] U per axis, and V's facets u . xi <= h."""
     pr, w = qp.seq.prediction, region.omega
-    V = region.polygon(qp.t0 + pr.times[-1])
-    poly = Polygon.from_vertices(V, tuple((0, i) for i in range(len(V))))
+    u, h = region.facets(qp.t0 + pr.times[-1])
     Pxs, Pxu = pr.Pps[-1] + pr.Pvs[-1] / w, pr.Ppu[-1] + pr.Pvu[-1] / w
-    n = poly.normals
-    A = np.hstack((n[:, [0]] * Pxu, n[:, [1]] * Pxu))
-    return A, n @ (Pxs @ qp.state) + poly.offsets
+    A = -np.hstack((u[:, [0]] * Pxu, u[:, [1]] * Pxu))
+    return A, h - u @ (Pxs @ qp.state)
 
 
 class CaptureConstrained:
@@ -186,15 +183,15 @@ class Walks:
     """The default walk, unpushed (optimal solver): trials start from its state shortly
     before their push, so that the solver under test is warm when the push lands."""
 
-    def __init__(self) -> None:
-        self.plan = default_plan()
+    def __init__(self, plan=None) -> None:
+        self.plan = plan or default_plan()
         self.params = load_walking_params()
         c = RecedingHorizonController(self.params, self.plan, _active_set())
         self.tick = c.control_period
         self.window = c.scheme.period
-        self.states: dict[int, np.ndarray] = {}  # by tick index
-        push_trial(c, None, on_tick=lambda s: self.states.__setitem__(
-            round(s.t / self.tick), s.state))
+        self.steps: list = []
+        push_trial(c, None, on_tick=self.steps.append)
+        self.states = {round(s.t / self.tick): s.state for s in self.steps}  # by tick index
         self.region = CaptureRegion(c.schedule, self.params.lip.omega)
 
     def start(self, t: float, lead: float = 0.5) -> tuple[float, np.ndarray]:
@@ -226,8 +223,8 @@ class Walks:
 
 
 def largest_absorbed(walks: Walks, mode: Mode, phase: float, side: float,
-                     resolution: float, high: float = 0.8) -> float:
-    """Bisection on the push size: the largest kept (kept at 0 by construction)."""
+                     resolution: float, high: float) -> float:
+    """Bisection on the push size in [0, high]: the largest kept (the unpushed walk is)."""
     lo, hi = 0.0, high
     while hi - lo > resolution:
         mid = (lo + hi) / 2
@@ -238,13 +235,9 @@ def largest_absorbed(walks: Walks, mode: Mode, phase: float, side: float,
     return lo
 
 
-def viability_cost(walks: Walks, ticks: int = 2000) -> dict:
+def viability_cost(walks: Walks) -> dict:
     """CPU time of ``check_step`` per tick [us], on the unpushed walk's ticks."""
-    c = RecedingHorizonController(walks.params, walks.plan, _active_set())
-    steps = []
-    push_trial(c, None, on_tick=steps.append)
-    region = CaptureRegion(c.schedule, walks.params.lip.omega)
-    steps = steps[:ticks]
+    steps, region = walks.steps, walks.region
     times = []
     for s in steps:
         t = time.thread_time()
@@ -252,7 +245,7 @@ def viability_cost(walks: Walks, ticks: int = 2000) -> dict:
         times.append(time.thread_time() - t)
     t = np.array(times) * 1e6
     return {'ticks': len(t), 'p50_us': float(np.median(t)), 'p99_us': float(np.percentile(t, 99)),
-            'share_of_tick_p50': float(np.median(t) / (c.control_period * 1e6))}
+            'share_of_tick_p50': float(np.median(t) / (walks.tick * 1e6))}
 
 
 # ---- report ----------------------------------------------------------------------------------
@@ -321,6 +314,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--sides', default='left,right', help='left, right or both')
     parser.add_argument('--limit-phases', type=_floats, default=None,
                         help='phases of the largest-push search (< 0.1: double support)')
+    parser.add_argument('--steps', type=int, default=None,
+                        help='a straight walk of this many steps (>= 4) instead of the default')
     parser.add_argument('--time-cap', type=float, default=1e-4,
                         help='CPU time per solve of the time-capped solver [s]')
     parser.add_argument('--resolution', type=float, default=None,
@@ -340,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         limit_phases = ({k: v[:1] for k, v in LIMIT_PHASES.items()} if args.quick
                         else LIMIT_PHASES)
     resolution = args.resolution or (0.05 if args.quick else 0.005)
-    walks = Walks()
+    walks = Walks(walking_plan(args.steps) if args.steps else None)
     modes = grid_modes(args.time_cap)
     print('walk-loss grid:', flush=True)
     result = grid(walks, modes, sizes, phases, sides)
@@ -351,8 +346,10 @@ def main(argv: list[str] | None = None) -> int:
         for phase in kind_phases:
             for side, sign in sides.items():
                 row = {'physical': walks.physical_limit(phase, sign)}
+                high = row['physical'] + 2 * resolution  # beyond: lost at the push's tick
                 for mode in lmodes:
-                    row[mode.name] = largest_absorbed(walks, mode, phase, sign, resolution)
+                    row[mode.name] = largest_absorbed(walks, mode, phase, sign, resolution,
+                                                      high)
                 limits[(kind, phase, side)] = row
                 print(f'  {kind} {phase:.2f} s {side}: ' + ', '.join(
                     f'{k} {v:.3f}' for k, v in row.items()), flush=True)
@@ -360,7 +357,9 @@ def main(argv: list[str] | None = None) -> int:
     lost_optimal = {speed: result[(speed, 'optimal')] for speed in sizes}
     lines = [f'lmpc-walking-bench --pushes{" --quick" * args.quick}: {platform.machine()}, '
              f'Python {platform.python_version()}, {time.perf_counter() - started:.0f} s; the '
-             'shipped parameters (config/hrp2.yaml), the default walk, lateral pushes across '
+             'shipped parameters (config/hrp2.yaml), '
+             f'{"the default walk" if not args.steps else f"a walk of {args.steps} steps"}, '
+             'lateral pushes across '
              f'footstep {STEP} at phases {", ".join(f"{p:.2f}" for p in phases)} s after its '
              f'touchdown, to the {" and the ".join(sides)}; lost: the capture point leaves the '
              'region the footsteps can reach, the ZMP its polygon (by more than 1 mm), or the '

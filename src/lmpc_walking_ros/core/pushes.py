@@ -26,7 +26,7 @@ import numpy as np
 from .controller import ControlMode, RecedingHorizonController
 from .footsteps import FootstepPlan
 from .lip import Array
-from .simulation import LipSimulator, Push, initial_state
+from .simulation import Push, initial_state
 from .viability import TOLERANCE, CaptureRegion, capture_point
 
 # TOLERANCE [m]: on the capture point's margin (viability.TOLERANCE) and the simulated ZMP's
@@ -60,25 +60,24 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
                rest_speed: float = REST_SPEED, start: tuple[float, Array] | None = None,
                dt: float = 1e-3,
                on_tick: Callable[[object], None] | None = None) -> Outcome:
-    """Walk ``controller``'s plan on the simulated LIP (``simulation.LipSimulator``, steps
-    of ``dt``) with ``push``, from ``start`` = (t, state) (default: at rest at t = 0).
+    """Walk ``controller``'s plan on the simulated LIP with ``push``, from ``start`` =
+    (t, state) (default: at rest at t = 0).
 
-    ``on_tick(step)`` sees every ``ControlStep``. See the module's docstring for "lost".
+    The LIP is integrated exactly over each tick's constant jerk, its ZMP checked against
+    the support polygon every ``dt``; the push lands at the first of those instants at or
+    after its time (as ``simulation.LipSimulator`` does). ``on_tick(step)`` sees every
+    ``ControlStep``. See the module's docstring for "lost".
     """
     schedule = controller.schedule
     lip = controller.params.lip
     region = CaptureRegion(schedule, lip.omega)
     t0, state = start if start is not None else (0.0, initial_state(schedule))
-    sim = LipSimulator(lip, state, t0, dt, [push] if push is not None else [])
+    x = np.array(state, dtype=float)
     period = controller.control_period
     k0 = round(t0 / period)
     t_final = schedule.plan.last_touchdown + settle
-    worst_zmp = [math.inf]
-
-    def record(t: float, s: Array) -> None:
-        z = s[0] - lip.zeta * s[2]
-        worst_zmp[0] = min(worst_zmp[0], float(schedule.phase_at(t - 1e-9).polygon.margin(z)))
-
+    pending = [push] if push is not None else []
+    worst_zmp = math.inf
     modes: Counter = Counter()
     stopped = 0
     worst_xi = math.inf
@@ -86,15 +85,14 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
     t = t0
     for k in range(round((t_final - t0) / period)):
         t = (k0 + k) * period
-        x = sim.measure()
         margin = float(region.margins([t], [capture_point(x, lip.omega)])[0])
         worst_xi = min(worst_xi, margin)
         if not margin >= -tolerance:
             reason = (f'capture point {-margin * 1e3:.1f} mm outside the region the footsteps '
                       f'can reach at t = {t:.3f} s')
             break
-        if not worst_zmp[0] >= -tolerance:
-            reason = f'ZMP {-worst_zmp[0] * 1e3:.1f} mm outside the support before t = {t:.3f} s'
+        if not worst_zmp >= -tolerance:
+            reason = f'ZMP {-worst_zmp * 1e3:.1f} mm outside the support before t = {t:.3f} s'
             break
         step = controller.step(t, x)
         controller.prepare_next()
@@ -102,8 +100,9 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
         stopped += step.solution.status.stopped_early
         if on_tick is not None:
             on_tick(step)
-        sim.advance(step.jerk, step.interval, record)
-    x = sim.state
+        x, z_margin = _advance(x, step.jerk, t, step.interval, dt, lip.zeta, schedule,
+                               pending)
+        worst_zmp = min(worst_zmp, z_margin)
     if not reason:
         final = schedule.final.polygon
         xi = capture_point(x, lip.omega)
@@ -115,6 +114,33 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
     for mode in ControlMode:
         modes.setdefault(mode.value, 0)
     return Outcome(lost=bool(reason), reason=reason, t_end=t,
-                   worst_capture_margin=worst_xi, worst_zmp_margin=worst_zmp[0],
+                   worst_capture_margin=worst_xi, worst_zmp_margin=worst_zmp,
                    modes=dict(modes), stopped_early=stopped,
                    final_com=(float(x[0, 0]), float(x[0, 1])))
+
+
+def _advance(x: Array, jerk: Array, t: float, duration: float, dt: float, zeta: float,
+             schedule, pending: list[Push]) -> tuple[Array, float]:
+    """The state after ``duration`` of constant ``jerk`` (eq. 3, exact), the due pushes
+    applied, and the smallest ZMP margin at the instants t + dt, t + 2 dt, ..."""
+    n = max(1, round(duration / dt))
+    tau = np.arange(1, n + 1) * (duration / n)
+    worst = math.inf
+    done = 0
+    while done < n:
+        due = n
+        if pending and pending[0].time <= t + tau[-1] + 1e-12:
+            due = min(n, int(np.searchsorted(tau, pending[0].time - t - 1e-12)) + 1)
+        h = tau[done:due] - (tau[done - 1] if done else 0.0)
+        h = h[:, None]
+        pos = x[0] + x[1] * h + x[2] * h ** 2 / 2 + jerk * h ** 3 / 6
+        acc = x[2] + jerk * h
+        z = pos - zeta * acc
+        for j, tj in enumerate((t + tau[done:due]).tolist()):
+            worst = min(worst, float(schedule.phase_at(tj - 1e-9).polygon.margin(z[j])))
+        hl = float(h[-1, 0])
+        x = np.stack((pos[-1], x[1] + x[2] * hl + jerk * hl ** 2 / 2, acc[-1]))
+        done = due
+        while pending and pending[0].time <= t + tau[done - 1] + 1e-12:
+            x[1] += np.asarray(pending.pop(0).velocity)
+    return x, worst

@@ -127,6 +127,13 @@ class CaptureRegion:
         hv = self.weights(t, i0, i1) @ h  # (k, q): h_V(t_k)(u)
         return np.min(hv - xi @ u.T, axis=1)
 
+    def facets(self, t: float) -> tuple[Array, Array]:
+        """V(t) as half-planes u . xi <= h: outward unit normals u (q, 2) and offsets (q,)
+        (every edge direction of the phases that weigh on it: each is a facet of the sum)."""
+        i0, i1 = self._span(t, t)
+        u, h = self._supports(i0, i1)
+        return u, self.weights(np.array([t]), i0, i1)[0] @ h
+
     def polygon(self, t: float) -> Array:
         """Vertices (counter-clockwise) of V(t), for plots and tests."""
         i0, i1 = self._span(t, t)
@@ -183,10 +190,9 @@ def check_step(step, region: CaptureRegion, horizon: float = HORIZON,
         Of the schedule ``step`` was computed on.
     """
     times = step.times
-    later = (times > step.t + 1e-12) & (times <= step.t + horizon + 1e-12)
+    later = np.flatnonzero((times > step.t + 1e-12) & (times <= step.t + horizon + 1e-12))
     t = np.concatenate(([step.t], times[later]))
-    states = np.concatenate((step.state[None], np.stack(
-        (step.com[later], step.com_velocity[later], step.com_acceleration[later]), axis=1)))
+    states = np.concatenate((step.state[None], step.states_at(later)))
     xi = capture_point(states, region.omega)
     m = region.margins(t, xi)
     k = int(np.argmin(m))
