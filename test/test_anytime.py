@@ -13,11 +13,14 @@ from lmpc_walking_ros.core.feasible import shifted_feasible
 from lmpc_walking_ros.core.lip import integrate
 from lmpc_walking_ros.core.plans import walking_plan
 from lmpc_walking_ros.core.pushes import push_trial
+from lmpc_walking_ros.core.sampling import make_scheme
 from lmpc_walking_ros.core.simulation import Push, initial_state
 from lmpc_walking_ros.core.solvers import SolverOptions, SolverStatus, WarmStart, make_solver
 from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings
 from lmpc_walking_ros.core.warm import shift_jerks
 
+PARAMS = load_walking_params()
+SCHEME = make_scheme(PARAMS)  # shared by every controller here (built once)
 CAPS = {  # name: (max_iterations, time_limit, clock)
     '1 iteration': (1, None, None),
     '2 iterations': (2, None, None),
@@ -32,7 +35,7 @@ def shipped(cap: str | None = None, **kw) -> RecedingHorizonController:
     settings = ActiveSetSettings(clock=clock()) if clock else None
     solver = make_solver('active-set', SolverOptions(tolerance=1e-9, max_iterations=iters,
                                                      time_limit=limit), settings=settings)
-    return RecedingHorizonController(load_walking_params(), walking_plan(12), solver, **kw)
+    return RecedingHorizonController(PARAMS, walking_plan(12), solver, scheme=SCHEME, **kw)
 
 
 ISSUE_PUSH = Push(4.0, (0.0, 0.1))  # the issue's repro: +0.1 m/s sideways at tick 800

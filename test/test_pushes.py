@@ -13,10 +13,13 @@ from lmpc_walking_ros.core.config import load_walking_params
 from lmpc_walking_ros.core.controller import RecedingHorizonController
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.core.pushes import lateral, push_trial
+from lmpc_walking_ros.core.sampling import make_scheme
 from lmpc_walking_ros.core.simulation import Push
 from lmpc_walking_ros.core.solvers import SolverOptions, make_solver
 from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings
 
+PARAMS = load_walking_params()
+SCHEME = make_scheme(PARAMS)  # shared by every trial's controller
 PLAN = default_plan()
 STEP = 5  # the pushes land in the step cycle of footstep 5 (touchdown 4.0 s, right foot)
 # phase i: 0.1 i s after the touchdown (0: double support, then single support); the size,
@@ -33,8 +36,9 @@ def controller(cap: str | None) -> RecedingHorizonController:
         settings = ActiveSetSettings(clock=TickingClock(1e-4))
     elif cap is not None:
         options = SolverOptions(max_iterations=int(cap[0]))
-    return RecedingHorizonController(load_walking_params(), PLAN,
-                                     make_solver('active-set', options, settings=settings))
+    return RecedingHorizonController(PARAMS, PLAN, make_solver('active-set', options,
+                                                               settings=settings),
+                                     scheme=SCHEME)
 
 
 @pytest.fixture(scope='module')

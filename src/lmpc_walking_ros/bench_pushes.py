@@ -24,6 +24,7 @@ or when it does not end at rest over the final stance (``core.pushes``).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import platform
@@ -37,10 +38,12 @@ import quadprog
 
 from .core.config import load_walking_params
 from .core.controller import RecedingHorizonController
+from .core.params import WalkingParams
 from .core.plans import default_plan, walking_plan
 from .core.pushes import Outcome, lateral, push_trial
 from .core.qp import WindowQP
 from .core.recovery import PENALTY, Recovery
+from .core.sampling import SamplingScheme, make_scheme
 from .core.simulation import Push
 from .core.solvers import QPSolution, SolverOptions, SolverStatus, make_solver
 from .core.solvers.active_set_ import ActiveSetSettings
@@ -142,12 +145,20 @@ def _active_set(max_iterations: int | None = None, time_cap: float | None = None
                                                    time_limit=time_cap), settings=settings)
 
 
-def grid_modes(time_cap: float) -> list[Mode]:
+@functools.lru_cache(maxsize=1)
+def shipped() -> tuple[WalkingParams, SamplingScheme]:
+    """The shipped parameters and their sampling scheme, built once (its 40 sequences'
+    matrices take about a second): every trial's controller shares them."""
     params = load_walking_params()
+    return params, make_scheme(params)
+
+
+def grid_modes(time_cap: float) -> list[Mode]:
+    params, scheme = shipped()
 
     def mode(name, **kw):
-        return Mode(name, lambda plan: RecedingHorizonController(params, plan,
-                                                                 _active_set(**kw)))
+        return Mode(name, lambda plan: RecedingHorizonController(
+            params, plan, _active_set(**kw), scheme=scheme))
 
     return [mode('optimal'), mode('1 iteration', max_iterations=1),
             mode('2 iterations', max_iterations=2), mode('3 iterations', max_iterations=3),
@@ -155,16 +166,16 @@ def grid_modes(time_cap: float) -> list[Mode]:
 
 
 def limit_modes() -> list[Mode]:
-    params = load_walking_params()
+    params, scheme = shipped()
 
     def paper(recovery):
         return lambda plan: RecedingHorizonController(params, plan, _active_set(),
-                                                      recovery=recovery)
+                                                      scheme=scheme, recovery=recovery)
 
     def capture(soft):
         def make(plan):
             c = RecedingHorizonController(params, plan, make_solver('quadprog'),
-                                          recovery=None)
+                                          scheme=scheme, recovery=None)
             region = CaptureRegion(c.schedule, params.lip.omega)
             c.solver = CaptureConstrained(region)
             c.recovery = CaptureSoft(region) if soft else None
@@ -185,8 +196,8 @@ class Walks:
 
     def __init__(self, plan=None) -> None:
         self.plan = plan or default_plan()
-        self.params = load_walking_params()
-        c = RecedingHorizonController(self.params, self.plan, _active_set())
+        self.params, scheme = shipped()
+        c = RecedingHorizonController(self.params, self.plan, _active_set(), scheme=scheme)
         self.tick = c.control_period
         self.window = c.scheme.period
         self.steps: list = []
