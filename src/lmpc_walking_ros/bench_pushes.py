@@ -213,9 +213,14 @@ class Walks:
     def push(self, phase: float, side: float, speed: float) -> Push:
         return Push(self.plan[STEP].time + phase, lateral(self.plan, STEP, side * speed))
 
-    def trial(self, mode: Mode, phase: float, side: float, speed: float) -> Outcome:
+    def trial(self, mode: Mode, phase: float, side: float, speed: float,
+              whole: bool = False) -> Outcome:
+        """One pushed walk: from the start (``whole``), or from the unpushed walk's state
+        0.5 s before the push (an optimal solver's result does not depend on its warm
+        start; a capped one's does, so the grid walks whole)."""
         push = self.push(phase, side, speed)
-        return push_trial(mode.make(self.plan), push, start=self.start(push.time))
+        start = None if whole else self.start(push.time)
+        return push_trial(mode.make(self.plan), push, start=start)
 
     def physical_limit(self, phase: float, side: float) -> float:
         """The largest push whose capture point stays in the region the footsteps can reach
@@ -271,7 +276,7 @@ def grid(walks: Walks, modes: list[Mode], sizes: tuple[float, ...],
     for speed in sizes:
         for mode in modes:
             lost = [(phase, side) for side in sides for phase in phases
-                    if walks.trial(mode, phase, sides[side], speed).lost]
+                    if walks.trial(mode, phase, sides[side], speed, whole=True).lost]
             out[(speed, mode.name)] = lost
             print(f'  {speed:.2f} m/s, {mode.name}: lost {len(lost)} of '
                   f'{len(sides) * len(phases)}', flush=True)

@@ -6,6 +6,9 @@ with Z^f inside every polygon: the polygon's centre, or on a guessed edge (its m
 at the vertex two adjacent guessed edges share, so the guessed rows are active at U_0. Since
 Pu is lower-triangular and invertible, any Z^f is reached exactly; with pinned jerks
 (eq. 16c) only the samples after them are free, through inv(Pu[p:, p:]).
+
+``shifted_feasible``: the previous plan's jerks on this window, made feasible the same way,
+the start of a capped solve and the controller's fallback (anytime safety, issue 11).
 """
 
 from __future__ import annotations
@@ -77,10 +80,9 @@ def feasible_point(qp: WindowQP, guess: Iterable[int] = ()) -> tuple[Array, list
     return reach(qp, zmp_targets(qp, kept)), kept
 
 
-def into_polygons(qp: WindowQP, Z: Array, margin: float = 0.0) -> Array:
-    """Z (N, 2) with every sample's point outside its polygon moved towards the polygon's
-    centre until inside, ``margin`` [m] (at most the centre's own distance) from the nearest
-    edge it crossed (unchanged where it already is inside)."""
+def into_polygons(qp: WindowQP, Z: Array) -> Array:
+    """Z (N, 2) with every sample's point moved towards its polygon's centre until inside
+    (unchanged where it already is)."""
     rows = qp.rows
     out = np.array(Z, dtype=float)
     c = rows.centres
@@ -90,13 +92,8 @@ def into_polygons(qp: WindowQP, Z: Array, margin: float = 0.0) -> Array:
     room = np.einsum('ij,ij->i', rows.normals, c.take(k, 0)) + rows.e  # > 0: centre inside
     with np.errstate(divide='ignore', invalid='ignore'):
         s = np.where(nd < 0.0, room / -nd, np.inf)
-        inner = np.where(nd < 0.0, np.maximum(room - margin, 0.0) / -nd, np.inf)
     scale = np.ones(len(out))
     np.minimum.at(scale, k, s)
-    if margin > 0.0:  # the samples outside go ``margin`` inside
-        deeper = np.ones(len(out))
-        np.minimum.at(deeper, k, inner)
-        scale = np.where(scale < 1.0, deeper, scale)
     return c + np.minimum(scale, 1.0)[:, None] * d
 
 
@@ -114,8 +111,7 @@ def reach(qp: WindowQP, Z: Array) -> Array:
     return U
 
 
-def shifted_feasible(qp: WindowQP, U: Array, tight_tol: float = 1e-9,
-                     margin: float = 0.0) -> tuple[Array, Array]:
+def shifted_feasible(qp: WindowQP, U: Array, tight_tol: float = 1e-9) -> tuple[Array, Array]:
     """The previous plan's jerks ``U`` (2N,), shifted to this window (``warm.shift_jerks``)
     and applied from its state, made feasible: where their ZMP leaves a sample's polygon,
     that sample's ZMP is moved inside (``into_polygons``) and the jerks are re-derived from
@@ -131,7 +127,6 @@ def shifted_feasible(qp: WindowQP, U: Array, tight_tol: float = 1e-9,
         U[qp.pinned_vars] = qp.b_eq
     c = qp.constraint_values(U)
     if qp.m and float(c.min()) < 0.0:
-        U = reach(qp, into_polygons(qp, np.stack(qp.zmp(U), axis=1), margin))
+        U = reach(qp, into_polygons(qp, np.stack(qp.zmp(U), axis=1)))  # inside: unchanged
         c = qp.constraint_values(U)
     return U, np.flatnonzero(c <= tight_tol)
-

@@ -14,12 +14,14 @@ arrays (columns x, y), so that one step evaluates all m rows with one gather.
 
 Anytime safety. The first iteration is the hot start: the minimiser U_W on the guessed W.
 When it is feasible with no negative multiplier it is the optimum (a right guess). Otherwise
-the iterates start from the better of U_W (if feasible) and the shifted previous plan made
-feasible for this window (``feasible.shifted_feasible``, from ``warm.U``), the latter with
-the rows tight at it as W. Every later step descends on its own W, so a solve stopped at an
-iteration or time cap returns a feasible U, its working set (rows tight at U), and an
-objective no worse than the shifted previous plan's. Without ``warm.U`` (a cold solve) a
-blocked first step starts from U_0 of eq. 14 with the guess active.
+the iterates start from the better, in objective, of the hot start's first step (to U_W if
+it is feasible, else from U_0 of eq. 14 with the guess active towards it) and the shifted
+previous plan made feasible for this window (``feasible.shifted_feasible``, from ``warm.U``),
+the latter with the rows tight at it as W. Every later step descends on its own W, so a
+solve stopped at an iteration or time cap returns a feasible U, its working set (rows tight
+at U), and an objective no worse than the shifted previous plan's. A time cap is read after
+each step, and at least one is made. Without ``warm.U`` (a cold solve) there is no shifted
+plan: the hot start's path is taken.
 """
 
 from __future__ import annotations
