@@ -76,6 +76,7 @@ class CaptureConstrained:
 
     def __init__(self, region: CaptureRegion) -> None:
         self.region = region
+        self.binding = False  # the last solve's terminal rows had a positive multiplier
 
     def solve(self, qp: WindowQP, warm=None) -> QPSolution:
         A, b = _terminal_rows(qp, self.region)
@@ -92,6 +93,7 @@ class CaptureConstrained:
                               active=np.zeros(0, dtype=np.intp),
                               status=SolverStatus.INFEASIBLE, iterations=0,
                               solve_time=time.perf_counter() - t, solver=self.name)
+        self.binding = float(np.max(lam[p + qp.m:], initial=0.0)) > 1e-10
         lam = lam[p:p + qp.m]
         return QPSolution(U=U, multipliers=lam, active=np.flatnonzero(lam > 1e-10),
                           status=SolverStatus.OPTIMAL, iterations=0,
@@ -251,6 +253,25 @@ def largest_absorbed(walks: Walks, mode: Mode, phase: float, side: float,
     return lo
 
 
+def terminal_activity(walks: Walks) -> dict:
+    """The unperturbed walk with the terminal capture constraint: on how many ticks it binds,
+    and its summed objective against the paper's QP's (each on its own walk)."""
+    params, scheme = shipped()
+    c = RecedingHorizonController(params, walks.plan, make_solver('quadprog'), scheme=scheme,
+                                  recovery=None)
+    c.solver = CaptureConstrained(CaptureRegion(c.schedule, params.lip.omega))
+    binding, cost = [], []
+
+    def tick(step):
+        binding.append(c.solver.binding)
+        cost.append(step.qp.objective(step.U))
+
+    out = push_trial(c, None, on_tick=tick)
+    paper = sum(s.qp.objective(s.U) for s in walks.steps)
+    return {'ticks': len(binding), 'binding': int(sum(binding)), 'kept': not out.lost,
+            'objective_ratio': float(sum(cost) / paper)}
+
+
 def viability_cost(walks: Walks) -> dict:
     """CPU time of ``check_step`` per tick [us], on the unpushed walk's ticks."""
     steps, region = walks.steps, walks.region
@@ -370,6 +391,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f'  {kind} {phase:.2f} s {side}: ' + ', '.join(
                     f'{k} {v:.3f}' for k, v in row.items()), flush=True)
     cost = viability_cost(walks)
+    terminal = terminal_activity(walks)
     lost_optimal = {speed: result[(speed, 'optimal')] for speed in sizes}
     lines = [f'lmpc-walking-bench --pushes{" --quick" * args.quick}: {platform.machine()}, '
              f'Python {platform.python_version()}, {time.perf_counter() - started:.0f} s; the '
@@ -395,6 +417,9 @@ def main(argv: list[str] | None = None) -> int:
                          + ', '.join(f'{side} at {phase:.1f} s' for phase, side in extra))
     lines += ['', f'## Largest lateral push absorbed [m/s] (bisection to {resolution} m/s)', '',
               limits_table(limits, lmodes),
+              f'Unpushed, the terminal capture constraint binds on {terminal["binding"]} of '
+              f'{terminal["ticks"]} ticks; summed objective {terminal["objective_ratio"]:.3f}x '
+              "the paper's QP's.", '',
               f'## Viability check: {cost["p50_us"]:.0f} us per tick (p50, CPU time), p99 '
               f'{cost["p99_us"]:.0f} us, {100 * cost["share_of_tick_p50"]:.1f}% of the 5 ms '
               'tick', '']
@@ -408,7 +433,7 @@ def main(argv: list[str] | None = None) -> int:
             'grid': {f'{s:.2f} {n}': [[p, side] for p, side in v]
                      for (s, n), v in result.items()},
             'limits': {f'{k} {p:.2f} {side}': v for (k, p, side), v in limits.items()},
-            'viability_check': cost}, indent=2))
+            'viability_check': cost, 'terminal_unpushed': terminal}, indent=2))
     return 0
 
 
