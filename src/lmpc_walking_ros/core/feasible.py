@@ -6,6 +6,9 @@ with Z^f inside every polygon: the polygon's centre, or on a guessed edge (its m
 at the vertex two adjacent guessed edges share, so the guessed rows are active at U_0. Since
 Pu is lower-triangular and invertible, any Z^f is reached exactly; with pinned jerks
 (eq. 16c) only the samples after them are free, through inv(Pu[p:, p:]).
+
+``shifted_feasible``: the previous plan's jerks on this window, made feasible the same way,
+the start of a capped solve and the controller's fallback (anytime safety, issue 11).
 """
 
 from __future__ import annotations
@@ -106,3 +109,24 @@ def reach(qp: WindowQP, Z: Array) -> Array:
     U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
     U[p:N], U[N + p:] = free[:, 0], free[:, 1]
     return U
+
+
+def shifted_feasible(qp: WindowQP, U: Array, tight_tol: float = 1e-9) -> tuple[Array, Array]:
+    """The previous plan's jerks ``U`` (2N,), shifted to this window (``warm.shift_jerks``)
+    and applied from its state, made feasible: where their ZMP leaves a sample's polygon,
+    that sample's ZMP is moved inside (``into_polygons``) and the jerks are re-derived from
+    there on (eq. 14, ``reach``), so the point keeps the shifted plan's ZMP wherever it was
+    feasible, and its jerks up to the first sample that was not. The pins are imposed.
+
+    Returns the point and the rows tight at it (within ``tight_tol`` [m]: the edges the
+    moved samples now sit on, and those the shifted plan already touched), a working set a
+    primal active-set method can start from.
+    """
+    U = np.array(U, dtype=float)
+    if qp.n_pins:
+        U[qp.pinned_vars] = qp.b_eq
+    c = qp.constraint_values(U)
+    if qp.m and float(c.min()) < 0.0:
+        U = reach(qp, into_polygons(qp, np.stack(qp.zmp(U), axis=1)))  # inside: unchanged
+        c = qp.constraint_values(U)
+    return U, np.flatnonzero(c <= tight_tol)
