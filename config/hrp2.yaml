@@ -15,6 +15,10 @@
     alpha: 10.0                # CoM velocity weight (paper: 10)
     beta: 2.0                  # CoM-to-reference weight (paper: 2)
     time_weighted: true        # weight each sample by T_k / T_1 (same integral for any sampling)
+    # Terminal capture-point cost, an extension of eq. 11 (docs/safety.md#terminal-capture-point-cost):
+    # (capture_weight / T_1) / 2 |xi_N - xi_ref|^2, xi_N the capture point of the last previewed
+    # state; 0 is the paper's QP (hrp2_plain.yaml)
+    capture_weight: 2.0        # [s]
     # Sole rectangle centred on each footstep pose; HRP-2 sole 0.2172 m x 0.138 m
     foot_length: 0.2172        # [m], along the sole's x axis
     foot_width: 0.138          # [m], along the sole's y axis

@@ -1,6 +1,8 @@
 # The plain LMPC of Dimitrov, Wieber, Ferreau and Diehl (ICRA 2008, Sec. II and III-A) with
 # the HRP-2 values: constant 20 ms sampling (N = 75, 150 variables), one QP every 20 ms,
-# solved by proxsuite. hrp2.yaml is the default, fast configuration (Sec. III). Load with
+# solved by proxsuite, and the paper's objective (eq. 11) as printed: no terminal capture-point
+# cost. It is the paper's baseline, for comparison and reproduction; hrp2.yaml is the default,
+# fast and safer configuration (Sec. III, plus the terminal cost). Load with
 #   ros2 run lmpc_walking_ros walking_pattern_generator --ros-args --params-file <this file>
 /**:
   ros__parameters:
@@ -12,6 +14,9 @@
     alpha: 10.0                # CoM velocity weight (paper: 10)
     beta: 2.0                  # CoM-to-reference weight (paper: 2)
     time_weighted: true        # weight each sample by T_k / T_1 (same integral for any sampling)
+    # No terminal capture-point cost: eq. 11 as in the paper (hrp2.yaml ships one, see
+    # docs/safety.md#terminal-capture-point-cost)
+    capture_weight: 0.0        # [s]
     # Sole rectangle centred on each footstep pose; HRP-2 sole 0.2172 m x 0.138 m
     foot_length: 0.2172        # [m], along the sole's x axis
     foot_width: 0.138          # [m], along the sole's y axis

@@ -118,6 +118,11 @@ def test_schedule_builds_only_the_phases_the_preview_reaches():
         assert p.polygon.edge_ids == expected.edge_ids
         np.testing.assert_array_equal(p.polygon.normals, expected.normals)
     assert sch.phase_at(t0) is sch.phase_at(t0)  # kept once built (identity across windows)
+    built = len(sch._built)
+    refs = sch.references  # every phase's S_ref from the plan's array, no phase built
+    assert len(sch._built) == built and refs.shape == (len(sch.phases), 2)
+    for j in (0, 1, 2, 2001, len(refs) - 1):
+        np.testing.assert_array_equal(refs[j], sch.phases[j].reference)
     assert [p.label for p in sch.phases_between(t0, t0 + 1.5)] == [
         p.label for p in dict.fromkeys(rows.phases)]
 

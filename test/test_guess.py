@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from lmpc_walking_ros.core.config import load_walking_params
 from lmpc_walking_ros.core.constraints import RowKey
 from lmpc_walking_ros.core.controller import RecedingHorizonController
 from lmpc_walking_ros.core.guess import ActiveSetGuess
@@ -10,6 +11,8 @@ from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.core.simulation import Push, simulate
 from lmpc_walking_ros.core.solvers import make_solver
 from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings, ActiveSetSolver
+
+SHIPPED_CAPTURE = load_walking_params().weights.capture_weight
 
 
 def walk(params, scheme, pushes=(), solver=None):
@@ -19,9 +22,11 @@ def walk(params, scheme, pushes=(), solver=None):
     return c, simulate(c, plan.last_touchdown + 1.0, pushes=pushes)
 
 
+@pytest.mark.parametrize('capture', [0.0, SHIPPED_CAPTURE], ids=['paper', 'terminal-cost'])
 @pytest.mark.parametrize('scheme', ['constant', 'variable'])
-def test_guess_is_exact_in_97_percent_of_unperturbed_windows(params, scheme):
-    c, log = walk(params, scheme)
+def test_guess_is_exact_in_97_percent_of_unperturbed_windows(params, scheme, capture):
+    """The paper's QP, and with the shipped terminal capture-point cost (config/hrp2.yaml)."""
+    c, log = walk(params.with_values(capture_weight=capture), scheme)
     stats = c.guess_stats
     assert stats.windows == len(log.steps) > 600
     assert stats.exact_share >= 0.97

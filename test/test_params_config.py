@@ -20,11 +20,13 @@ def test_defaults_are_the_papers_hrp2_values():
 
 def test_default_yaml_is_the_papers_fast_configuration():
     """The YAML has the dataclass defaults (the paper's HRP-2 values), with the speed-ups of
-    Sec. III on: variable sampling and the 5 ms loop."""
+    Sec. III on: variable sampling and the 5 ms loop; and the terminal capture-point cost
+    (docs/safety.md#terminal-capture-point-cost)."""
     path = default_params_file()
     assert path.name == 'hrp2.yaml'
     loaded = load_walking_params(path).flat()
-    expected = WalkingParams().with_values(sampling_scheme='variable', sub_intervals=4).flat()
+    expected = WalkingParams().with_values(sampling_scheme='variable', sub_intervals=4,
+                                           capture_weight=2.0).flat()
     assert loaded == expected
 
 

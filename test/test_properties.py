@@ -7,14 +7,14 @@ in the region the footsteps can reach, and ends at rest over the final stance.
 Derandomized (the same examples on every run) and few of them, for the suite's budget."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from lmpc_walking_ros.core.config import load_walking_params
 from lmpc_walking_ros.core.controller import ControlMode, RecedingHorizonController
 from lmpc_walking_ros.core.feasible import feasible_point
 from lmpc_walking_ros.core.params import GaitTiming
-from lmpc_walking_ros.core.plans import walking_plan
+from lmpc_walking_ros.core.plans import CREEPING, walking_plan
 from lmpc_walking_ros.core.pushes import push_trial
 from lmpc_walking_ros.core.recovery import RecoveryQP
 from lmpc_walking_ros.core.sampling import make_scheme
@@ -46,6 +46,7 @@ def plans(draw):
 @settings(max_examples=20, derandomize=True, deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(plan=plans())
+@example(plan=CREEPING)  # found by this test on the paper's QP (core.plans)
 def test_random_plans_walk_safely_and_every_solver_agrees(plan):
     c = RecedingHorizonController(PARAMS, plan, make_solver('active-set'), scheme=SCHEME)
     steps = []

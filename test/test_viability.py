@@ -145,6 +145,28 @@ def test_the_check_is_cheap(walk):
     assert region._supports.cache_info().currsize <= 8
 
 
+def test_the_capture_point_of_the_reference_path(walk):
+    """CaptureRegion.reference(t), the terminal target of the capture-point cost: the
+    integral of omega e^(-omega (s - t)) z_ref(s) over the reference ZMP path (each phase's
+    S_ref), inside V(t) (by 7 cm and more on the default walk, where S_ref at t often is not),
+    and continuous in t across the phase changes."""
+    c, _, region = walk
+    sch = c.schedule
+    for t in np.linspace(0.0, sch.plan.last_touchdown + 1.0, 23):
+        ds = 1e-4
+        s = t + (np.arange(round(30.0 / OMEGA / ds)) + 0.5) * ds
+        j = np.maximum(np.searchsorted(sch.starts, s, side='right') - 1, 0)  # phase at s
+        z = np.array([sch.phases[i].reference for i in range(j.max() + 1)])[j]
+        integral = (OMEGA * ds * np.exp(-OMEGA * (s - t)))[:, None] * z
+        np.testing.assert_allclose(region.reference(t), integral.sum(axis=0), atol=1e-4)
+    times = np.arange(0.0, sch.plan.last_touchdown, 0.01)
+    xi = np.array([region.reference(t) for t in times])
+    assert region.margins(times, xi).min() > 0.07
+    here = np.array([sch.phase_at(t).reference for t in times])
+    assert region.margins(times, here).min() < -0.05
+    assert np.abs(np.diff(xi, axis=0)).max() < 0.01  # 1 cm per 10 ms at most: no jumps
+
+
 def test_a_plan_with_a_single_stance_is_its_polygon():
     p = WalkingParams()
     plan = walking_plan(1)

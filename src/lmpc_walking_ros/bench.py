@@ -7,6 +7,19 @@ one process; each mode keeps its own warm-start state across windows, and the wa
 the oracle (quadprog), so every mode sees the same windows. Writes a markdown table, plots
 (the paper's Fig. 2, 3 and 4) and, with --json, the summary.
 
+``--settle`` measures how long the demo's walk (the default plan, the demo's push) and the
+unpushed one take to come to rest after the last touchdown, on the shipped parameters:
+the CoM within 2 cm of the final stance's reference and slower than 1 cm/s from then on.
+
+``--capture-sweep W,W,...`` measures, for each terminal capture-point weight
+(``capture_weight``, 0: the paper's QP), what its choice rests on (docs/safety.md): the walk
+the property tests found creeping out of reach (``plans.CREEPING``) kept or lost, the default
+walk's worst capture-point margin unpushed, the guess's exact share on both schemes (the
+default walk, ``test_guess``'s measure), and the settling times of ``--settle``.
+
+``--set name=value`` (repeatable) changes a core parameter of the walks (e.g.
+``capture_weight=0``: the paper's QP).
+
 ``--window`` measures instead the window construction on the shipped configuration
 (config/hrp2.yaml: variable sampling, 5 ms ticks, 70 variables, active-set): the rows, keys
 and warm start made after a window's last tick (``prepare_next``, off the tick) and the
@@ -14,7 +27,9 @@ tick's own share (g, the QP, the warm start: ``ControlStep.window_time``). ``--i
 measures what a new plan costs, by plan length: the plan's array and validation, the support
 schedule, and the tick that takes it (``set_plan`` and its window construction).
 
-    lmpc-walking-bench [--quick] [--json PATH] [--out DIR]
+    lmpc-walking-bench [--quick] [--set NAME=VALUE ...] [--json PATH] [--out DIR]
+    lmpc-walking-bench --settle [--set NAME=VALUE ...] [--json PATH]
+    lmpc-walking-bench --capture-sweep 0,3,10,30,100 [--json PATH]
     lmpc-walking-bench --window [--json PATH]
     lmpc-walking-bench --intake [--json PATH]
     lmpc-walking-bench --pushes [...]      the push benchmark (bench_pushes.py)
@@ -36,10 +51,9 @@ from .core.config import load_walking_params
 from .core.controller import RecedingHorizonController
 from .core.footsteps import FootstepPlan, SupportSchedule
 from .core.lip import integrate
-from .core.params import WalkingParams
 from .core.plans import default_plan, walking_plan
 from .core.qp import WindowQP
-from .core.simulation import Push, initial_state
+from .core.simulation import Push, initial_state, lateral_push, simulate
 from .core.solvers import QPSolution, QPSolver, make_solver, prepare_solver
 from .core.solvers.proxsuite_ import ProxsuiteSettings
 from .core.warm import WarmStarter
@@ -115,8 +129,11 @@ def push_for(scenario: str, plan) -> list[Push]:
     return [Push(t, (0.1 * math.sin(yaw), -0.1 * math.cos(yaw)))]
 
 
-def run(scheme: str, scenario: str, quick: bool) -> Run:
-    params = WalkingParams().with_values(sampling_scheme=scheme)
+def run(scheme: str, scenario: str, quick: bool, overrides: tuple = ()) -> Run:
+    """The walk of one scheme and scenario on the shipped parameters (config/hrp2.yaml: its
+    weights), one QP per T_1 (no sub-intervals), with ``overrides`` ((name, value) pairs)."""
+    params = load_walking_params().with_values(sampling_scheme=scheme, sub_intervals=1,
+                                               **dict(overrides))
     plan = plan_for(quick)
     oracle = make_solver(ORACLE)
     controller = RecedingHorizonController(params, plan, oracle, warm_start=False)
@@ -418,6 +435,87 @@ def _window_table(fig: dict) -> str:
     return '\n'.join(lines) + '\n'
 
 
+def settling_time(log, schedule, after: float, distance: float = 0.02,
+                  speed: float = 0.01) -> float:
+    """Time [s] after ``after`` from which the CoM stays within ``distance`` [m] of the final
+    stance's reference and slower than ``speed`` [m/s] (nan if it never does)."""
+    a = log.arrays()
+    t, com = a['t'], a['com']
+    v = np.gradient(com, t, axis=0)
+    ok = ((np.linalg.norm(com - schedule.final.reference, axis=1) <= distance)
+          & (np.linalg.norm(v, axis=1) <= speed) & (t >= after))
+    bad = np.flatnonzero(~ok)
+    if not len(bad):
+        return 0.0
+    if bad[-1] + 1 >= len(t):
+        return math.nan
+    return float(t[bad[-1] + 1] - after)
+
+
+def settle_figures(overrides: tuple = (), horizon: float = 30.0) -> dict:
+    """The default walk on the shipped parameters (active-set, the 5 ms loop), unpushed and
+    with the demo's push (0.1 m/s at 4.7 s, ``lmpc-walking-demo``), ``horizon`` [s] past the
+    last touchdown: the settling time and the worst ZMP margin."""
+    params = load_walking_params().with_values(**dict(overrides))
+    plan = default_plan(params.timing)
+    out = {}
+    for name in ('unpushed', 'demo push'):
+        controller = RecedingHorizonController(params, plan, make_solver('active-set'))
+        pushes = [lateral_push(controller.schedule, 4.7, 0.1)] if name != 'unpushed' else []
+        log = simulate(controller, plan.last_touchdown + horizon, pushes=pushes,
+                       keep_steps=False)
+        out[name] = {'settle_s': settling_time(log, controller.schedule, plan.last_touchdown),
+                     'worst_zmp_margin_mm': log.worst_margin * 1e3}
+    return out
+
+
+def capture_sweep_figures(weights: tuple[float, ...]) -> list[dict]:
+    """Per terminal capture-point weight: see the module's docstring."""
+    from .core.params import WalkingParams
+    from .core.plans import CREEPING
+    from .core.pushes import push_trial
+    from .core.sampling import make_scheme
+
+    out = []
+    for w in weights:
+        params = load_walking_params().with_values(capture_weight=w)
+        scheme = make_scheme(params)
+        row: dict = {'capture_weight': w}
+        for name, plan in (('creeping', CREEPING), ('default', default_plan(params.timing))):
+            c = RecedingHorizonController(params, plan, make_solver('active-set'),
+                                          scheme=scheme)
+            o = push_trial(c, None)
+            row[name] = {'lost': o.lost, 'reason': o.reason,
+                         'worst_capture_margin_mm': o.worst_capture_margin * 1e3,
+                         'worst_zmp_margin_mm': o.worst_zmp_margin * 1e3,
+                         'final_speed_mm_s': o.final_speed * 1e3}
+        for sch in ('constant', 'variable'):  # test_guess's walk: the dataclass defaults
+            p = WalkingParams().with_values(sampling_scheme=sch, capture_weight=w)
+            plan = default_plan()
+            c = RecedingHorizonController(p, plan, make_solver('active-set'))
+            simulate(c, plan.last_touchdown + 1.0, keep_steps=False)
+            row[f'guess_exact_{sch}'] = c.guess_stats.exact_share
+        row['settle'] = settle_figures((('capture_weight', w),))
+        out.append(row)
+        print(_sweep_line(row), flush=True)
+    return out
+
+
+def _sweep_line(r: dict) -> str:
+    cr, d, st = r['creeping'], r['default'], r['settle']
+    return (f'| {r["capture_weight"]:g} | {"lost" if cr["lost"] else "kept"} '
+            f'({cr["worst_capture_margin_mm"]:+.2f} mm; {cr["final_speed_mm_s"]:.1f} mm/s) | '
+            f'{d["worst_capture_margin_mm"]:.1f} | '
+            f'{100 * r["guess_exact_constant"]:.1f}% / {100 * r["guess_exact_variable"]:.1f}% | '
+            f'{st["unpushed"]["settle_s"]:.2f} / {st["demo push"]["settle_s"]:.2f} |')
+
+
+SWEEP_HEADER = ('| capture_weight | CREEPING walk (worst capture-point margin; CoM speed 2 s '
+                'after the last touchdown, at most 50 mm/s) | default walk: '
+                'worst capture-point margin [mm] | guess exact, constant / variable | at rest '
+                'after the last touchdown [s], unpushed / demo push |\n|---|---|---|---|---|')
+
+
 def main(argv: list[str] | None = None) -> int:
     import sys
 
@@ -437,7 +535,36 @@ def main(argv: list[str] | None = None) -> int:
                         help='only the window construction on the shipped configuration')
     parser.add_argument('--intake', action='store_true',
                         help='only the cost of a new plan, by plan length')
+    parser.add_argument('--settle', action='store_true',
+                        help='only the settling time of the demo walk after its last touchdown')
+    parser.add_argument('--set', action='append', metavar='NAME=VALUE',
+                        help='a core parameter other than the shipped one (repeatable), e.g. '
+                        'capture_weight=0')
+    parser.add_argument('--capture-sweep', default=None, metavar='W,W,...',
+                        help='only the figures behind the choice of capture_weight, per weight')
     args = parser.parse_args(argv)
+    from .bench_pushes import parse_overrides
+
+    if args.capture_sweep:
+        print(SWEEP_HEADER, flush=True)
+        rows = capture_sweep_figures(tuple(float(w) for w in args.capture_sweep.split(',')))
+        if args.json:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(rows, indent=2))
+        return 0
+
+    overrides = parse_overrides(args.set)
+    if args.settle:
+        figures = settle_figures(overrides)
+        where = ''.join(f', {k} = {v}' for k, v in overrides)
+        for name, f in figures.items():
+            print(f'{name}{where}: at rest {f["settle_s"]:.2f} s after the last touchdown '
+                  f'(CoM within 2 cm of the final reference, slower than 1 cm/s); worst ZMP '
+                  f'margin {f["worst_zmp_margin_mm"]:.3f} mm')
+        if args.json:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(figures, indent=2))
+        return 0
     if args.window or args.intake:
         summary: dict = {}
         if args.window:
@@ -452,14 +579,16 @@ def main(argv: list[str] | None = None) -> int:
             args.json.write_text(json.dumps(summary, indent=2))
         return 0
     started = time.perf_counter()
-    runs = [run(scheme, scenario, args.quick) for scheme in ('constant', 'variable')
+    runs = [run(scheme, scenario, args.quick, overrides) for scheme in ('constant', 'variable')
             for scenario in ('nominal', 'push')]
     rows = [summarise(r, name, rec) for r in runs for name, rec in r.records.items()]
     rows += [summarise(r, f'{ORACLE} (oracle)', r.oracle) for r in runs]
     args.out.mkdir(parents=True, exist_ok=True)
     write_windows(runs, args.out / 'windows.csv')
     figures = plots(runs, args.out)
-    header = (f'lmpc-walking-bench{" --quick" * args.quick}: {platform.machine()}, Python '
+    header = (f'lmpc-walking-bench{" --quick" * args.quick}'
+              + ''.join(f' --set {k}={v}' for k, v in overrides)
+              + f': {platform.machine()}, Python '
               f'{platform.python_version()}, {time.perf_counter() - started:.0f} s; solve '
               "times are the backends' own calls, interleaved in one process.\n\n")
     lam = max(r.max_multiplier for r in runs)

@@ -13,9 +13,11 @@ or when it does not end at rest over the final stance (``core.pushes``).
    solve's thread: the only figures here that depend on the machine), in one run.
 2. The largest push absorbed at each phase and side (bisection to ``--resolution``): the
    physical limit of the fixed footsteps (the capture region of ``core.viability``, from
-   the unpushed state), the paper's QP with and without the recovery QP, and, to settle
-   the design question of issue 7, a reference QP with the terminal capture point
-   constrained to that region (dense, quadprog) with and without a soft recovery.
+   the unpushed state), the walking QP (the shipped one: the paper's eq. 11 with the
+   terminal capture-point cost of ``capture_weight``) with and without the recovery QP,
+   and, to settle the design question of issue 7, a reference: the same QP with the
+   terminal capture point constrained to that region (dense, quadprog) with and without a
+   soft recovery.
 3. The viability check's cost per tick.
 
     lmpc-walking-bench --pushes [--quick] [--json PATH] [--out DIR]
@@ -32,6 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import quadprog
@@ -56,7 +59,7 @@ LIMIT_PHASES = {'double support': (0.0, 0.05),
                 'single support': tuple(round(0.1 * i, 2) for i in range(1, 8))}
 
 
-# ---- the reference: the paper's QP with a terminal capture-point constraint -------------
+# ---- the reference: the walking QP with a terminal capture-point constraint ------------
 
 def _terminal_rows(qp: WindowQP, region: CaptureRegion) -> tuple[np.ndarray, np.ndarray]:
     """Rows A U + b >= 0 of xi_N in V(t_N): xi_N = (Pps + Pvs / omega)[N] x_hat +
@@ -147,16 +150,41 @@ def _active_set(max_iterations: int | None = None, time_cap: float | None = None
                                                    time_limit=time_cap), settings=settings)
 
 
-@functools.lru_cache(maxsize=1)
-def shipped() -> tuple[WalkingParams, SamplingScheme]:
-    """The shipped parameters and their sampling scheme, built once (its 40 sequences'
-    matrices take about a second): every trial's controller shares them."""
-    params = load_walking_params()
+Overrides = tuple[tuple[str, Any], ...]
+
+
+@functools.lru_cache(maxsize=4)
+def shipped(overrides: Overrides = ()) -> tuple[WalkingParams, SamplingScheme]:
+    """The shipped parameters (with ``overrides``, (name, value) pairs of core parameters)
+    and their sampling scheme, built once (its 40 sequences' matrices take about a second):
+    every trial's controller shares them."""
+    params = load_walking_params().with_values(**dict(overrides))
     return params, make_scheme(params)
 
 
-def grid_modes(time_cap: float) -> list[Mode]:
-    params, scheme = shipped()
+def parse_overrides(items: list[str] | None) -> Overrides:
+    """``name=value`` strings (``--set``) as (name, value) pairs, the value typed like the
+    parameter's default (a bool from true/false, a tuple from a comma list)."""
+    defaults = WalkingParams().flat()
+    out = []
+    for item in items or ():
+        name, sep, text = item.partition('=')
+        if not sep or name not in defaults:
+            raise SystemExit(f'--set {item!r}: expected name=value, name one of '
+                             f'{", ".join(defaults)}')
+        kind = defaults[name]
+        if isinstance(kind, bool):
+            value: Any = text.lower() in ('1', 'true', 'yes')
+        elif isinstance(kind, tuple):
+            value = tuple(float(v) for v in text.split(','))
+        else:
+            value = type(kind)(text)
+        out.append((name, value))
+    return tuple(out)
+
+
+def grid_modes(time_cap: float, overrides: Overrides = ()) -> list[Mode]:
+    params, scheme = shipped(overrides)
 
     def mode(name, **kw):
         return Mode(name, lambda plan: RecedingHorizonController(
@@ -167,8 +195,11 @@ def grid_modes(time_cap: float) -> list[Mode]:
             mode(f'time cap {time_cap * 1e6:.0f} us', time_cap=time_cap)]
 
 
-def limit_modes() -> list[Mode]:
-    params, scheme = shipped()
+LIMIT_KEYS = ('paper', 'paper+recovery', 'capture', 'capture+soft')  # limit_modes' order
+
+
+def limit_modes(overrides: Overrides = ()) -> list[Mode]:
+    params, scheme = shipped(overrides)
 
     def paper(recovery):
         return lambda plan: RecedingHorizonController(params, plan, _active_set(),
@@ -184,10 +215,10 @@ def limit_modes() -> list[Mode]:
             return c
         return make
 
-    return [Mode('paper QP, hard only', paper(None)),
-            Mode('paper QP + recovery QP', paper(True)),
-            Mode('terminal capture, hard only', capture(False)),
-            Mode('terminal capture + soft recovery', capture(True))]
+    return [Mode('QP, hard only', paper(None)),
+            Mode('QP + recovery QP', paper(True)),
+            Mode('QP + terminal capture constraint, hard only', capture(False)),
+            Mode('QP + terminal capture constraint + soft recovery', capture(True))]
 
 
 # ---- trials --------------------------------------------------------------------------------
@@ -196,14 +227,15 @@ class Walks:
     """The default walk, unpushed (optimal solver): trials start from its state shortly
     before their push, so that the solver under test is warm when the push lands."""
 
-    def __init__(self, plan=None) -> None:
+    def __init__(self, plan=None, overrides: Overrides = ()) -> None:
         self.plan = plan or default_plan()
-        self.params, scheme = shipped()
+        self.overrides = overrides
+        self.params, scheme = shipped(overrides)
         c = RecedingHorizonController(self.params, self.plan, _active_set(), scheme=scheme)
         self.tick = c.control_period
         self.window = c.scheme.period
         self.steps: list = []
-        push_trial(c, None, on_tick=self.steps.append)
+        self.unpushed = push_trial(c, None, on_tick=self.steps.append)
         self.states = {round(s.t / self.tick): s.state for s in self.steps}  # by tick index
         self.region = CaptureRegion(c.schedule, self.params.lip.omega)
 
@@ -255,8 +287,8 @@ def largest_absorbed(walks: Walks, mode: Mode, phase: float, side: float,
 
 def terminal_activity(walks: Walks) -> dict:
     """The unperturbed walk with the terminal capture constraint: on how many ticks it binds,
-    and its summed objective against the paper's QP's (each on its own walk)."""
-    params, scheme = shipped()
+    and its summed objective against the QP's without it (each on its own walk)."""
+    params, scheme = shipped(walks.overrides)
     c = RecedingHorizonController(params, walks.plan, make_solver('quadprog'), scheme=scheme,
                                   recovery=None)
     c.solver = CaptureConstrained(CaptureRegion(c.schedule, params.lip.omega))
@@ -270,6 +302,24 @@ def terminal_activity(walks: Walks) -> dict:
     paper = sum(s.qp.objective(s.U) for s in walks.steps)
     return {'ticks': len(binding), 'binding': int(sum(binding)), 'kept': not out.lost,
             'objective_ratio': float(sum(cost) / paper)}
+
+
+def preview_reach(walks: Walks, tolerance: float = 1e-3) -> dict:
+    """How far ahead the unpushed walk's previews stay viable: per tick, the first previewed
+    sample whose capture point is more than ``tolerance`` outside V(t) (its time after the
+    tick; the whole preview when none is). Figures in s over the ticks."""
+    region, reach = walks.region, []
+    for s in walks.steps:
+        later = np.flatnonzero(s.times > s.t + 1e-12)
+        xi = capture_point(s.states_at(later), region.omega)
+        bad = np.flatnonzero(region.margins(s.times[later], xi) < -tolerance)
+        end = s.times[later[bad[0]]] if len(bad) else s.times[-1]
+        reach.append(float(end - s.t))
+    r = np.array(reach)
+    full = np.array([s.times[-1] - s.t for s in walks.steps])
+    return {'ticks': len(r), 'min_s': float(r.min()), 'p10_s': float(np.percentile(r, 10)),
+            'median_s': float(np.median(r)),
+            'whole_preview_share': float(np.mean(r >= full - 1e-9))}
 
 
 def viability_cost(walks: Walks) -> dict:
@@ -357,10 +407,17 @@ def main(argv: list[str] | None = None) -> int:
                         help='CPU time per solve of the time-capped solver [s]')
     parser.add_argument('--resolution', type=float, default=None,
                         help='of the largest push absorbed [m/s] (default 0.005)')
+    parser.add_argument('--limit-modes', default=None,
+                        help='of the largest-push search, a comma list of: paper, '
+                        'paper+recovery, capture, capture+soft (default: all)')
+    parser.add_argument('--set', action='append', metavar='NAME=VALUE',
+                        help='a core parameter other than the shipped one (repeatable), e.g. '
+                        'capture_weight=0')
     parser.add_argument('--json', type=Path, default=None, help='write the figures here')
     parser.add_argument('--out', type=Path, default=Path('out/bench'),
                         help='directory for pushes.md')
     args = parser.parse_args(argv)
+    overrides = parse_overrides(args.set)
     started = time.perf_counter()
     sides = {k: SIDES[k] for k in args.sides.split(',')}
     sizes = args.sizes or ((0.10,) if args.quick else (0.05, 0.10, 0.15))
@@ -372,11 +429,17 @@ def main(argv: list[str] | None = None) -> int:
         limit_phases = ({k: v[:1] for k, v in LIMIT_PHASES.items()} if args.quick
                         else LIMIT_PHASES)
     resolution = args.resolution or (0.05 if args.quick else 0.005)
-    walks = Walks(walking_plan(args.steps) if args.steps else None)
-    modes = grid_modes(args.time_cap)
+    walks = Walks(walking_plan(args.steps) if args.steps else None, overrides)
+    modes = grid_modes(args.time_cap, overrides)
     print('walk-loss grid:', flush=True)
     result = grid(walks, modes, sizes, phases, sides)
-    lmodes = limit_modes()
+    lmodes = limit_modes(overrides)
+    if args.limit_modes:
+        keys = args.limit_modes.split(',')
+        unknown = set(keys) - set(LIMIT_KEYS)
+        if unknown:
+            raise SystemExit(f'--limit-modes: unknown {sorted(unknown)}; one of {LIMIT_KEYS}')
+        lmodes = [m for k, m in zip(LIMIT_KEYS, lmodes, strict=True) if k in keys]
     limits: dict = {}
     print('largest push absorbed:', flush=True)
     for kind, kind_phases in limit_phases.items():
@@ -391,11 +454,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f'  {kind} {phase:.2f} s {side}: ' + ', '.join(
                     f'{k} {v:.3f}' for k, v in row.items()), flush=True)
     cost = viability_cost(walks)
+    reach = preview_reach(walks)
     terminal = terminal_activity(walks)
     lost_optimal = {speed: result[(speed, 'optimal')] for speed in sizes}
     lines = [f'lmpc-walking-bench --pushes{" --quick" * args.quick}: {platform.machine()}, '
              f'Python {platform.python_version()}, {time.perf_counter() - started:.0f} s; the '
-             'shipped parameters (config/hrp2.yaml), '
+             'shipped parameters (config/hrp2.yaml)'
+             + ''.join(f', {k} = {v}' for k, v in overrides) + ', '
              f'{"the default walk" if not args.steps else f"a walk of {args.steps} steps"}, '
              'lateral pushes across '
              f'footstep {STEP} at phases {", ".join(f"{p:.2f}" for p in phases)} s after its '
@@ -415,11 +480,18 @@ def main(argv: list[str] | None = None) -> int:
         if extra:
             lines.append(f'- {name}, {speed:.2f} m/s, lost where the optimal solver is not: '
                          + ', '.join(f'{side} at {phase:.1f} s' for phase, side in extra))
-    lines += ['', f'## Largest lateral push absorbed [m/s] (bisection to {resolution} m/s)', '',
+    u = walks.unpushed
+    lines += ['', f'Unpushed: {"lost (" + u.reason + ")" if u.lost else "kept"}, worst capture '
+              f'point margin {u.worst_capture_margin * 1e3:.2f} mm, worst ZMP margin '
+              f'{u.worst_zmp_margin * 1e3:.3f} mm; its previews stay viable (capture point '
+              f'within 1 mm of V) {reach["min_s"]:.2f} s ahead at worst, {reach["p10_s"]:.2f} s '
+              f'(p10), {reach["median_s"]:.2f} s (median), the whole preview on '
+              f'{100 * reach["whole_preview_share"]:.0f}% of the ticks.', '',
+              f'## Largest lateral push absorbed [m/s] (bisection to {resolution} m/s)', '',
               limits_table(limits, lmodes),
               f'Unpushed, the terminal capture constraint binds on {terminal["binding"]} of '
               f'{terminal["ticks"]} ticks; summed objective {terminal["objective_ratio"]:.3f}x '
-              "the paper's QP's.", '',
+              "the QP's without it.", '',
               f'## Viability check: {cost["p50_us"]:.0f} us per tick (p50, CPU time), p99 '
               f'{cost["p99_us"]:.0f} us, {100 * cost["share_of_tick_p50"]:.1f}% of the 5 ms '
               'tick', '']
@@ -433,7 +505,11 @@ def main(argv: list[str] | None = None) -> int:
             'grid': {f'{s:.2f} {n}': [[p, side] for p, side in v]
                      for (s, n), v in result.items()},
             'limits': {f'{k} {p:.2f} {side}': v for (k, p, side), v in limits.items()},
-            'viability_check': cost, 'terminal_unpushed': terminal}, indent=2))
+            'viability_check': cost, 'terminal_unpushed': terminal,
+            'unpushed': {'lost': u.lost, 'reason': u.reason,
+                         'worst_capture_margin': u.worst_capture_margin,
+                         'worst_zmp_margin': u.worst_zmp_margin, 'preview_reach': reach},
+            'overrides': dict(overrides)}, indent=2))
     return 0
 
 

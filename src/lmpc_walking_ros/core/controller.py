@@ -17,11 +17,12 @@ from .feasible import feasible_point, shifted_feasible
 from .footsteps import FootstepPlan, SupportSchedule
 from .lip import Array, integrate
 from .params import WalkingParams
-from .qp import WindowQP
+from .qp import SequenceQP, WindowQP
 from .recovery import RecoveryQP
 from .sampling import SamplingScheme, make_scheme
 from .solvers import prepare_solver
 from .solvers.base import QPSolution, QPSolver, SolverStatus
+from .viability import CaptureRegion
 from .warm import WarmStarter, shift_jerks
 
 
@@ -175,12 +176,14 @@ class RecedingHorizonController:
         self.scheme = scheme or make_scheme(params)
         self.sub_intervals = self.scheme.sub_intervals
         prepare_solver(solver, self.scheme)  # once per solver and scheme (configure pays)
-        self.schedule = self.schedule_of(plan)
+        self._schedule = self.schedule_of(plan)
+        self._region = CaptureRegion(self._schedule, params.lip.omega)
         self.warm_starter = WarmStarter() if warm_start else None
         self._window_t0: float | None = None
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
-        self._rows: tuple | None = None  # (t0, sequence, schedule, rows) of the last window
+        # (t0, sequence, schedule, rows, capture target) of the last window
+        self._rows: tuple | None = None
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -193,6 +196,15 @@ class RecedingHorizonController:
                                  "or foot geometry than the controller's")
             return plan
         return SupportSchedule(plan, T_d, foot)
+
+    @property
+    def schedule(self) -> SupportSchedule:
+        return self._schedule
+
+    @schedule.setter
+    def schedule(self, schedule: SupportSchedule) -> None:
+        self._schedule = schedule
+        self._region = CaptureRegion(schedule, self.params.lip.omega)  # arrays only: cheap
 
     @property
     def plan(self) -> FootstepPlan:
@@ -229,18 +241,28 @@ class RecedingHorizonController:
         seq = self.scheme.sequence_at(t0, self.schedule)
         cached = self._rows
         if cached is not None and cached[:3] == (t0, seq, self.schedule):
-            rows = cached[3]  # a later tick of the same window
+            rows, target = cached[3:]  # a later tick of the same window
         else:
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
-            self._rows = (t0, seq, self.schedule, rows)
+            target = self._capture_target(t0, seq)
+            self._rows = (t0, seq, self.schedule, rows, target)
         s_ref = rows.references  # S_ref of eq. 11 at the samples
         if s_ref is None:
             s_ref = np.array([p.reference for p in rows.phases])
         state = np.array(state, dtype=float)  # the window's own copy
-        g = seq.gradient(state, s_ref)
+        g = seq.gradient(state, s_ref, target)
         pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
         return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
-                        rows=rows.after(len(pins)), pins=pins)
+                        rows=rows.after(len(pins)), pins=pins, capture_target=target)
+
+    def _capture_target(self, t0: float, seq: SequenceQP) -> Array | None:
+        """xi_ref at the window's last sample, the target of the terminal capture-point cost
+        (None without one)."""
+        if not seq.capture_gain:
+            return None
+        target = self._region.reference(t0 + float(seq.prediction.times[-1]))
+        target.setflags(write=False)
+        return target
 
     def prepare_next(self) -> None:
         """After the last tick of a window, build what the next window needs that does not
@@ -256,7 +278,7 @@ class RecedingHorizonController:
         seq = self.scheme.sequence_at(t0, self.schedule)
         rows = window_constraints(self.schedule, t0, seq.prediction.times)
         rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
-        self._rows = (t0, seq, self.schedule, rows)
+        self._rows = (t0, seq, self.schedule, rows, self._capture_target(t0, seq))
         if self.warm_starter:
             self.warm_starter.prepare(t0, seq, rows)
         self.prepare_time = time.perf_counter() - started

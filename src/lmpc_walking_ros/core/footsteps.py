@@ -212,6 +212,18 @@ class SupportSchedule:
         self.layouts: dict = {}  # row layouts of windows by edge counts (constraints.py)
         self.phases: Sequence[SupportPhase] = _Phases(self)
 
+    @cached_property
+    def references(self) -> Array:
+        """(phases, 2) S_ref of every phase (each phase's ``reference``) from the plan's
+        array, without building the phases: the midpoint of both soles in double support,
+        the sole centre in single support."""
+        xy = self.plan.array[:, :2]
+        out = np.empty((len(self.starts), 2))
+        out[0::2] = (xy[:-1] + xy[1:]) / 2.0
+        out[1::2] = xy[1:-1]
+        out.setflags(write=False)
+        return out
+
     def _corners_of(self, i: int) -> Array:
         c = self._corners.get(i)
         if c is None:

@@ -40,6 +40,13 @@ class CostWeights:
     # each sample's terms weighted by its interval / T_1, so that the sums of eq. 11 stand
     # for the same integral whatever the sampling (no effect with constant T_k)
     time_weighted: bool = True
+    # Gamma [s]: weight of the terminal capture-point cost (an extension of eq. 11, qp.py),
+    # (Gamma / T_1) / 2 |xi_N - xi_ref|^2 per axis: xi_N = c_N + c_dot_N / omega the capture
+    # point (divergent component of motion) of the last previewed state, xi_ref the capture
+    # point of the reference ZMP path at t_N (viability.CaptureRegion.reference); scaled by
+    # 1 / T_1 like the sums of eq. 11 and counted once whatever N, T_p and the sequence;
+    # 0: the paper's QP exactly (config/hrp2.yaml ships a value, docs/safety.md)
+    capture_weight: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -126,6 +133,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'jerk_weight': (1e-6, 1e6),
     'alpha': (0.0, 1e6),
     'beta': (0.0, 1e6),
+    'capture_weight': (0.0, 100.0),
     'foot_length': (0.02, 1.0),
     'foot_width': (0.02, 1.0),
     'single_support_duration': (0.05, 10.0),

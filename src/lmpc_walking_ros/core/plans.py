@@ -55,3 +55,14 @@ def default_plan(timing: GaitTiming | None = None) -> FootstepPlan:
     """The demo's walk: a dozen steps, four straight, six turning left by 0.12 rad, two
     straight, then the closing stance (15 footsteps, 11.2 s with the HRP-2 timing)."""
     return walking_plan(12, turn=[0.0] * 4 + [0.12] * 6 + [0.0] * 2, timing=timing)
+
+
+# A walk found by the property tests (test/test_properties.py) on the paper's QP: short
+# strides, wide yawed steps. With capture_weight = 0 its capture point creeps out of the
+# final stance's reach after the last touchdown (1 mm at t = 5.09 s, and on); the terminal
+# capture-point cost of config/hrp2.yaml (qp.SequenceQP) keeps it in.
+CREEPING = FootstepPlan([Footstep(*s) for s in (
+    (0.0, 0.125, 0.0, 0.0), (0.0, -0.125, 0.0, 1.1875), (0.09375, 0.125, 0.0, 2.0),
+    (0.20235287297590304, -0.11233645214880103, 0.125, 2.8125),
+    (0.24667857593130718, 0.1559964301488072, 0.25, 3.625),
+    (0.3085295657449379, -0.08623167527885398, 0.25, 4.4375))])

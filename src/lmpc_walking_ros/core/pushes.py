@@ -46,6 +46,7 @@ class Outcome:
     modes: dict[str, int] = field(default_factory=dict)  # ticks per ControlMode value
     stopped_early: int = 0  # ticks whose solve stopped at a cap
     final_com: tuple[float, float] = (math.nan, math.nan)
+    final_speed: float = math.nan  # [m/s] of the CoM at the trial's last tick
 
 
 def lateral(plan: FootstepPlan, step: int, speed: float) -> tuple[float, float]:
@@ -116,7 +117,8 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
     return Outcome(lost=bool(reason), reason=reason, t_end=t,
                    worst_capture_margin=worst_xi, worst_zmp_margin=worst_zmp,
                    modes=dict(modes), stopped_early=stopped,
-                   final_com=(float(x[0, 0]), float(x[0, 1])))
+                   final_com=(float(x[0, 0]), float(x[0, 1])),
+                   final_speed=float(np.linalg.norm(x[1])))
 
 
 def _advance(x: Array, jerk: Array, t: float, duration: float, dt: float, zeta: float,

@@ -16,16 +16,36 @@ import numpy as np
 import scipy.linalg
 
 from .constraints import WindowConstraints
+from .errors import InputError
 from .lip import Array
 from .params import CostWeights
 from .prediction import Prediction
 
 
 class SequenceQP:
-    """Everything that depends only on the sampling sequence and the weights."""
+    """Everything that depends only on the sampling sequence and the weights.
+
+    Parameters
+    ----------
+    prediction : Prediction
+        The sequence's matrices (eq. 6-8).
+    weights : CostWeights
+        The weights of eq. 11 and of the terminal capture-point cost.
+    label : str
+        A name for logs and benchmarks.
+    time_weights : array (N,), optional
+        w_k: each sample's terms of eq. 11 count w_k times (T_k / T_1: time-weighted).
+    omega : float, optional
+        sqrt(g / h) [1/s] of the LIP (``LipParams.omega``), for the capture point; needed
+        when ``weights.capture_weight > 0``.
+    period : float, optional
+        T_1 [s], the unit of the time weights (the terminal weight is capture_weight / T_1);
+        needed when ``weights.capture_weight > 0``.
+    """
 
     def __init__(self, prediction: Prediction, weights: CostWeights, label: str = '',
-                 time_weights: Array | None = None) -> None:
+                 time_weights: Array | None = None, omega: float | None = None,
+                 period: float | None = None) -> None:
         p = prediction
         self.label = label or f'N={prediction.N}'
         self.prediction = p
@@ -41,12 +61,34 @@ class SequenceQP:
         w = np.ones(N) if time_weights is None else np.asarray(time_weights, dtype=float)
         H_axis = (weights.jerk_weight * np.diag(w) + a * p.Pvu.T @ (w[:, None] * p.Pvu)
                   + b * p.Ppu.T @ (w[:, None] * p.Ppu))
+        # g_axis = Gs x_hat + Gr S_ref_axis
+        Gs = a * p.Pvu.T @ (w[:, None] * p.Pvs) + b * p.Ppu.T @ (w[:, None] * p.Pps)
+        Gr = -b * p.Ppu.T * w
+        # Extension of eq. 11: a terminal cost on the divergent component of motion (as in
+        # DCM-based MPC), gamma / 2 |xi_N - xi_ref|^2 per axis with the capture point of the
+        # last previewed state xi_N = Pxs x_hat + Pxu U, Pxs = (Pps + Pvs / omega)[N-1],
+        # Pxu = (Ppu + Pvu / omega)[N-1], and xi_ref the capture point of the reference ZMP
+        # path at t_N (``viability.CaptureRegion.reference``); gamma = capture_weight / T_1,
+        # counted once (not weighted by T_N / T_1: a terminal term, the same in every
+        # sequence). H gains the rank-one gamma Pxu Pxu^T, Gs gamma Pxu Pxs^T, and
+        # g_axis the term Gxi xi_ref, Gxi = -gamma Pxu.
+        self.capture_gain = 0.0  # gamma, in the units of eq. 12 (0: the paper's QP)
+        self.Gxi = np.zeros(N)
+        if weights.capture_weight > 0.0:
+            if omega is None or period is None or not (omega > 0.0 and period > 0.0):
+                raise InputError('a terminal capture-point cost needs omega and T_1 '
+                                 f'(got omega={omega!r}, period={period!r})')
+            gamma = weights.capture_weight / period
+            Pxs = p.Pps[-1] + p.Pvs[-1] / omega
+            Pxu = p.Ppu[-1] + p.Pvu[-1] / omega
+            H_axis = H_axis + gamma * np.outer(Pxu, Pxu)
+            Gs = Gs + gamma * np.outer(Pxu, Pxs)
+            self.Gxi = -gamma * Pxu
+            self.capture_gain = gamma
         self.H_axis = H_axis
         self.H = scipy.linalg.block_diag(H_axis, H_axis)
         self.L = scipy.linalg.cholesky(H_axis, lower=True)  # H_axis = L L^T
-        # g_axis = Gs x_hat + Gr S_ref_axis
-        self.Gs = a * p.Pvu.T @ (w[:, None] * p.Pvs) + b * p.Ppu.T @ (w[:, None] * p.Pps)
-        self.Gr = -b * p.Ppu.T * w
+        self.Gs, self.Gr = Gs, Gr
         # Products for range-space solvers and the feasible start (Sec. III-D, IV)
         H_inv = scipy.linalg.cho_solve((self.L, True), np.eye(N))
         self.H_inv_axis = H_inv
@@ -54,7 +96,7 @@ class SequenceQP:
         self.G = p.Pu @ self.HinvPuT  # Pu H^-1 Pu^T, (N, N)
         self.Pu_inv = scipy.linalg.solve_triangular(p.Pu, np.eye(N), lower=True)
         self.Pu_inv_Ps = self.Pu_inv @ p.Ps  # eq. 14: U_0 = Pu^-1 Z^f - Pu^-1 Ps x_hat
-        for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.H_inv_axis,
+        for arr in (self.H_axis, self.H, self.L, self.Gs, self.Gr, self.Gxi, self.H_inv_axis,
                     self.HinvPuT, self.G, self.Pu_inv, self.Pu_inv_Ps):
             arr.setflags(write=False)
         # the middle of each interval, from the window start (eq. 3's T_k halved)
@@ -96,9 +138,17 @@ class SequenceQP:
             self._tail_invs[p] = out
         return out
 
-    def gradient(self, state: Array, s_ref: Array) -> Array:
-        """g of eq. 12 (2N,) for the state (3, 2) and the CoM references s_ref (N, 2)."""
-        return (self.Gs @ state + self.Gr @ s_ref).T.ravel()
+    def gradient(self, state: Array, s_ref: Array, capture_target: Array | None = None
+                 ) -> Array:
+        """g of eq. 12 (2N,) for the state (3, 2), the CoM references s_ref (N, 2) and, with
+        a terminal capture-point cost, its target xi_ref (2,)."""
+        g = self.Gs @ state + self.Gr @ s_ref
+        if self.capture_gain:
+            if capture_target is None:
+                raise InputError(f'the sequence {self.label} has a terminal capture-point '
+                                 'cost: its target is needed')
+            g += np.multiply.outer(self.Gxi, capture_target)
+        return g.T.ravel()
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +162,8 @@ class WindowQP:
     g: Array  # (2N,)
     rows: WindowConstraints  # rows of samples >= n_pins only
     pins: Array = field(default_factory=lambda: np.zeros((0, 2)))  # (p, 2) jerks (eq. 16c)
+    # (2,) xi_ref of the terminal capture-point cost at the last sample (None without one)
+    capture_target: Array | None = None
 
     def __repr__(self) -> str:
         return (f'WindowQP(t0={self.t0:.4f}, n={self.n}, m={self.m}, '

@@ -49,7 +49,8 @@ class ConstantSampling:
         intervals = split_first([self.period] * N, self.sub_intervals)
         label = f'constant {self.period * 1e3:g} ms x {N}'
         self._seq = SequenceQP(Prediction.build(intervals, params.lip), params.weights, label,
-                               time_weights=_time_weights(intervals, self.period, params))
+                               time_weights=_time_weights(intervals, self.period, params),
+                               omega=params.lip.omega, period=self.period)
         _pin_products(self.sequences, self.sub_intervals)
 
     def sequence_at(self, t0: float, schedule: SupportSchedule) -> SequenceQP:
@@ -174,7 +175,8 @@ class VariableSampling:
             intervals = split_first([u * base for u in units], self.sub_intervals)
             seqs.append(SequenceQP(Prediction.build(intervals, params.lip), params.weights,
                                    label=f'variable phase {phase * base * 1e3:.0f} ms',
-                                   time_weights=_time_weights(intervals, base, params)))
+                                   time_weights=_time_weights(intervals, base, params),
+                                   omega=params.lip.omega, period=base))
         self._seqs = tuple(seqs)
         _pin_products(self._seqs, self.sub_intervals)
 

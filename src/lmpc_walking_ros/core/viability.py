@@ -81,8 +81,8 @@ class CaptureRegion:
     def __init__(self, schedule: SupportSchedule, omega: float) -> None:
         self.schedule = schedule
         self.omega = float(omega)
-        self._a = np.array([p.start for p in schedule.phases])
-        self._b = np.array([p.end for p in schedule.phases])
+        self._a = schedule.starts  # the phases' [start, end), without building them
+        self._b = schedule.ends
 
     def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
         """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""
@@ -114,6 +114,17 @@ class CaptureRegion:
         w = np.where(b > t, upper - lower, 0.0)
         w[:, -1] = np.where(b[-1] > t[:, 0], upper[:, -1], 0.0)  # and all phases after it
         return w
+
+    def reference(self, t: float) -> Array:
+        """xi_ref(t) (2,): the capture point of the reference ZMP path, the ZMP at each
+        phase's S_ref from t on, xi_ref(t) = integral_t^inf omega e^(-omega (s - t))
+        z_ref(s) ds = sum_i w_i(t) S_ref,i (the DCM reference of DCM-based walking with the
+        ZMP at the support centres). Each S_ref,i lies in P_i, so xi_ref(t) lies in V(t),
+        and it moves continuously with t (the weights do): the terminal target of the QP's
+        capture-point cost (qp.SequenceQP)."""
+        i0, i1 = self._span(t, t)
+        w = self.weights(np.array([t]), i0, i1)[0]
+        return w @ self.schedule.references[i0:i1]
 
     def margins(self, t: Array, xi: Array) -> Array:
         """Signed margins [m] of capture points xi (k, 2) in V(t) (k,): the distance to the

@@ -63,6 +63,11 @@ WALKING_SPECS: dict[str, Spec] = {
                   True),
     'beta': Spec(float, 'beta: weight of the CoM-to-reference distance (eq. 11)', *_r('beta'),
                  True),
+    'capture_weight': Spec(float, 'Gamma [s]: weight of the terminal capture-point cost '
+                           '(Gamma / T_1) / 2 |xi_N - xi_ref|^2 on the capture point xi = c + '
+                           'c_dot / omega of the last previewed state, added to eq. 11 '
+                           "(docs/safety.md); 0: the paper's QP", *_r('capture_weight'),
+                           True),
     'time_weighted': Spec(bool, "weight each sample's terms by T_k / T_1 (the same integral "
                           'for any sampling; no effect with constant T_k)', rebuild=True),
     'foot_length': Spec(float, 'sole length along the foot x axis [m]', *_r('foot_length'),
