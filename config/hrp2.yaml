@@ -53,3 +53,9 @@
     diagnostics_rate: 1.0      # [Hz] /diagnostics
     # Configure and activate at start; false under a lifecycle manager
     autostart: true
+    # Real-time set-up (docs/realtime.md): opt-in; refused with a WARN where not permitted
+    realtime_priority: 0       # SCHED_FIFO priority of the control thread, 1-99; 0 = off
+    cpu_affinity: -1           # CPU the control thread is pinned to; -1 = any
+    lock_memory: false         # mlockall: no page faults on the control path
+    blas_threads: 1            # BLAS/OpenMP threads of the process; 0 = the libraries' default
+    gc_control: true           # gc.freeze after configure, collections between ticks

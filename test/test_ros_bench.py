@@ -1,8 +1,10 @@
-"""The rate benchmark's measurement runs (a short run; its figures are not checked)."""
+"""The rate benchmark's measurement runs (short runs; their figures are not checked), with its
+options: parameter variants, rebuilds during the run, per-tick records."""
 
 from __future__ import annotations
 
 from lmpc_walking_ros import bench_node
+from lmpc_walking_ros.loop.record import NAMES
 
 
 def test_rate_benchmark_measures_a_short_run():
@@ -11,5 +13,23 @@ def test_rate_benchmark_measures_a_short_run():
     for key in ('period_ms', 'compute_ms', 'solve_ms', 'tick_cpu_ms', 'core_window_ms',
                 'node_share_ms'):
         assert row[key]['p50'] > 0.0
-    assert row['fallback_ticks'] == 0
+    assert set(row['parts_ms']) == set(bench_node.PARTS)
+    assert row['fallback_ticks'] == 0 and row['missed_instants'] >= 0
     assert '| single |' in bench_node.markdown([row | {'load': 'idle', 'idle_before': 1.0}])
+    assert '| idle |' in bench_node.parts_markdown([row | {'load': 'idle'}])
+
+
+def test_variants_rebuilds_and_records(tmp_path):
+    assert bench_node.parse_overrides('shipped') == {}
+    assert bench_node.parse_overrides('blas_threads=0,gc_control=false, solver=proxsuite') == {
+        'blas_threads': 0, 'gc_control': False, 'solver': 'proxsuite'}
+    csv = tmp_path / 'run.csv'
+    row = bench_node.measure('single', 50.0, 1.6, None, {'gc_control': False}, 0.5, csv)
+    assert row['overrides']['gc_control'] is False
+    assert any('gc_control: automatic' in text for text in row['realtime'])
+    rebuild = row['rebuild']
+    assert rebuild['requests'] >= 2 and rebuild['ticks_during'] > 0
+    assert '| 50' not in bench_node.rebuild_markdown([row | {'load': 'idle'}])
+    lines = csv.read_text().splitlines()
+    assert lines[0].split(',') == ['rebuild_pending', *NAMES]
+    assert len(lines) == row['ticks'] + 1

@@ -37,13 +37,35 @@ def _busy() -> None:  # pragma: no cover - runs in the load process
         pass
 
 
-def measure(executor_name: str, rate: float, duration: float, solver: str | None) -> dict:
-    """One run in this process: the node ticking at ``rate`` for ``duration`` seconds; the
-    figures are the per-tick records' timing (``loop.record.TickTiming``)."""
+def parse_overrides(text: str) -> dict:
+    """'name=value,name=value' (values read as YAML: 1, 0.5, true, proxsuite) -> dict;
+    'shipped' or '' -> {}."""
+    import yaml
+
+    out = {}
+    for item in filter(None, (x.strip() for x in text.split(','))):
+        if item == 'shipped':
+            continue
+        name, sep, value = item.partition('=')
+        if not sep:
+            raise ValueError(f'{item!r}: expected name=value')
+        out[name.strip()] = yaml.safe_load(value)
+    return out
+
+
+def measure(executor_name: str, rate: float, duration: float, solver: str | None,
+            overrides: dict | None = None, rebuild_every: float = 0.0,
+            records: Path | None = None) -> dict:
+    """One run in this process: the node ticking at ``rate`` for ``duration`` seconds, with
+    parameter ``overrides``; with ``rebuild_every`` > 0, a rebuild parameter (``alpha``)
+    changed that often from the executor's thread, as a ``ros2 param set`` would arrive. The
+    figures are the per-tick records' timing (``loop.record.TickTiming``); ``records`` gets
+    every tick's record as CSV (the wire fields, ``loop.record.NAMES``)."""
     import rclpy
     from rclpy.parameter import Parameter
 
     from .core.plans import walking_plan
+    from .loop.record import NAMES, wire_values
     from .ros import conversions as cv
     from .ros.interface import FOOTSTEP_PLAN
     from .ros.main import make_executor
@@ -53,17 +75,35 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
     sub = round(0.02 / period)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
-    records: list = []
+    rows: list = []  # (record, rebuild pending at its tick)
+    swaps: list[int] = []  # indices in rows of the ticks that swapped an engine in
+    requests: list[int] = []
     try:
-        overrides = [Parameter('sub_intervals', value=sub)]  # control period 20 ms / sub
-        if solver:
-            overrides.append(Parameter('solver', value=solver))
-        node = WalkingPatternGenerator(context=ctx, parameter_overrides=overrides)
+        values = {'sub_intervals': sub} | ({'solver': solver} if solver else {})
+        values |= overrides or {}
+        node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
+            Parameter(k, value=v) for k, v in values.items()])
         solver = node.get_parameter('solver').value
-        node.tick_observers.append(records.append)
+
+        def observe(rec) -> None:
+            pending = node.rebuild_pending()
+            if rows and rows[-1][1] and not pending:
+                swaps.append(len(rows))
+            rows.append((rec, pending))
+
+        node.tick_observers.append(observe)
         publisher = rclpy.create_node('bench_planner', context=ctx)
         pub = publisher.create_publisher(FOOTSTEP_PLAN.type, FOOTSTEP_PLAN.name,
                                          FOOTSTEP_PLAN.qos)
+        if rebuild_every > 0.0:
+            alphas = [10.0, 10.5]
+
+            def change() -> None:
+                alphas.reverse()
+                requests.append(len(rows))
+                node.set_parameters([Parameter('alpha', value=alphas[0])])
+
+            publisher.create_timer(rebuild_every, change)
         executor = make_executor(executor_name, ctx)
         executor.add_node(node)
         executor.add_node(publisher)
@@ -74,37 +114,86 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         warm_until = time.perf_counter() + 1.0
         while time.perf_counter() < warm_until:
             executor.spin_once(timeout_sec=0.05)
-        records.clear()
+        rows.clear()
+        swaps.clear()
+        requests.clear()
         end = time.perf_counter() + duration
         while time.perf_counter() < end:
             executor.spin_once(timeout_sec=0.05)
-        fallbacks = node.stats.fallbacks
+        realtime = [o.text for o in node.realtime_outcomes]
         executor.shutdown()
         node.destroy_node()
         publisher.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
-    timings = [r.timing for r in records]
-    per = np.diff([t.started for t in timings]) * 1e3
+    recs = [r for r, _ in rows]
+    if records is not None:
+        records.parent.mkdir(parents=True, exist_ok=True)
+        with records.open('w', encoding='ascii') as f:
+            f.write(','.join(('rebuild_pending',) + NAMES) + '\n')
+            for rec, pending in rows:
+                f.write(','.join([str(int(pending))] + [f'{v:.9g}' for v in wire_values(rec)])
+                        + '\n')
+    return figures(recs, executor_name, rate, duration, solver, values, realtime,
+                   [p for _, p in rows], swaps, requests)
 
-    def ms(values: list[float], keys: tuple[str, ...] = ('p50', 'p99', 'max')) -> dict:
-        a = np.array(values) * 1e3
+
+def figures(recs: list, executor_name: str, rate: float, duration: float, solver: str,
+            values: dict, realtime: list[str], pending: list[bool], swaps: list[int],
+            requests: list[int]) -> dict:
+    """The run's figures from its records (and, with rebuilds, which ticks they spanned)."""
+    timings = [r.timing for r in recs]
+    started = np.array([t.started for t in timings])
+    per = np.diff(started)
+    period = 1.0 / rate
+
+    def ms(values: list[float] | np.ndarray, keys: tuple[str, ...] = ('p50', 'p99', 'max')
+           ) -> dict:
+        a = np.asarray(values, dtype=float) * 1e3
+        if not len(a):
+            a = np.zeros(1)
         out = {'p50': float(np.median(a)), 'p99': float(np.percentile(a, 99)),
                'max': float(a.max())}
         return {k: out[k] for k in keys}
 
-    return {
+    instants = round((recs[-1].t - recs[0].t) / recs[0].period) + 1 if recs else 0
+    parts = {name: ms([getattr(t, name) for t in timings], ('p50', 'p99', 'max'))
+             for name in ('lateness', 'state_read', 'window', 'solve', 'loop', 'publish',
+                          'prepare', 'gc')}
+    out = {
         'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
-        'ticks': len(records), 'achieved_hz': len(records) / duration,
-        'period_ms': ms(list(per * 1e-3)),
+        'overrides': values, 'realtime': realtime,
+        'ticks': len(recs), 'achieved_hz': len(recs) / duration,
+        'missed_instants': int(instants - len(recs)),
+        'period_ms': ms(per),
         'compute_ms': ms([t.compute for t in timings]),
         'solve_ms': ms([t.solve for t in timings]),
         'tick_cpu_ms': ms([t.cpu for t in timings]),
         'core_window_ms': ms([t.window for t in timings], ('p50', 'p99')),
         'node_share_ms': ms([t.compute - t.window - t.solve for t in timings], ('p50', 'p99')),
-        'deadline_misses': int(sum(r.deadline_miss for r in records)),
-        'fallback_ticks': int(fallbacks),
+        'parts_ms': parts,
+        'deadline_misses': int(sum(r.deadline_miss for r in recs)),
+        # references out after the next control instant: started late + compute > period
+        'late_references': int(sum(t.lateness + t.compute > period for t in timings)),
+        'stopped_early': int(sum(r.status is not None and r.status.stopped_early
+                                 for r in recs)),
+        'fallback_ticks': int(sum(bool(r.fallback) for r in recs)),
     }
+    if requests:
+        # the loop's period from each request until a window after its swap
+        during = np.zeros(len(recs), dtype=bool)
+        for req in requests:
+            later = [s for s in swaps if s >= req]
+            stop = (later[0] if later else len(recs)) + 4 * round(0.02 / period)
+            during[req:min(stop, len(recs))] = True
+        gaps = per[during[1:]]
+        out['rebuild'] = {'requests': len(requests), 'swaps': len(swaps),
+                          'period_during_ms': ms(gaps), 'period_outside_ms': ms(
+                              per[~during[1:]]),
+                          'ticks_during': int(during.sum()),
+                          'compute_during_ms': ms([t.compute for t, d in zip(
+                              timings, during, strict=True) if d])}
+    return out
 
 
 def cpu_idle(seconds: float = 2.0) -> float:
@@ -131,47 +220,86 @@ def wait_idle(limit: float, patience: float) -> float:
     return idle
 
 
-def run_one(executor: str, rate: float, duration: float, load: str,
-            solver: str | None) -> dict:
-    """A fresh process for the run; a busy-loop process beside it when ``load == 'busy'``."""
-    busy = None
-    if load == 'busy':
-        busy = multiprocessing.get_context('spawn').Process(target=_busy, daemon=True)
-        busy.start()
+LOADS = {'idle': 0, 'busy': 1, 'busy2': 2}  # busy-loop processes beside the node
+LOAD_NAMES = {'idle': 'idle', 'busy': 'other core busy', 'busy2': 'every core busy'}
+
+
+def run_one(executor: str, rate: float, duration: float, load: str, solver: str | None,
+            variant: str = 'shipped', rebuild_every: float = 0.0,
+            records: Path | None = None) -> dict:
+    """A fresh process for the run, with the ``variant``'s parameter overrides; busy-loop
+    processes beside it as ``load`` says (``busy``: one, the other core; ``busy2``: two)."""
+    ctx = multiprocessing.get_context('spawn')
+    busy = [ctx.Process(target=_busy, daemon=True) for _ in range(LOADS[load])]
+    for b in busy:
+        b.start()
     try:
         out = subprocess.run(
             [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
-             '--rate', str(rate), '--duration', str(duration)]
-            + (['--solver', solver] if solver else []),
+             '--rate', str(rate), '--duration', str(duration), '--set', variant,
+             '--rebuild-every', str(rebuild_every)]
+            + (['--solver', solver] if solver else [])
+            + (['--records', str(records)] if records else []),
             capture_output=True, text=True, timeout=duration + 120,
             env=dict(os.environ, RCUTILS_LOGGING_SEVERITY='WARN'))
     finally:
-        if busy is not None:
-            busy.terminate()
-            busy.join()
+        for b in busy:
+            b.terminate()
+            b.join()
     if out.returncode != 0:
         raise RuntimeError(f'benchmark run failed:\n{out.stderr[-3000:]}')
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    row['load'] = 'other core busy' if load == 'busy' else 'idle'
+    row['load'] = LOAD_NAMES[load]
+    row['variant'] = variant
+    row['warnings'] = [line for line in out.stderr.splitlines() if 'WARN' in line][-5:]
     return row
 
 
+def _f(d: dict, keys: tuple[str, ...] = ('p50', 'p99', 'max')) -> str:
+    return ' / '.join(f'{d[k]:.2f}' for k in keys)
+
+
 def markdown(rows: list[dict]) -> str:
-    lines = ['| executor | other core | target [Hz] | achieved [Hz] | period p50/p99/max [ms] '
-             '| compute p50/p99/max [ms] | solve p50/p99/max [ms] | core window p50/p99 [ms] '
-             '| node share p50/p99 [ms] | tick CPU p50/p99/max [ms] | deadline misses | ticks '
-             '| idle before |', '|' + '---|' * 13]
+    """The main table: rate, period, compute, solve, CPU, deadlines, solver outcome."""
+    lines = ['| variant | executor | other cores | achieved [Hz] | missed instants | period '
+             'p50/p99/max [ms] | compute p50/p99/max [ms] | solve p50/p99/max [ms] | tick '
+             'CPU p50/p99/max [ms] | deadline misses | late refs | stopped early | fallback '
+             '| ticks | idle before |', '|' + '---|' * 15]
     for r in rows:
-        p, c, s, u = r['period_ms'], r['compute_ms'], r['solve_ms'], r['tick_cpu_ms']
-        w, o = r['core_window_ms'], r['node_share_ms']
-        lines.append(f'| {r["executor"]} | {r["load"]} | {r["rate_hz"]:g} | '
-                     f'{r["achieved_hz"]:.1f} | {p["p50"]:.2f} / {p["p99"]:.2f} / '
-                     f'{p["max"]:.2f} | {c["p50"]:.2f} / {c["p99"]:.2f} / {c["max"]:.2f} | '
-                     f'{s["p50"]:.2f} / {s["p99"]:.2f} / {s["max"]:.2f} | '
-                     f'{w["p50"]:.2f} / {w["p99"]:.2f} | {o["p50"]:.2f} / {o["p99"]:.2f} | '
-                     f'{u["p50"]:.2f} / {u["p99"]:.2f} / {u["max"]:.2f} | '
-                     f'{r["deadline_misses"]} | {r["ticks"]} | '
-                     f'{100 * r.get("idle_before", float("nan")):.0f}% |')
+        lines.append(
+            f'| {r.get("variant", "shipped")} | {r["executor"]} | {r["load"]} | '
+            f'{r["achieved_hz"]:.1f} | {r["missed_instants"]} | {_f(r["period_ms"])} | '
+            f'{_f(r["compute_ms"])} | {_f(r["solve_ms"])} | {_f(r["tick_cpu_ms"])} | '
+            f'{r["deadline_misses"]} | {r["late_references"]} | {r["stopped_early"]} | '
+            f'{r["fallback_ticks"]} | {r["ticks"]} | '
+            f'{100 * r.get("idle_before", float("nan")):.0f}% |')
+    return '\n'.join(lines) + '\n'
+
+
+PARTS = ('lateness', 'state_read', 'window', 'solve', 'loop', 'publish', 'prepare', 'gc')
+
+
+def parts_markdown(rows: list[dict]) -> str:
+    """Where the time of a tick went (the record's timing fields), p50 / p99 [ms]."""
+    lines = ['| variant | other cores | ' + ' | '.join(PARTS) + ' |', '|' + '---|' * 10]
+    for r in rows:
+        p = r['parts_ms']
+        lines.append(f'| {r.get("variant", "shipped")} | {r["load"]} | '
+                     + ' | '.join(_f(p[k], ('p50', 'p99')) for k in PARTS) + ' |')
+    return '\n'.join(lines) + '\n'
+
+
+def rebuild_markdown(rows: list[dict]) -> str:
+    """The loop's period while a rebuild is built and swapped in, against the rest."""
+    lines = ['| variant | other cores | rebuilds / swaps | period during p50/p99/max [ms] | '
+             'period outside p50/p99/max [ms] | compute during p50/p99/max [ms] |',
+             '|' + '---|' * 6]
+    for r in rows:
+        b = r.get('rebuild')
+        if b:
+            lines.append(f'| {r.get("variant", "shipped")} | {r["load"]} | {b["requests"]} / '
+                         f'{b["swaps"]} | {_f(b["period_during_ms"])} | '
+                         f'{_f(b["period_outside_ms"])} | {_f(b["compute_during_ms"])} |')
     return '\n'.join(lines) + '\n'
 
 
@@ -180,15 +308,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--duration', type=float, default=60.0, help='seconds per run')
     parser.add_argument('--rate', type=float, default=200.0, help='control rate [Hz]')
     parser.add_argument('--executors', default='single,events')
-    parser.add_argument('--loads', default='idle,busy')
+    parser.add_argument('--loads', default='idle,busy',
+                        help='idle, busy (a busy loop on the other core), busy2 (two)')
     parser.add_argument('--solver', default=None,
                         help="QP backend (default: config/hrp2.yaml's solver)")
+    parser.add_argument('--variants', default='shipped',
+                        help="';'-separated parameter override sets compared in one run, "
+                        "e.g. 'shipped;blas_threads=0' (each 'name=value,name=value')")
+    parser.add_argument('--rounds', type=int, default=1,
+                        help='repeat every variant this many times, interleaved')
+    parser.add_argument('--rebuild-every', type=float, default=0.0,
+                        help='change a rebuild parameter (alpha) this often [s] and report '
+                        "the loop's period during the rebuilds")
+    parser.add_argument('--records', type=Path, default=None,
+                        help="a directory: every run's per-tick records as CSV")
     parser.add_argument('--json', type=Path, default=None)
     parser.add_argument('--patience', type=float, default=600.0,
                         help='wait up to this long [s] for an idle machine before each run')
     parser.add_argument('--encoders', action='store_true',
                         help='instead: time the CDR encoders against message objects')
     parser.add_argument('--child', default=None, help=argparse.SUPPRESS)
+    parser.add_argument('--set', default='', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.encoders:
         from . import bench_cdr
@@ -198,19 +338,42 @@ def main(argv: list[str] | None = None) -> int:
         print(bench_cdr.markdown(bench_cdr.measure()), end='')
         return 0
     if args.child:
-        print(json.dumps(measure(args.child, args.rate, args.duration, args.solver)))
+        print(json.dumps(measure(args.child, args.rate, args.duration, args.solver,
+                                 parse_overrides(args.set), args.rebuild_every,
+                                 args.records)))
         return 0
+    variants = [v.strip() or 'shipped' for v in args.variants.split(';')]
+    for v in variants:
+        parse_overrides(v)  # a typo fails now, not after the first run
     rows = []
     for load in args.loads.split(','):
-        for executor in args.executors.split(','):
-            idle = wait_idle(0.9, args.patience)
-            rows.append(run_one(executor, args.rate, args.duration, load, args.solver))
-            rows[-1]['idle_before'] = idle
-            print(markdown(rows[-1:]).splitlines()[-1], flush=True)
-    header = (f'Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, '
-              f'Python {platform.python_version()}; solver {rows[0]["solver"]}, '
-              f'{args.duration:g} s per run.\n\n')
-    print('\n' + header + markdown(rows), end='')
+        for _ in range(args.rounds):
+            for variant in variants:
+                for executor in args.executors.split(','):
+                    idle = wait_idle(0.9, args.patience)
+                    n = len(rows)
+                    csv = (args.records / f'{n:02d}-{load}-{executor}-'
+                           f'{variant.replace("=", "").replace(",", "_")}.csv'
+                           if args.records else None)
+                    rows.append(run_one(executor, args.rate, args.duration, load,
+                                        args.solver, variant, args.rebuild_every, csv))
+                    rows[-1]['idle_before'] = idle
+                    rows[-1]['started'] = time.strftime('%Y-%m-%d %H:%M:%S')
+                    print(markdown(rows[-1:]).splitlines()[-1], flush=True)
+    header = (f'{time.strftime("%Y-%m-%d")}; machine: {platform.processor() or platform.machine()}'
+              f', {os.cpu_count()} cores, Python {platform.python_version()}; solver '
+              f'{rows[0]["solver"]}, {args.duration:g} s per run, {args.rate:g} Hz; command: '
+              f'lmpc-walking-bench-node {" ".join(argv if argv is not None else sys.argv[1:])}'
+              '\n\n')
+    print('\n' + header + markdown(rows) + '\nWhere the time goes (p50 / p99 [ms]; lateness: '
+          'the tick started after its instant; prepare, gc: after the publish):\n\n'
+          + parts_markdown(rows), end='')
+    if args.rebuild_every > 0:
+        print('\nRebuilds (a change of alpha every '
+              f'{args.rebuild_every:g} s):\n\n' + rebuild_markdown(rows), end='')
+    for r in rows:
+        for w in r.get('warnings', []):
+            print(f'warning ({r["variant"]}, {r["load"]}): {w}')
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2))

@@ -51,12 +51,18 @@ class Engine:
         return RecedingHorizonController(self.params, plan, self.solver, self.scheme)
 
 
+# backends' own arguments in the loop: proxsuite starts from the shifted previous solution and
+# the guessed active set's multipliers (the design's warm start), not cold
+BACKEND_ARGUMENTS: dict[str, dict] = {'proxsuite': {'warm_start': True}}
+
+
 def make_backend(settings: Settings) -> QPSolver:
     """The QP backend with the settings' tolerance, iteration cap and time limit (each backend
-    takes what it has of them: ``core.solvers.SolverOptions``)."""
+    takes what it has of them: ``core.solvers.SolverOptions``), warm-started where the backend
+    can be (``BACKEND_ARGUMENTS``)."""
     return make_solver(settings.solver, SolverOptions(
         tolerance=settings.solver_tolerance, max_iterations=settings.solver_max_iterations,
-        time_limit=settings.solve_budget))
+        time_limit=settings.solve_budget), **BACKEND_ARGUMENTS.get(settings.solver, {}))
 
 
 def build_engine(settings: Settings, plan: FootstepPlan | None = None,

@@ -48,7 +48,13 @@ class TickTiming:
     window construction: ``controller.step`` less the solve), ``solve`` (the backend's call)
     and ``loop`` (the rest of the loop's tick); the node adds ``publish`` (the references),
     ``compute`` (from its tick's start to the references published), ``cpu`` (the tick's thread
-    CPU time, after the record is out) and ``started`` (``perf_counter`` at the tick's start).
+    CPU time: up to its record's publication when the record is encoded, the whole tick after)
+    and ``started`` (``perf_counter`` at the tick's start).
+
+    After the references are out (not in ``compute``): ``prepare`` (the next window's rows and
+    warm start, ``controller.prepare_next``, at a window's last tick) and ``gc`` (the garbage
+    collection run between ticks, ``gc_control``); ``lateness`` is how long after its control
+    instant the tick started (the timer's and the scheduler's delay).
     """
 
     state_read: float = 0.0
@@ -59,6 +65,10 @@ class TickTiming:
     compute: float = 0.0
     cpu: float = 0.0
     started: float = 0.0
+    # ---- after the publish, and the tick's start (realtime, issue 8) ----
+    prepare: float = 0.0
+    gc: float = 0.0
+    lateness: float = 0.0
 
 
 @dataclass(slots=True, eq=False)
@@ -152,6 +162,30 @@ FIELDS: tuple[Field, ...] = (
     Field('zmp_margin', 'm', 'its distance inside the support polygon at its time',
           lambda r: _or(r.zmp_margin)),
 )
+
+# ---- the tick's timing breakdown (realtime, issue 8): where the time of every tick went, so
+# that a bag of a run shows it; ``compute`` = state_read_time + window_time + solve_time +
+# loop_time + publish_time + the node's conversions ----
+TIMING_FIELDS: tuple[Field, ...] = (
+    Field('lateness', 's', 'the tick started this long after its control instant (timer and '
+          'scheduler delay)', lambda r: r.timing.lateness),
+    Field('state_read_time', 's', 'the state brought to the control instant (measured or '
+          'model)', lambda r: r.timing.state_read),
+    Field('window_time', 's', "the core's window construction (`controller.step` less the "
+          'solve: g, the rows, the warm start)', lambda r: r.timing.window),
+    Field('loop_time', 's', "the rest of the loop's tick (references, fallback, checks)",
+          lambda r: r.timing.loop),
+    Field('publish_time', 's', 'encoding and publishing `com_reference` and `zmp_reference`',
+          lambda r: r.timing.publish),
+    Field('prepare_time', 's', "after the publish: the next window's rows and warm start "
+          "(`controller.prepare_next`, at a window's last tick; else 0)",
+          lambda r: r.timing.prepare),
+    Field('gc_time', 's', 'after the publish: the garbage collection run between ticks '
+          '(`gc_control`; else 0)', lambda r: r.timing.gc),
+    Field('cpu_time', 's', "the tick's thread CPU time up to this record's publication",
+          lambda r: r.timing.cpu),
+)
+FIELDS = FIELDS + TIMING_FIELDS
 NAMES: tuple[str, ...] = tuple(f.name for f in FIELDS)
 
 

@@ -139,6 +139,25 @@ class Settings:
     autostart: bool = _setting(True, 'configure and activate at start (no lifecycle manager '
                                'needed)', read_only=True)
 
+    # ---- real-time set-up of the control thread and the process (loop/realtime.py,
+    # docs/realtime.md): applied by the control thread at its next tick after activate or a
+    # change; a setting the system does not permit is refused with a WARN, never an error ----
+    realtime_priority: int = _setting(
+        0, 'SCHED_FIFO priority of the control thread (1-99; 0: the default scheduler). Needs '
+        'an rtprio limit or CAP_SYS_NICE; refused with a WARN otherwise', 0, 99)
+    cpu_affinity: int = _setting(
+        -1, 'CPU the control thread is pinned to (-1: any CPU the process may use)', -1, 1023)
+    lock_memory: bool = _setting(
+        False, 'lock the process memory (mlockall current and future pages: no page faults on '
+        'the control path). Needs a memlock limit or CAP_IPC_LOCK; refused with a WARN '
+        'otherwise')
+    blas_threads: int = _setting(
+        1, 'threads of the BLAS and OpenMP pools of the process (threadpoolctl); 0 leaves the '
+        "libraries' default (one per core)", 0, 1024)
+    gc_control: bool = _setting(
+        True, 'freeze what configure allocated (gc.freeze) and run the garbage collector '
+        'between ticks, after the references are published, instead of inside them')
+
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
             raise InputError(f'solver {self.solver!r} is not available; available: '

@@ -22,6 +22,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
+from ..loop import realtime
 from ..loop.engine import Engine, build_engine
 from ..loop.inout import Event, Level, Source, TickOutput
 from ..loop.record import TickRecord, wire_values
@@ -59,6 +60,10 @@ class WalkingPatternGenerator(LifecycleNode):
         self._loop_timers: dict[str, Any] = {}
         self._reverting = False
         self._timer_period_ns = 0
+        # the real-time set-up (loop/realtime.py), applied by the control thread itself
+        self.collector = realtime.Collector()
+        self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
+        self.realtime_outcomes: list[realtime.Outcome] = []  # the last ones applied
 
     # -- what the tests and tools read ---------------------------------------------------------
 
@@ -96,6 +101,10 @@ class WalkingPatternGenerator(LifecycleNode):
         except InputError as exc:
             self.get_logger().error(f'configure refused: {exc}')
             return TransitionCallbackReturn.FAILURE
+        # BLAS threads before the QPs are built (process-wide; activate applies the rest)
+        blas = realtime.limit_blas_threads(settings.blas_threads)
+        if not blas.ok:
+            self.get_logger().warning(blas.text)
         try:
             engine = build_engine(settings)
         except (LmpcError, NotImplementedError, KeyError, ValueError) as exc:
@@ -127,6 +136,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self._timer_period_ns = self.loop.engine.control_period_ns
         self._make_viz_timer()
         self.loop.resume()
+        self._realtime_due = frozenset(realtime.NAMES)
         self.active = True
         self.get_logger().info('active')
         return super().on_activate(state)
@@ -135,6 +145,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self.active = False
         for name in ('control', 'visualization'):
             self._drop_timer(name)
+        self.collector.stop()  # no ticks to collect between: automatic collection again
         self.get_logger().info('inactive: holding')
         return super().on_deactivate(state)
 
@@ -166,10 +177,12 @@ class WalkingPatternGenerator(LifecycleNode):
             self.loop.close()
         self.loop, self.settings, self.active = None, None, False
         self.stats = TickStats()
+        self.collector.stop()
 
     def destroy_node(self) -> None:
         if self.loop is not None:
             self.loop.close()
+        self.collector.stop()
         super().destroy_node()
 
     def start(self) -> bool:
@@ -260,6 +273,7 @@ class WalkingPatternGenerator(LifecycleNode):
                              self.publish_diagnostics)
         if 'visualization_rate' in mine:
             self._make_viz_timer()
+        self._realtime_due |= frozenset(mine) & frozenset(realtime.NAMES)
         rebuild = [n for n in mine if SPECS[n].rebuild]
         if rebuild:
             self.loop.request_rebuild(self.settings, rebuild)
@@ -297,14 +311,35 @@ class WalkingPatternGenerator(LifecycleNode):
 
     def _on_control_timer(self) -> None:
         try:
+            if self._realtime_due:
+                self.apply_realtime()
             self.tick()
         except Exception:  # noqa: BLE001 - the loop must survive a bug; it is reported
             reason = 'internal error in the tick: ' + traceback.format_exc(limit=3)
             self.get_logger().error(reason, throttle_duration_sec=1.0)
             self.stats.error(reason.splitlines()[-1])
 
+    def apply_realtime(self) -> list[realtime.Outcome]:
+        """Apply the real-time settings due (all after activate, the changed ones after a
+        parameter change) from the calling thread, the control thread: each applied (INFO) or
+        refused (WARN, and the node goes on without it)."""
+        due, self._realtime_due = self._realtime_due, frozenset()
+        if self.settings is None or not due:
+            return []
+        values = {n: getattr(self.settings, n) for n in realtime.NAMES}
+        outcomes = realtime.apply(values, self.collector, due)
+        log = self.get_logger()
+        for o in outcomes:  # (rclpy: one severity per call site)
+            if o.ok:
+                log.info(o.text)
+            else:
+                log.warning(o.text)
+        self.realtime_outcomes = outcomes
+        return outcomes
+
     def tick(self, now_ns: int | None = None) -> bool:
-        """One control instant: the loop's tick, its references and record published.
+        """One control instant: the loop's tick, its references published, then (off the
+        control path) the next window prepared, the garbage collected, the record published.
         Returns whether it ticked.
 
         ``now_ns`` (ROS time) defaults to the node's clock; tests pass it to drive ticks.
@@ -320,13 +355,20 @@ class WalkingPatternGenerator(LifecycleNode):
         timing = out.timing
         mark = time.perf_counter()
         self._publish_references(out)
-        timing.publish = time.perf_counter() - mark
-        timing.compute = time.perf_counter() - started
+        done = time.perf_counter()
+        timing.publish = done - mark
+        timing.compute = done - started
         timing.started = started
+        timing.lateness = (now - out.stamp_ns) * 1e-9
+        # off the control path: the references are out
+        self.loop.prepare_next()  # the next window's rows and warm start
+        mark = time.perf_counter()
+        timing.prepare = mark - done
+        timing.gc = self.collector.after_tick()
         self._log_fallback(out)
         self.stats.add(out.record)
+        timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
-        self.loop.prepare_next()  # the next window's rows and warm start, off the path
         timing.cpu = time.thread_time() - cpu
         for observe in self.tick_observers:
             observe(out.record)

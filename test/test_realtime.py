@@ -1,0 +1,168 @@
+"""The real-time set-up (loop/realtime.py): each setting applied where the system permits it,
+refused with a reason (never an exception) where it does not, and the node going on either
+way. Thread settings are tried in a thread of their own, so the test process keeps its own
+scheduling; a refusal is made by the system's own error (EPERM) through a stand-in."""
+
+from __future__ import annotations
+
+import ctypes
+import errno
+import gc
+import os
+import threading
+
+import pytest
+from rclpy.parameter import Parameter
+
+from lmpc_walking_ros.loop import realtime
+from lmpc_walking_ros.loop.settings import Settings
+
+
+def in_thread(fn):
+    out = []
+    t = threading.Thread(target=lambda: out.append(fn()))
+    t.start()
+    t.join()
+    return out[0]
+
+
+def eperm(*args, **kwargs):
+    raise PermissionError(errno.EPERM, os.strerror(errno.EPERM))
+
+
+def test_fifo_priority_is_applied_to_the_calling_thread_or_refused_with_how_to_grant(
+        monkeypatch):
+    def try_fifo():
+        outcome = realtime.set_priority(10)
+        policy = os.sched_getscheduler(0)
+        back = realtime.set_priority(0)
+        return outcome, policy, back, os.sched_getscheduler(0)
+
+    outcome, policy, back, after = in_thread(try_fifo)
+    if outcome.ok:  # permitted here (root, CAP_SYS_NICE or an rtprio limit)
+        assert policy == os.SCHED_FIFO and 'SCHED_FIFO, priority 10' in outcome.text
+    else:
+        assert 'refused' in outcome.text and 'CAP_SYS_NICE' in outcome.text
+    assert back.ok and after == os.SCHED_OTHER
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER  # this thread untouched
+    monkeypatch.setattr(realtime.os, 'sched_setscheduler', eperm)
+    refused = in_thread(lambda: realtime.set_priority(80))
+    assert not refused.ok and refused.name == 'realtime_priority'
+    assert 'Operation not permitted' in refused.text and 'rtprio' in refused.text
+
+
+def test_cpu_affinity_pins_the_calling_thread_or_is_refused():
+    cpu = min(os.sched_getaffinity(0))
+
+    def pin():
+        outcome = realtime.set_affinity(cpu)
+        mine = os.sched_getaffinity(0)
+        return outcome, mine, realtime.set_affinity(-1), os.sched_getaffinity(0)
+
+    outcome, mine, back, after = in_thread(pin)
+    assert outcome.ok and mine == {cpu}
+    assert back.ok and after == os.sched_getaffinity(os.getpid())
+    refused = in_thread(lambda: realtime.set_affinity(1023))  # a CPU the machine lacks
+    assert not refused.ok and 'CPU 1023 refused' in refused.text
+
+
+class _Libc:
+    """libc's mlockall/munlockall failing as an unprivileged process's do (EPERM)."""
+
+    def mlockall(self, flags: int) -> int:
+        assert flags == realtime.MCL_CURRENT | realtime.MCL_FUTURE
+        ctypes.set_errno(errno.EPERM)
+        return -1
+
+    def munlockall(self) -> int:
+        return 0
+
+
+def test_memory_lock_is_applied_or_refused_with_how_to_grant():
+    outcome = realtime.lock_memory(True)
+    try:
+        assert outcome.ok or ('CAP_IPC_LOCK' in outcome.text and 'memlock' in outcome.text)
+    finally:
+        assert realtime.lock_memory(False).ok
+    refused = realtime.lock_memory(True, libc=_Libc())
+    assert not refused.ok and 'Operation not permitted' in refused.text
+
+
+def test_blas_threads_are_limited_and_given_back():
+    import numpy  # noqa: F401 - its BLAS is loaded
+
+    before = realtime.blas_threads_in_force()
+    assert realtime.limit_blas_threads(1).ok
+    assert set(realtime.blas_threads_in_force().values()) == {1}
+    assert realtime.limit_blas_threads(0).ok
+    assert realtime.blas_threads_in_force() == before
+
+
+def test_the_collector_collects_between_ticks_only():
+    collector = realtime.Collector()
+    try:
+        collector.start()
+        assert not gc.isenabled() and gc.get_freeze_count() > 0
+        junk = [[] for _ in range(gc.get_threshold()[0] + 10)]  # young objects
+        assert collector.after_tick() > 0.0 and collector.collections[0] >= 1
+        assert collector.after_tick() == 0.0  # nothing due right after a collection
+        del junk
+    finally:
+        collector.stop()
+        gc.unfreeze()
+    assert gc.isenabled()
+
+
+def test_apply_covers_every_setting_of_the_table_in_order():
+    s = Settings()
+    values = {n: getattr(s, n) for n in realtime.NAMES}
+    assert values == {'blas_threads': 1, 'lock_memory': False, 'cpu_affinity': -1,
+                      'realtime_priority': 0, 'gc_control': True}
+    collector = realtime.Collector()
+    try:
+        outcomes = in_thread(lambda: realtime.apply(values, collector))
+        assert [o.name for o in outcomes] == list(realtime.NAMES)
+        assert all(o.ok for o in outcomes) and collector.running
+        only = realtime.apply(values | {'gc_control': False}, collector,
+                              frozenset({'gc_control'}))
+        assert [o.name for o in only] == ['gc_control'] and not collector.running
+    finally:
+        collector.stop()
+        gc.unfreeze()
+        realtime.limit_blas_threads(0)
+
+
+@pytest.mark.parametrize('name, value', [('realtime_priority', 50), ('lock_memory', True),
+                                         ('cpu_affinity', 0), ('blas_threads', 1),
+                                         ('gc_control', True)])
+def test_the_node_applies_each_setting_from_its_control_thread_or_warns(monkeypatch, name,
+                                                                        value):
+    """Each parameter: applied (INFO) or, where the system refuses it, a WARN, and the node
+    keeps ticking."""
+    from ros_harness import Harness
+
+    monkeypatch.setattr(realtime.os, 'sched_setscheduler', eperm)  # refuse SCHED_FIFO
+    monkeypatch.setattr(realtime, '_libc', lambda: _Libc())  # refuse mlockall
+    h = Harness({name: value})
+    try:
+        h.send_plan()
+        h.tick(0)
+        outcomes = in_thread(h.node.apply_realtime)  # what activate left due
+        mine = [o for o in outcomes if o.name == name]
+        assert len(mine) == 1
+        refusable = name in ('realtime_priority', 'lock_memory')
+        assert mine[0].ok is not refusable
+        if refusable:
+            assert 'refused' in mine[0].text
+        h.node.collector.stop()
+        h.tick(1)  # the node goes on either way
+        assert h.records()[-1]['fallback'] == 0.0
+        # a change at run time is applied at the next tick of the control thread
+        h.node.set_parameters([Parameter(name, value=value)])
+        again = in_thread(h.node.apply_realtime)
+        assert [o.name for o in again] == [name]
+    finally:
+        h.node.collector.stop()
+        gc.unfreeze()
+        realtime.limit_blas_threads(0)
+        h.close()
