@@ -91,11 +91,12 @@ def test_memory_lock_is_applied_or_refused_with_how_to_grant():
 def test_blas_threads_are_limited_and_given_back():
     import numpy  # noqa: F401 - its BLAS is loaded
 
-    before = realtime.blas_threads_in_force()
+    assert realtime.limit_blas_threads(0).ok  # the libraries' defaults (one per core)
+    defaults = realtime.blas_threads_in_force()
     assert realtime.limit_blas_threads(1).ok
     assert set(realtime.blas_threads_in_force().values()) == {1}
     assert realtime.limit_blas_threads(0).ok
-    assert realtime.blas_threads_in_force() == before
+    assert realtime.blas_threads_in_force() == defaults
 
 
 def test_the_collector_collects_between_ticks_only():

@@ -35,6 +35,11 @@ from . import parameters
 from .diagnostics import diagnostic_array, diagnostic_status
 
 NODE_NAME = 'walking_pattern_generator'
+# the control timer is kept firing just after the control instants (its phase is otherwise
+# wherever activate happened to create it, up to a period late): a phase on the loop's grid
+# beyond ALIGN_TOLERANCE is moved to ALIGN_TARGET by one shortened period
+ALIGN_TOLERANCE = 0.05  # [control periods]
+ALIGN_TARGET = 0.01  # [control periods] after the instant
 SOURCES = {Source.PLAN: io.FOOTSTEP_PLAN.name, Source.STATE: io.COM_STATE.name,
            Source.PARAMETERS: 'parameters', Source.LOOP: 'loop'}
 
@@ -60,6 +65,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self._loop_timers: dict[str, Any] = {}
         self._reverting = False
         self._timer_period_ns = 0
+        self._shifted = False  # the timer's period is shortened for one firing
         # the real-time set-up (loop/realtime.py), applied by the control thread itself
         self.collector = realtime.Collector()
         self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
@@ -370,9 +376,32 @@ class WalkingPatternGenerator(LifecycleNode):
         timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
         timing.cpu = time.thread_time() - cpu
+        if now_ns is None:  # the timer's tick: keep it on the grid
+            self._align_timer()
         for observe in self.tick_observers:
             observe(out.record)
         return True
+
+    def _align_timer(self) -> None:
+        """Keep the control timer firing just after the control instants. rcl schedules each
+        firing one period after the one before (never from the actual call), so the timer's
+        phase on the loop's grid is exact: the next firing's time modulo the period. Beyond
+        ALIGN_TOLERANCE, the next period is shortened to bring it to ALIGN_TARGET, and set
+        back at the firing after."""
+        timer = self._loop_timers.get('control')
+        epoch = self.loop.epoch_ns if self.loop else None
+        if timer is None or epoch is None:
+            return
+        period = self._timer_period_ns
+        if self._shifted:  # this firing's successor is already scheduled on the new phase
+            timer.timer_period_ns = period
+            self._shifted = False
+            return
+        next_call = self.get_clock().now().nanoseconds + timer.time_until_next_call()
+        phase = (next_call - epoch) % period
+        if phase > ALIGN_TOLERANCE * period:
+            timer.timer_period_ns = period - phase + round(ALIGN_TARGET * period)
+            self._shifted = True
 
     def _follow_control_period(self) -> None:
         """After a swap to another control period, the timer follows."""
@@ -380,6 +409,7 @@ class WalkingPatternGenerator(LifecycleNode):
         timer = self._loop_timers.get('control')
         if timer is not None and period != self._timer_period_ns:
             timer.timer_period_ns = self._timer_period_ns = period
+            self._shifted = False
 
     def _publish_references(self, out: TickOutput) -> None:
         refs = out.references
