@@ -213,3 +213,30 @@ def test_a_tick_reports_its_timing_and_its_wire_record(loop):
     preview = loop.preview()
     assert preview.finite and len(preview.stamps_ns) == 75
     assert preview.stamps_ns[0] == EPOCH + 2 * PERIOD
+
+
+def test_a_swap_keeps_the_schedule_and_the_warm_start_and_builds_with_short_switches(
+        loop, monkeypatch):
+    """A rebuild that keeps T_d and the feet takes the schedule in use and the warm start
+    over (the first window after the swap is not solved cold); while it builds, the thread
+    switch interval is short (the tick waits less for the GIL), and restored after."""
+    import sys
+
+    walk(loop, range(40), default_plan())
+    schedule, warm = loop.controller.schedule, loop.controller.warm_starter
+    seen = []
+
+    def build(*args, **kwargs):
+        seen.append(sys.getswitchinterval())
+        return build_engine(*args, **kwargs)
+
+    before = sys.getswitchinterval()
+    monkeypatch.setattr(rebuild_module, 'build_engine', build)
+    loop.request_rebuild(loop.settings.replace(beta=2.5), ['beta'])
+    loop.rebuild.wait(60)
+    assert seen == [pytest.approx(rebuild_module.SWITCH_INTERVAL)]
+    assert sys.getswitchinterval() == before
+    out = walk(loop, (40,))[0]
+    assert loop.engine.params.weights.beta == 2.5
+    assert loop.controller.schedule is schedule and loop.controller.warm_starter is warm
+    assert out.step.solution.ok and out.step.solution.iterations <= 3  # warm, not cold

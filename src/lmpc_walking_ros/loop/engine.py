@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from ..core.controller import RecedingHorizonController
-from ..core.footsteps import FootstepPlan, initial_state
+from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.lip import Array
 from ..core.params import WalkingParams
 from ..core.plans import walking_plan
@@ -46,8 +46,9 @@ class Engine:
         """T_1 [ns]: windows start on its multiples (a swap waits for one)."""
         return round(self.scheme.period * 1e9)
 
-    def controller(self, plan: FootstepPlan) -> RecedingHorizonController:
-        """A controller on ``plan`` sharing this engine's scheme and solver (cheap)."""
+    def controller(self, plan: FootstepPlan | SupportSchedule) -> RecedingHorizonController:
+        """A controller on ``plan`` (or a support schedule built for these parameters' T_d and
+        feet) sharing this engine's scheme and solver (cheap)."""
         return RecedingHorizonController(self.params, plan, self.solver, self.scheme)
 
 

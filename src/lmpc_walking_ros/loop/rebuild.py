@@ -1,11 +1,19 @@
 """The rebuild after a parameter change: the new engine is built on a worker thread, off the
 control loop, and handed over at the start of a window (T_1) on its own grid, so no window's
 pinned jerks are lost; a build that fails is handed over as a :class:`RebuildError` (the
-loop keeps its engine, the caller sets the parameters back)."""
+loop keeps its engine, the caller sets the parameters back).
+
+While a build runs, the interpreter's thread switch interval is cut from CPython's 5 ms to
+:data:`SWITCH_INTERVAL`: the build is Python on the worker thread, and the control thread,
+woken by its timer, waits for the GIL until the worker is made to drop it (after one switch
+interval; each wait a tick late by up to that long).
+"""
 
 from __future__ import annotations
 
 import concurrent.futures
+import sys
+import threading
 from collections.abc import Iterable
 from concurrent.futures import Future, ThreadPoolExecutor
 
@@ -14,6 +22,42 @@ from ..core.footsteps import FootstepPlan
 from ..core.lip import Array
 from .engine import Engine, build_engine
 from .settings import Settings
+
+SWITCH_INTERVAL = 2e-4  # [s] while a build runs (CPython's default: 5e-3)
+
+
+class _SwitchInterval:
+    """The shorter switch interval while at least one build runs, the previous one after."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._builds = 0
+        self._saved = sys.getswitchinterval()
+
+    def enter(self) -> None:
+        with self._lock:
+            if self._builds == 0:
+                self._saved = sys.getswitchinterval()
+                sys.setswitchinterval(min(SWITCH_INTERVAL, self._saved))
+            self._builds += 1
+
+    def leave(self) -> None:
+        with self._lock:
+            self._builds -= 1
+            if self._builds == 0:
+                sys.setswitchinterval(self._saved)
+
+
+_SWITCH = _SwitchInterval()
+
+
+def _build(settings: Settings, plan: FootstepPlan | None,
+           warm_up: tuple[float, Array] | None) -> Engine:
+    _SWITCH.enter()
+    try:
+        return build_engine(settings, plan, warm_up)
+    finally:
+        _SWITCH.leave()
 
 
 class RebuildError(LmpcError):
@@ -43,7 +87,7 @@ class Rebuild:
         if self._future is not None:
             self._future.cancel()
         self.names = tuple(sorted(set(names) | set(self.names if self._future else ())))
-        self._future = self._worker.submit(build_engine, settings, plan, warm_up)
+        self._future = self._worker.submit(_build, settings, plan, warm_up)
 
     def take(self, t_ns: int) -> Engine | None:
         """The new engine, once built, when ``t_ns`` [ns on the loop's axis] starts a window

@@ -212,7 +212,7 @@ class WalkingLoop:
             engine = self.rebuild.take(t_ns)
             if engine is None:
                 return
-            controller = engine.controller(self.controller.plan) if self.controller else None
+            controller = self._controller_for(engine) if self.controller else None
         except RebuildError as exc:
             self._report(Level.ERROR, Source.PARAMETERS, str(exc), revert=exc.names)
             return
@@ -227,6 +227,21 @@ class WalkingLoop:
         self._report(Level.INFO, Source.PARAMETERS,
                      f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
                      f'{t_ns * 1e-9:.3f} s')
+
+    def _controller_for(self, engine: Engine) -> RecedingHorizonController:
+        """The controller of a new engine on the plan in use, cheap enough for the tick of
+        the swap: the support schedule in use when the new parameters keep its T_d and feet
+        (else the plan's own, rebuilt), and the warm start of the controller in use (the
+        guess works by row keys, whatever the QP), so that the first window after a swap is
+        not solved cold."""
+        old = self.controller
+        timing, foot = engine.params.timing, engine.params.foot
+        same_support = (old.schedule.double_support == timing.double_support_duration
+                        and old.schedule.foot == foot)
+        controller = engine.controller(old.schedule if same_support else old.plan)
+        if controller.warm_starter is not None and old.warm_starter is not None:
+            controller.warm_starter = old.warm_starter
+        return controller
 
     # -- the state -----------------------------------------------------------------------------
 
