@@ -167,3 +167,44 @@ def test_the_node_applies_each_setting_from_its_control_thread_or_warns(monkeypa
         gc.unfreeze()
         realtime.limit_blas_threads(0)
         h.close()
+
+
+class _Timer:
+    """The control timer as rcl keeps it: the next call one period after the one before."""
+
+    def __init__(self, node, phase_ns: int) -> None:
+        self.node, self.phase_ns, self.timer_period_ns = node, phase_ns, 0
+
+    def time_until_next_call(self) -> int:
+        now = self.node.get_clock().now().nanoseconds
+        period = self.node._timer_period_ns
+        k = (now - self.node.epoch_ns - self.phase_ns) // period + 1
+        return self.node.epoch_ns + k * period + self.phase_ns - now
+
+
+def test_the_control_timer_is_moved_onto_the_control_grid():
+    """A timer firing 3.2 ms after each instant gets one shortened period (to 1% of a period
+    after them), set back at the firing after; one already on the grid is left alone."""
+    from lmpc_walking_ros.ros import node as node_module
+    from ros_harness import Harness
+
+    h = Harness({'sampling_period': 0.02, 'sub_intervals': 4, 'control_period': 0.005},
+                sim_time=False)
+    try:
+        h.send_plan()
+        node, period = h.node, h.node._timer_period_ns
+        assert period == 5_000_000
+        timer = node._loop_timers['control'] = _Timer(node, 3_200_000)
+        node._align_timer()
+        target = round(node_module.ALIGN_TARGET * period)
+        # (the clock read between the node's and the timer's reading: a few us)
+        assert timer.timer_period_ns == pytest.approx(period - 3_200_000 + target, abs=50_000)
+        assert node._shifted
+        node._align_timer()  # the next firing: the period set back
+        assert timer.timer_period_ns == period and not node._shifted
+        on_grid = node._loop_timers['control'] = _Timer(node, target)
+        node._align_timer()
+        assert on_grid.timer_period_ns == 0 and not node._shifted  # untouched
+    finally:
+        h.node._loop_timers.pop('control', None)
+        h.close()

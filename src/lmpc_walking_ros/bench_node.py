@@ -220,6 +220,15 @@ def wait_idle(limit: float, patience: float) -> float:
     return idle
 
 
+def child_environment() -> dict[str, str]:
+    """The run's environment: WARN logging, and no discovery beyond the process (the node
+    and the planner share it) unless the caller chose a range: another process's com_state
+    on the same domain would otherwise close the benchmark's loop."""
+    env = dict(os.environ, RCUTILS_LOGGING_SEVERITY='WARN')
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
+    return env
+
+
 LOADS = {'idle': 0, 'busy': 1, 'busy2': 2}  # busy-loop processes beside the node
 LOAD_NAMES = {'idle': 'idle', 'busy': 'other core busy', 'busy2': 'every core busy'}
 
@@ -241,7 +250,7 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str 
             + (['--solver', solver] if solver else [])
             + (['--records', str(records)] if records else []),
             capture_output=True, text=True, timeout=duration + 120,
-            env=dict(os.environ, RCUTILS_LOGGING_SEVERITY='WARN'))
+            env=child_environment())
     finally:
         for b in busy:
             b.terminate()
