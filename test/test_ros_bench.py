@@ -17,6 +17,8 @@ def test_rate_benchmark_measures_a_short_run():
     assert row['fallback_ticks'] == 0 and row['missed_instants'] >= 0
     assert '| single |' in bench_node.markdown([row | {'load': 'idle', 'idle_before': 1.0}])
     assert '| idle |' in bench_node.parts_markdown([row | {'load': 'idle'}])
+    assert len(row['gc']['collections']) == 3
+    assert '| idle |' in bench_node.gc_markdown([row | {'load': 'idle'}])
 
 
 def test_variants_rebuilds_and_records(tmp_path):
@@ -31,5 +33,5 @@ def test_variants_rebuilds_and_records(tmp_path):
     assert rebuild['requests'] >= 2 and rebuild['ticks_during'] > 0
     assert '| 50' not in bench_node.rebuild_markdown([row | {'load': 'idle'}])
     lines = csv.read_text().splitlines()
-    assert lines[0].split(',') == ['rebuild_pending', *NAMES]
+    assert lines[0].split(',') == [*NAMES, 'started', 'cpu_total', 'rebuild_pending']
     assert len(lines) == row['ticks'] + 1

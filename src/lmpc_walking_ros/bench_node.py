@@ -61,11 +61,12 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
     changed that often from the executor's thread, as a ``ros2 param set`` would arrive. The
     figures are the per-tick records' timing (``loop.record.TickTiming``); ``records`` gets
     every tick's record as CSV (the wire fields, ``loop.record.NAMES``)."""
+    import gc
+
     import rclpy
     from rclpy.parameter import Parameter
 
     from .core.plans import walking_plan
-    from .loop.record import NAMES, wire_values
     from .ros import conversions as cv
     from .ros.interface import FOOTSTEP_PLAN
     from .ros.main import make_executor
@@ -75,7 +76,10 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
     sub = round(0.02 / period)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
-    rows: list = []  # (record, rebuild pending at its tick)
+    # every tick's record as numbers in one preallocated array: keeping the records
+    # themselves would grow the heap the garbage collector scans (by a million objects in
+    # 10 minutes), which the node alone never does
+    rows = TickTable(math.ceil((duration + 2.0) * rate * 1.2) + 100)
     swaps: list[int] = []  # indices in rows of the ticks that swapped an engine in
     requests: list[int] = []
     try:
@@ -87,9 +91,9 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
 
         def observe(rec) -> None:
             pending = node.rebuild_pending()
-            if rows and rows[-1][1] and not pending:
-                swaps.append(len(rows))
-            rows.append((rec, pending))
+            if rows.n and rows.last('rebuild_pending') and not pending:
+                swaps.append(rows.n)
+            rows.add(rec, pending)
 
         node.tick_observers.append(observe)
         publisher = rclpy.create_node('bench_planner', context=ctx)
@@ -100,7 +104,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
 
             def change() -> None:
                 alphas.reverse()
-                requests.append(len(rows))
+                requests.append(rows.n)
                 node.set_parameters([Parameter('alpha', value=alphas[0])])
 
             publisher.create_timer(rebuild_every, change)
@@ -117,38 +121,92 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         rows.clear()
         swaps.clear()
         requests.clear()
+        pauses: list[tuple[int, float]] = []  # every collection: (generation, duration [s])
+
+        def on_gc(phase: str, info: dict) -> None:
+            if phase == 'start':
+                on_gc.started = time.perf_counter()
+            else:
+                pauses.append((info['generation'], time.perf_counter() - on_gc.started))
+
+        gc.callbacks.append(on_gc)
         end = time.perf_counter() + duration
-        while time.perf_counter() < end:
-            executor.spin_once(timeout_sec=0.05)
+        try:
+            while time.perf_counter() < end:
+                executor.spin_once(timeout_sec=0.05)
+        finally:
+            gc.callbacks.remove(on_gc)
         realtime = [o.text for o in node.realtime_outcomes]
         executor.shutdown()
         node.destroy_node()
         publisher.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
-    recs = [r for r, _ in rows]
     if records is not None:
-        records.parent.mkdir(parents=True, exist_ok=True)
-        with records.open('w', encoding='ascii') as f:
-            f.write(','.join(('rebuild_pending',) + NAMES) + '\n')
-            for rec, pending in rows:
-                f.write(','.join([str(int(pending))] + [f'{v:.9g}' for v in wire_values(rec)])
-                        + '\n')
-    return figures(recs, executor_name, rate, duration, solver, values, realtime,
-                   [p for _, p in rows], swaps, requests)
+        rows.write_csv(records)
+    out = figures(rows, executor_name, rate, duration, solver, values, realtime, swaps,
+                  requests)
+    out['gc'] = {'collections': [sum(g == k for g, _ in pauses) for k in range(3)],
+                 'longest_ms': 1e3 * max((d for _, d in pauses), default=0.0),
+                 'total_ms': 1e3 * sum(d for _, d in pauses)}
+    return out
 
 
-def figures(recs: list, executor_name: str, rate: float, duration: float, solver: str,
-            values: dict, realtime: list[str], pending: list[bool], swaps: list[int],
-            requests: list[int]) -> dict:
-    """The run's figures from its records (and, with rebuilds, which ticks they spanned)."""
-    timings = [r.timing for r in recs]
-    started = np.array([t.started for t in timings])
-    per = np.diff(started)
+class TickTable:
+    """Every tick's wire record (``loop.record.NAMES``) and the benchmark's own columns
+    (``started``: ``perf_counter`` at the tick's start; ``cpu_total``: the tick's whole thread
+    CPU time; ``rebuild_pending``), as rows of one float array."""
+
+    EXTRA = ('started', 'cpu_total', 'rebuild_pending')
+
+    def __init__(self, capacity: int) -> None:
+        from .loop.record import NAMES
+
+        self.names = (*NAMES, *self.EXTRA)
+        self.column = {name: i for i, name in enumerate(self.names)}
+        self.data = np.zeros((capacity, len(self.names)))
+        self.n = 0
+        self.period = 0.0
+
+    def add(self, rec, pending: bool) -> None:
+        from .loop.record import wire_values
+
+        if self.n == len(self.data):
+            self.data = np.concatenate((self.data, np.zeros_like(self.data)))
+        row = self.data[self.n]
+        k = len(self.names) - len(self.EXTRA)
+        row[:k] = wire_values(rec)
+        row[k:] = (rec.timing.started, rec.timing.cpu, float(pending))
+        self.period = rec.period
+        self.n += 1
+
+    def clear(self) -> None:
+        self.n = 0
+
+    def last(self, name: str) -> float:
+        return float(self.data[self.n - 1, self.column[name]])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[:self.n, self.column[name]]
+
+    def write_csv(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(path, self.data[:self.n], delimiter=',', fmt='%.9g',
+                   header=','.join(self.names), comments='')
+
+
+def figures(rows: TickTable, executor_name: str, rate: float, duration: float, solver: str,
+            values: dict, realtime: list[str], swaps: list[int], requests: list[int]) -> dict:
+    """The run's figures from its ticks' records (and, with rebuilds, which ticks they
+    spanned)."""
+    from .core.solvers import SolverStatus
+    from .loop.record import status_code
+
+    n = rows.n
+    per = np.diff(rows['started'])
     period = 1.0 / rate
 
-    def ms(values: list[float] | np.ndarray, keys: tuple[str, ...] = ('p50', 'p99', 'max')
-           ) -> dict:
+    def ms(values: np.ndarray, keys: tuple[str, ...] = ('p50', 'p99', 'max')) -> dict:
         a = np.asarray(values, dtype=float) * 1e3
         if not len(a):
             a = np.zeros(1)
@@ -156,43 +214,45 @@ def figures(recs: list, executor_name: str, rate: float, duration: float, solver
                'max': float(a.max())}
         return {k: out[k] for k in keys}
 
-    instants = round((recs[-1].t - recs[0].t) / recs[0].period) + 1 if recs else 0
-    parts = {name: ms([getattr(t, name) for t in timings], ('p50', 'p99', 'max'))
-             for name in ('lateness', 'state_read', 'window', 'solve', 'loop', 'publish',
-                          'prepare', 'gc')}
+    t = rows['t']
+    instants = round((t[-1] - t[0]) / rows.period) + 1 if n else 0
+    compute, window, solve = rows['compute'], rows['window_time'], rows['solve_time']
+    status = rows['status']
+    stopped = np.isin(status, [status_code(s) for s in SolverStatus if s.stopped_early])
+    parts = {name: ms(rows[column]) for name, column in (
+        ('lateness', 'lateness'), ('state_read', 'state_read_time'), ('window', 'window_time'),
+        ('solve', 'solve_time'), ('loop', 'loop_time'), ('publish', 'publish_time'),
+        ('prepare', 'prepare_time'), ('gc', 'gc_time'))}
     out = {
         'executor': executor_name, 'rate_hz': rate, 'duration_s': duration, 'solver': solver,
         'overrides': values, 'realtime': realtime,
-        'ticks': len(recs), 'achieved_hz': len(recs) / duration,
-        'missed_instants': int(instants - len(recs)),
+        'ticks': n, 'achieved_hz': n / duration,
+        'missed_instants': int(instants - n),
         'period_ms': ms(per),
-        'compute_ms': ms([t.compute for t in timings]),
-        'solve_ms': ms([t.solve for t in timings]),
-        'tick_cpu_ms': ms([t.cpu for t in timings]),
-        'core_window_ms': ms([t.window for t in timings], ('p50', 'p99')),
-        'node_share_ms': ms([t.compute - t.window - t.solve for t in timings], ('p50', 'p99')),
+        'compute_ms': ms(compute),
+        'solve_ms': ms(solve),
+        'tick_cpu_ms': ms(rows['cpu_total']),
+        'core_window_ms': ms(window, ('p50', 'p99')),
+        'node_share_ms': ms(compute - window - solve, ('p50', 'p99')),
         'parts_ms': parts,
-        'deadline_misses': int(sum(r.deadline_miss for r in recs)),
+        'deadline_misses': int(rows['deadline_miss'].sum()),
         # references out after the next control instant: started late + compute > period
-        'late_references': int(sum(t.lateness + t.compute > period for t in timings)),
-        'stopped_early': int(sum(r.status is not None and r.status.stopped_early
-                                 for r in recs)),
-        'fallback_ticks': int(sum(bool(r.fallback) for r in recs)),
+        'late_references': int(np.sum(rows['lateness'] + compute > period)),
+        'stopped_early': int(stopped.sum()),
+        'fallback_ticks': int(rows['fallback'].sum()),
     }
     if requests:
         # the loop's period from each request until a window after its swap
-        during = np.zeros(len(recs), dtype=bool)
+        during = np.zeros(n, dtype=bool)
         for req in requests:
             later = [s for s in swaps if s >= req]
-            stop = (later[0] if later else len(recs)) + 4 * round(0.02 / period)
-            during[req:min(stop, len(recs))] = True
-        gaps = per[during[1:]]
+            stop = (later[0] if later else n) + 4 * round(0.02 / period)
+            during[req:min(stop, n)] = True
         out['rebuild'] = {'requests': len(requests), 'swaps': len(swaps),
-                          'period_during_ms': ms(gaps), 'period_outside_ms': ms(
-                              per[~during[1:]]),
+                          'period_during_ms': ms(per[during[1:]]),
+                          'period_outside_ms': ms(per[~during[1:]]),
                           'ticks_during': int(during.sum()),
-                          'compute_during_ms': ms([t.compute for t, d in zip(
-                              timings, during, strict=True) if d])}
+                          'compute_during_ms': ms(compute[during])}
     return out
 
 
@@ -298,6 +358,21 @@ def parts_markdown(rows: list[dict]) -> str:
     return '\n'.join(lines) + '\n'
 
 
+def gc_markdown(rows: list[dict]) -> str:
+    """Every garbage collection of the run: how many per generation, the longest, the total
+    (with ``gc_control`` they run between ticks, after the publish; without, wherever the
+    allocation count makes CPython run one, inside a solve as well)."""
+    lines = ['| variant | other cores | collections gen 0 / 1 / 2 | longest [ms] | total [ms] |',
+             '|' + '---|' * 5]
+    for r in rows:
+        g = r.get('gc')
+        if g:
+            lines.append(f'| {r.get("variant", "shipped")} | {r["load"]} | '
+                         f'{" / ".join(map(str, g["collections"]))} | {g["longest_ms"]:.2f} | '
+                         f'{g["total_ms"]:.1f} |')
+    return '\n'.join(lines) + '\n'
+
+
 def rebuild_markdown(rows: list[dict]) -> str:
     """The loop's period while a rebuild is built and swapped in, against the rest."""
     lines = ['| variant | other cores | rebuilds / swaps | period during p50/p99/max [ms] | '
@@ -377,6 +452,7 @@ def main(argv: list[str] | None = None) -> int:
     print('\n' + header + markdown(rows) + '\nWhere the time goes (p50 / p99 [ms]; lateness: '
           'the tick started after its instant; prepare, gc: after the publish):\n\n'
           + parts_markdown(rows), end='')
+    print('\nGarbage collections:\n\n' + gc_markdown(rows), end='')
     if args.rebuild_every > 0:
         print('\nRebuilds (a change of alpha every '
               f'{args.rebuild_every:g} s):\n\n' + rebuild_markdown(rows), end='')

@@ -150,19 +150,23 @@ class Collector:
 
     ``start`` collects once, freezes every object alive (what configure built: they are never
     scanned again) and turns automatic collection off; ``after_tick`` runs the collection
-    CPython would have run by now (generation 0 when its count passes the threshold, older
-    ones when theirs do), at a point the caller chooses; ``stop`` turns automatic collection
-    back on.
+    CPython would have run by now, at a point the caller chooses: CPython's rule
+    (``collect_generations`` in gcmodule.c): the oldest generation whose count passed its
+    threshold, a full collection only once the objects that reached the oldest generation
+    since the last full one are a quarter of those it kept. ``stop`` turns automatic
+    collection back on.
     """
 
     def __init__(self) -> None:
         self.running = False
         self.collections = [0, 0, 0]
+        self._long_lived = 0  # objects in the oldest generation after the last full collection
 
     def start(self) -> None:
         gc.collect()
         gc.freeze()
         gc.disable()
+        self._long_lived = 0
         self.running = True
 
     def stop(self) -> None:
@@ -175,13 +179,19 @@ class Collector:
         if not self.running:
             return 0.0
         counts, thresholds = gc.get_count(), gc.get_threshold()
-        if counts[0] < thresholds[0]:
+        if counts[0] <= thresholds[0]:
             return 0.0
-        generation = 0
-        if counts[1] >= thresholds[1]:
-            generation = 2 if counts[2] >= thresholds[2] else 1
         started = time.perf_counter()
+        generation = 0
+        if counts[1] > thresholds[1]:
+            generation = 1
+            if counts[2] > thresholds[2]:
+                pending = len(gc.get_objects(2)) - self._long_lived
+                if pending >= self._long_lived / 4:
+                    generation = 2
         gc.collect(generation)
+        if generation == 2:
+            self._long_lived = len(gc.get_objects(2))
         self.collections[generation] += 1
         return time.perf_counter() - started
 
