@@ -59,3 +59,4 @@
     lock_memory: false         # mlockall: no page faults on the control path
     blas_threads: 1            # BLAS/OpenMP threads of the process; 0 = the libraries' default
     gc_control: true           # gc.freeze after configure, collections between ticks
+    rebuild_switch_interval: 0.0002   # [s] thread switch interval while a rebuild builds

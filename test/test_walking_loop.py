@@ -234,7 +234,7 @@ def test_a_swap_keeps_the_schedule_and_the_warm_start_and_builds_with_short_swit
     monkeypatch.setattr(rebuild_module, 'build_engine', build)
     loop.request_rebuild(loop.settings.replace(beta=2.5), ['beta'])
     loop.rebuild.wait(60)
-    assert seen == [pytest.approx(rebuild_module.SWITCH_INTERVAL)]
+    assert seen == [pytest.approx(loop.settings.rebuild_switch_interval)]
     assert sys.getswitchinterval() == before
     out = walk(loop, (40,))[0]
     assert loop.engine.params.weights.beta == 2.5

@@ -4,9 +4,9 @@ pinned jerks are lost; a build that fails is handed over as a :class:`RebuildErr
 loop keeps its engine, the caller sets the parameters back).
 
 While a build runs, the interpreter's thread switch interval is cut from CPython's 5 ms to
-:data:`SWITCH_INTERVAL`: the build is Python on the worker thread, and the control thread,
-woken by its timer, waits for the GIL until the worker is made to drop it (after one switch
-interval; each wait a tick late by up to that long).
+the settings' ``rebuild_switch_interval``: the build is Python on the worker thread, and the
+control thread, woken by its timer, waits for the GIL until the worker is made to drop it
+(after one switch interval; each wait a tick late by up to that long).
 """
 
 from __future__ import annotations
@@ -23,8 +23,6 @@ from ..core.lip import Array
 from .engine import Engine, build_engine
 from .settings import Settings
 
-SWITCH_INTERVAL = 2e-4  # [s] while a build runs (CPython's default: 5e-3)
-
 
 class _SwitchInterval:
     """The shorter switch interval while at least one build runs, the previous one after."""
@@ -34,11 +32,12 @@ class _SwitchInterval:
         self._builds = 0
         self._saved = sys.getswitchinterval()
 
-    def enter(self) -> None:
+    def enter(self, interval: float) -> None:
         with self._lock:
             if self._builds == 0:
                 self._saved = sys.getswitchinterval()
-                sys.setswitchinterval(min(SWITCH_INTERVAL, self._saved))
+                if interval > 0.0:
+                    sys.setswitchinterval(min(interval, self._saved))
             self._builds += 1
 
     def leave(self) -> None:
@@ -53,7 +52,7 @@ _SWITCH = _SwitchInterval()
 
 def _build(settings: Settings, plan: FootstepPlan | None,
            warm_up: tuple[float, Array] | None) -> Engine:
-    _SWITCH.enter()
+    _SWITCH.enter(settings.rebuild_switch_interval)
     try:
         return build_engine(settings, plan, warm_up)
     finally:

@@ -157,6 +157,10 @@ class Settings:
     gc_control: bool = _setting(
         True, 'freeze what configure allocated (gc.freeze) and run the garbage collector '
         'between ticks, after the references are published, instead of inside them')
+    rebuild_switch_interval: float = _setting(
+        2e-4, "the interpreter's thread switch interval [s] while a rebuild builds on its "
+        "worker thread (the control thread waits up to that long for the GIL); 0: Python's "
+        'own (5 ms)', 0.0, 0.1)
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
