@@ -3,6 +3,8 @@ options: parameter variants, rebuilds during the run, per-tick records."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from lmpc_walking_ros import bench_node
 from lmpc_walking_ros.loop.record import NAMES
 
@@ -15,6 +17,8 @@ def test_rate_benchmark_measures_a_short_run():
         assert row[key]['p50'] > 0.0
     assert set(row['parts_ms']) == set(bench_node.PARTS)
     assert row['fallback_ticks'] == 0 and row['missed_instants'] >= 0
+    assert row['longest_degraded_run'] >= 0
+    assert bench_node.longest_run(np.array([1, 1, 0, 1, 1, 1, 0], dtype=bool)) == 3
     assert '| single |' in bench_node.markdown([row | {'load': 'idle', 'idle_before': 1.0}])
     assert '| idle |' in bench_node.parts_markdown([row | {'load': 'idle'}])
     assert len(row['gc']['collections']) == 3
@@ -23,6 +27,8 @@ def test_rate_benchmark_measures_a_short_run():
 
 def test_variants_rebuilds_and_records(tmp_path):
     assert bench_node.parse_overrides('shipped') == {}
+    assert bench_node.parse_overrides('rebuild_switch_interval=0') == {
+        'rebuild_switch_interval': 0.0}
     assert bench_node.parse_overrides('blas_threads=0,gc_control=false, solver=proxsuite') == {
         'blas_threads': 0, 'gc_control': False, 'solver': 'proxsuite'}
     csv = tmp_path / 'run.csv'

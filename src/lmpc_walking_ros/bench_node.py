@@ -1,18 +1,26 @@
 """Rate benchmark of the node (a script, not a test): the real node on wall-clock time, its
-timer at ``--rate``, open loop on a long straight walk, for each executor, with the other core
-idle and busy (a busy-loop process). Each run is a fresh process.
+timer at ``--rate``, open loop on a long straight walk, for each executor, with the other cores
+idle or busy (``busy``: one busy-loop process, the other core; ``busy2``: two, every core).
+Each run is a fresh process that discovers nothing beyond itself.
 
-Prints the achieved rate, the period between tick starts (p50/p99/max), tick compute (state
-read -> references published, p50/p99/max), split into the solve, the core's window
-construction (``controller.step`` less the solve) and the node's share (the rest: state read,
-the loop's own work, publishing), the tick's CPU time (thread time: a compute far above it
-means the thread was preempted) and deadline misses (compute > period). Every figure is read
-off the node's per-tick records (``node.tick_observers``).
-Before each run it waits for the machine to be idle (other jobs distort the figures) and
-reports the idle share it found.
+Prints the achieved rate, control instants missed, the period between tick starts
+(p50/p99/max), tick compute (state read -> references published), the solve, the tick's CPU
+time (thread time, the whole tick: a compute far above it means the thread was preempted),
+deadline misses (compute > period), late references (published after the next control
+instant), solves stopped early and fallback ticks, and the longest run of consecutive ticks
+stopped early or on a fallback (a loaded machine should degrade a tick or two, not a walk);
+then where the time of a tick went (the record's timing fields), every garbage collection,
+and, with ``--rebuild-every``, the loop's period while rebuilds are built and swapped in.
+Every figure is read off the node's per-tick records (``node.tick_observers``).
+
+``--variants`` compares parameter sets in one run, interleaved ``--rounds`` times (e.g.
+``'shipped;blas_threads=0'``: A/B of one parameter). Before each run it waits (up to
+``--patience``) for the machine to be idle and reports the idle share it found.
 
     lmpc-walking-bench-node [--duration 60] [--rate 200] [--executors single,events]
-                            [--loads idle,busy] [--json out/bench_node.json]
+                            [--loads idle,busy,busy2] [--solver proxsuite]
+                            [--variants 'shipped;name=value,...'] [--rounds 1]
+                            [--rebuild-every 0] [--records DIR] [--json out/bench_node.json]
     lmpc-walking-bench-node --encoders     # the CDR encoders against message objects
 """
 
@@ -50,6 +58,12 @@ def parse_overrides(text: str) -> dict:
         if not sep:
             raise ValueError(f'{item!r}: expected name=value')
         out[name.strip()] = yaml.safe_load(value)
+    from .loop.settings import SPECS
+
+    for name, value in out.items():  # '0' for a double parameter is 0.0
+        spec = SPECS.get(name)
+        if spec is not None and spec.type is float and isinstance(value, int):
+            out[name] = float(value)
     return out
 
 
@@ -195,6 +209,15 @@ class TickTable:
                    header=','.join(self.names), comments='')
 
 
+def longest_run(flags: np.ndarray) -> int:
+    """The longest run of consecutive True values."""
+    best = run = 0
+    for flag in flags.tolist():
+        run = run + 1 if flag else 0
+        best = max(best, run)
+    return best
+
+
 def figures(rows: TickTable, executor_name: str, rate: float, duration: float, solver: str,
             values: dict, realtime: list[str], swaps: list[int], requests: list[int]) -> dict:
     """The run's figures from its ticks' records (and, with rebuilds, which ticks they
@@ -240,6 +263,9 @@ def figures(rows: TickTable, executor_name: str, rate: float, duration: float, s
         'late_references': int(np.sum(rows['lateness'] + compute > period)),
         'stopped_early': int(stopped.sum()),
         'fallback_ticks': int(rows['fallback'].sum()),
+        # a loaded machine should degrade a tick or two, not a walk: the longest run of
+        # consecutive ticks whose solve was stopped early or replaced by a fallback
+        'longest_degraded_run': longest_run(stopped | (rows['fallback'] > 0)),
     }
     if requests:
         # the loop's period from each request until a window after its swap
@@ -333,14 +359,14 @@ def markdown(rows: list[dict]) -> str:
     lines = ['| variant | executor | other cores | achieved [Hz] | missed instants | period '
              'p50/p99/max [ms] | compute p50/p99/max [ms] | solve p50/p99/max [ms] | tick '
              'CPU p50/p99/max [ms] | deadline misses | late refs | stopped early | fallback '
-             '| ticks | idle before |', '|' + '---|' * 15]
+             '| longest degraded run | ticks | idle before |', '|' + '---|' * 16]
     for r in rows:
         lines.append(
             f'| {r.get("variant", "shipped")} | {r["executor"]} | {r["load"]} | '
             f'{r["achieved_hz"]:.1f} | {r["missed_instants"]} | {_f(r["period_ms"])} | '
             f'{_f(r["compute_ms"])} | {_f(r["solve_ms"])} | {_f(r["tick_cpu_ms"])} | '
             f'{r["deadline_misses"]} | {r["late_references"]} | {r["stopped_early"]} | '
-            f'{r["fallback_ticks"]} | {r["ticks"]} | '
+            f'{r["fallback_ticks"]} | {r.get("longest_degraded_run", "-")} | {r["ticks"]} | '
             f'{100 * r.get("idle_before", float("nan")):.0f}% |')
     return '\n'.join(lines) + '\n'
 
