@@ -32,6 +32,7 @@ import math
 import multiprocessing
 import os
 import platform
+import signal
 import subprocess
 import sys
 import time
@@ -452,6 +453,8 @@ def main(argv: list[str] | None = None) -> int:
                                  parse_overrides(args.set), args.rebuild_every,
                                  args.records)))
         return 0
+    # a SIGTERM (kill) ends the run through its finally blocks: the busy loops go with it
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     variants = [v.strip() or 'shipped' for v in args.variants.split(';')]
     for v in variants:
         parse_overrides(v)  # a typo fails now, not after the first run
