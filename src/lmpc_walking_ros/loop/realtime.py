@@ -116,22 +116,25 @@ def lock_memory(on: bool, libc: Any = None) -> Outcome:
 
 
 _limiter: Any = None  # threadpoolctl's limiter in force (kept so that a later call replaces it)
+_limited_to = 0  # the limit it set (0: none)
 
 
 def limit_blas_threads(threads: int) -> Outcome:
     """BLAS and OpenMP pools of the process limited to ``threads``; 0: their defaults."""
-    global _limiter
+    global _limiter, _limited_to
     name = 'blas_threads'
     try:
         from threadpoolctl import threadpool_info, threadpool_limits
     except ImportError as exc:
         return _refused(name, f'{threads} threads', exc)
+    if threads > 0 and threads == _limited_to:
+        return Outcome(name, True, f'{name}: {threads} (in force)')
     if _limiter is not None:
         _limiter.restore_original_limits()
-        _limiter = None
+        _limiter, _limited_to = None, 0
     if threads <= 0:
         return Outcome(name, True, f"{name}: the libraries' defaults")
-    _limiter = threadpool_limits(limits=threads)
+    _limiter, _limited_to = threadpool_limits(limits=threads), threads
     pools = ', '.join(sorted({f'{i["internal_api"]} {i["num_threads"]}'
                               for i in threadpool_info()})) or 'none loaded'
     return Outcome(name, True, f'{name}: {threads} (pools: {pools})')
@@ -163,6 +166,9 @@ class Collector:
         self._long_lived = 0  # objects in the oldest generation after the last full collection
 
     def start(self) -> None:
+        """(Idempotent: a running collector is left as it is.)"""
+        if self.running:
+            return
         gc.collect()
         gc.freeze()
         gc.disable()

@@ -142,6 +142,8 @@ class WalkingPatternGenerator(LifecycleNode):
         self._timer_period_ns = self.loop.engine.control_period_ns
         self._make_viz_timer()
         self.loop.resume()
+        if self.settings.gc_control:  # process-wide: its full collection here, not on a tick
+            self.collector.start()
         self._realtime_due = frozenset(realtime.NAMES)
         self.active = True
         self.get_logger().info('active')
