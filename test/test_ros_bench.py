@@ -41,3 +41,11 @@ def test_variants_rebuilds_and_records(tmp_path):
     lines = csv.read_text().splitlines()
     assert lines[0].split(',') == [*NAMES, 'started', 'cpu_total', 'rebuild_pending']
     assert len(lines) == row['ticks'] + 1
+
+
+def test_driven_ticks_back_to_back():
+    """The driven mode: ticks back to back on simulated time, every instant ticked."""
+    row = bench_node.measure('driven', 200.0, 0.5, None)
+    assert row['ticks'] == 100 and row['missed_instants'] == 0
+    assert row['tick_cpu_ms']['p50'] > 0.0 and row['fallback_ticks'] == 0
+

@@ -97,11 +97,13 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
     rows = TickTable(math.ceil((duration + 2.0) * rate * 1.2) + 100)
     swaps: list[int] = []  # indices in rows of the ticks that swapped an engine in
     requests: list[int] = []
+    driven = executor_name == 'driven'  # ticks back to back on simulated time (CPU figures)
     try:
         values = {'sub_intervals': sub} | ({'solver': solver} if solver else {})
         values |= overrides or {}
         node = WalkingPatternGenerator(context=ctx, parameter_overrides=[
-            Parameter(k, value=v) for k, v in values.items()])
+            Parameter(k, value=v) for k, v in values.items()]
+            + ([Parameter('use_sim_time', value=True)] if driven else []))
         solver = node.get_parameter('solver').value
 
         def observe(rec) -> None:
@@ -123,16 +125,21 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
                 node.set_parameters([Parameter('alpha', value=alphas[0])])
 
             publisher.create_timer(rebuild_every, change)
-        executor = make_executor(executor_name, ctx)
+        executor = make_executor('single' if driven else executor_name, ctx)
         executor.add_node(node)
         executor.add_node(publisher)
         steps = math.ceil((duration + 5.0) / 0.8)
-        now = node.get_clock().now().nanoseconds
+        now = DRIVEN_EPOCH if driven else node.get_clock().now().nanoseconds
         pub.publish(cv.path_from_plan(walking_plan(steps), now, 'world'))
         assert node.start()
         warm_until = time.perf_counter() + 1.0
         while time.perf_counter() < warm_until:
             executor.spin_once(timeout_sec=0.05)
+        period_ns = round(period * 1e9)
+        if driven:  # the control thread's set-up, as the timer's first tick does it
+            node.apply_realtime()
+            for k in range(round(rate)):  # one second of ticks before the figures
+                node.tick(now + k * period_ns)
         rows.clear()
         swaps.clear()
         requests.clear()
@@ -147,7 +154,10 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         gc.callbacks.append(on_gc)
         end = time.perf_counter() + duration
         try:
-            while time.perf_counter() < end:
+            if driven:
+                for k in range(round(rate), round(rate * (duration + 1.0))):
+                    node.tick(now + k * period_ns)
+            while not driven and time.perf_counter() < end:
                 executor.spin_once(timeout_sec=0.05)
         finally:
             gc.callbacks.remove(on_gc)
@@ -316,6 +326,7 @@ def child_environment() -> dict[str, str]:
     return env
 
 
+DRIVEN_EPOCH = 5_000_000_000  # [ns] simulated time of the plan's start in a driven run
 LOADS = {'idle': 0, 'busy': 1, 'busy2': 2}  # busy-loop processes beside the node
 LOAD_NAMES = {'idle': 'idle', 'busy': 'other core busy', 'busy2': 'every core busy'}
 
@@ -418,7 +429,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=60.0, help='seconds per run')
     parser.add_argument('--rate', type=float, default=200.0, help='control rate [Hz]')
-    parser.add_argument('--executors', default='single,events')
+    parser.add_argument('--executors', default='single,events',
+                        help="rclpy executors to run the node with; 'driven': no executor, "
+                        'the ticks back to back on simulated time (thread CPU time figures, '
+                        'independent of the timer: period and lateness mean nothing there)')
     parser.add_argument('--loads', default='idle,busy',
                         help='idle, busy (a busy loop on the other core), busy2 (two)')
     parser.add_argument('--solver', default=None,

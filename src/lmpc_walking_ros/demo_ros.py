@@ -178,22 +178,40 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
                simulated=ticks * period * 1e-9, bag=bag)
 
 
+# the record's timing fields in the order a tick spends them (loop/record.TIMING_FIELDS)
+TICK_PARTS = (('state_read_time', 'state read'), ('window_time', 'window construction'),
+              ('solve_time', 'solve'), ('loop_time', 'loop (references, checks)'),
+              ('publish_time', 'publish'), ('prepare_time', "next window's rows, warm start"),
+              ('gc_time', 'garbage collection'))
+
+
 def per_tick_figure(records: list[dict[str, float]], period: float) -> Figure:
-    """Solve time and tick compute per tick, against the control period."""
+    """Solve time and tick compute per tick, against the control period; below, where each
+    tick's time went (the record's timing fields, stacked; the last two after the publish)."""
     import matplotlib.pyplot as plt
 
     t = np.array([r['t'] for r in records])
-    fig, ax = plt.subplots(figsize=(11, 4), constrained_layout=True)
+    fig, (ax, parts) = plt.subplots(2, 1, figsize=(11, 7), sharex=True,
+                                    constrained_layout=True)
     ax.plot(t, np.array([r['compute'] for r in records]) * 1e3, lw=0.8, color='0.5',
             label='tick compute (state read -> references published)')
     ax.plot(t, np.array([r['solve_time'] for r in records]) * 1e3, lw=0.9, color='tab:blue',
             label='solve time')
     ax.axhline(period * 1e3, color='tab:red', lw=0.8, label='control period (deadline)')
-    ax.set_xlabel('t [s]')
     ax.set_ylabel('[ms]')
     ax.grid(alpha=0.3)
     ax.legend(loc='upper right', fontsize=8)
     ax.set_title("Solve time and tick compute per tick (from the bag's /solver_record)")
+    known = [(k, label) for k, label in TICK_PARTS if records and k in records[0]]
+    if known:
+        parts.stackplot(t, *[np.array([r[k] for r in records]) * 1e3 for k, _ in known],
+                        labels=[label for _, label in known], lw=0.0)
+    parts.set_xlabel('t [s]')
+    parts.set_ylabel('[ms]')
+    parts.grid(alpha=0.3)
+    parts.legend(loc='upper right', fontsize=8, ncols=2)
+    parts.set_title('Where the time of each tick went (stacked; the last two after the '
+                    'publish)')
     return fig
 
 
