@@ -240,3 +240,17 @@ def test_a_swap_keeps_the_schedule_and_the_warm_start_and_builds_with_short_swit
     assert loop.engine.params.weights.beta == 2.5
     assert loop.controller.schedule is schedule and loop.controller.warm_starter is warm
     assert out.step.solution.ok and out.step.solution.iterations <= 3  # warm, not cold
+
+
+def test_after_a_stall_the_open_loop_model_follows_the_last_plan(loop):
+    """No tick for 1.2 s (the process was not run): the model is the last good window's
+    planned state at the instant, and the walk goes on on the hard QP, not on fallbacks."""
+    walk(loop, range(60), default_plan())  # 1.2 s of walking, open loop
+    last = loop.last_step
+    out = walk(loop, (120,))[0]  # 2.4 s: a gap of 60 periods (beyond MAX_MODEL_GAP)
+    assert any('no tick for 1.200 s' in e.text for e in loop.events)
+    planned, _ = last.state_at([120 * PERIOD * 1e-9])
+    assert np.allclose(out.step.state, planned[0])
+    later = walk(loop, range(121, 200))
+    assert all(o.step.solution.ok and not o.record.fallback for o in later)
+

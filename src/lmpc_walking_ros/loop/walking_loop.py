@@ -279,8 +279,18 @@ class WalkingLoop:
         if self._model_t is None:
             self._model_t = t_ns
         gap = t_ns - self._model_t
+        if gap > MAX_MODEL_GAP * self.engine.control_period_ns and self.last_step is not None:
+            # a long stall (the process was not run): the robot went on with the last
+            # references' preview, so the model follows the last good window's plan to t
+            # (stopping it instead leaves it behind the footsteps, for many windows)
+            self._report(Level.WARN, Source.LOOP,
+                         f'no tick for {gap * 1e-9:.3f} s: the model follows the last plan')
+            states, jerks = self.last_step.state_at([t_ns * 1e-9])
+            self._model, self._model_t = states[0].copy(), t_ns
+            self.jerk = jerks[0].copy()
+            return self._model.copy()
         if gap > MAX_MODEL_GAP * self.engine.control_period_ns or gap < 0:
-            # a clock jump (or a long stall): do not extrapolate the jerk over it
+            # a clock jump: do not extrapolate the jerk over it
             self._report(Level.WARN, Source.LOOP,
                          f'time jumped by {gap * 1e-9:.3f} s: holding the model')
             self._model_t = t_ns
