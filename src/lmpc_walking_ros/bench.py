@@ -319,16 +319,19 @@ def window_figures(quick: bool = False) -> dict:
     state = initial_state(controller.schedule)
     prepare, first, later, solve, whole = [], [], [], [], []
     period = controller.control_period
+    ahead = 0.0  # what prepare_next built for the next window (over the ticks before it)
     for k in range(round((plan.last_touchdown + 1.0) / period)):
         step = controller.step(k * period, state)
         (first if step.tick == 0 else later).append(step.window_time)
         solve.append(step.solution.solve_time)
-        if step.tick == 0 and k > 0:  # the window built after the last tick, and its tick
-            whole.append(controller.prepare_time + step.window_time)
+        if step.tick == 0 and k > 0:  # the window built ahead, and its first tick
+            whole.append(ahead + step.window_time)
+            ahead = 0.0
         controller.prepare_time = 0.0
         controller.prepare_next()
         if controller.prepare_time:
             prepare.append(controller.prepare_time)
+            ahead += controller.prepare_time
         state = step.next_state
     seq = controller.scheme.sequences[0]
     return {'scheme': controller.scheme.description, 'n': seq.n,
@@ -407,7 +410,8 @@ def _window_table(fig: dict) -> str:
              f'{fig["control_period_ms"]:g} ms (config/hrp2.yaml, active-set)', '',
              '| part | p50 [us] | p90 | p99 | max | count |', '|---|---|---|---|---|---|']
     names = {'construction_per_window_us': 'construction per window (rows, keys, g, guess)',
-             'prepare_next_us': 'prepare_next: rows, keys, warm start (after the last tick)',
+             'prepare_next_us': 'prepare_next, each call: rows and keys (after the tick before '
+                                'the last), warm start (after the last)',
              'tick_window_first_us': "first tick's window: g, QP, prepared warm start",
              'tick_window_later_us': 'later ticks: g, QP (pins), working set',
              'solve_us': 'solve (every tick)'}

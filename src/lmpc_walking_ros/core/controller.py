@@ -181,6 +181,7 @@ class RecedingHorizonController:
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
         self._rows: tuple | None = None  # (t0, sequence, schedule, rows) of the last window
+        self._next_rows: tuple | None = None  # the same, built ahead for the next window
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -227,9 +228,12 @@ class RecedingHorizonController:
         """The QP of the window starting at t0 from ``state`` (3, 2), with the first
         ``len(pins)`` jerks pinned (eq. 16c)."""
         seq = self.scheme.sequence_at(t0, self.schedule)
-        cached = self._rows
-        if cached is not None and cached[:3] == (t0, seq, self.schedule):
+        cached, ahead, key = self._rows, self._next_rows, (t0, seq, self.schedule)
+        if cached is not None and cached[:3] == key:
             rows = cached[3]  # a later tick of the same window
+        elif ahead is not None and ahead[:3] == key:  # built ahead (the last tick was skipped)
+            rows = ahead[3]
+            self._rows, self._next_rows = ahead, None
         else:
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
             self._rows = (t0, seq, self.schedule, rows)
@@ -243,22 +247,29 @@ class RecedingHorizonController:
                         rows=rows.after(len(pins)), pins=pins)
 
     def prepare_next(self) -> None:
-        """After the last tick of a window, build what the next window needs that does not
-        depend on its state: its rows, and its warm start from the latest solution. Its first
-        tick then only assembles the QP and solves it. Call it once the references are out;
-        it does nothing at other ticks."""
+        """After a tick, build what the next window needs that does not depend on its state,
+        spread over two ticks: its rows after the tick before a window's last one (they
+        depend only on the plan and the next window's start), its warm start from the latest
+        solution after the last one (with one tick per window, both after it). Its first tick
+        then only assembles the QP and solves it. Call it once the references are out; it
+        does nothing at other ticks."""
         last = self._last
-        if last is None or last.tick != self.sub_intervals - 1 or last.t0 != self._window_t0:
+        S = self.sub_intervals
+        if last is None or last.t0 != self._window_t0 or last.tick < S - 2:
             return
         started = time.perf_counter()
         T1 = self.scheme.period
         t0 = (round(last.t0 / T1) + 1) * T1  # the same float as _clock gives
         seq = self.scheme.sequence_at(t0, self.schedule)
-        rows = window_constraints(self.schedule, t0, seq.prediction.times)
-        rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
-        self._rows = (t0, seq, self.schedule, rows)
-        if self.warm_starter:
-            self.warm_starter.prepare(t0, seq, rows)
+        ahead = self._next_rows
+        if ahead is None or ahead[:3] != (t0, seq, self.schedule):
+            rows = window_constraints(self.schedule, t0, seq.prediction.times)
+            rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
+            ahead = self._next_rows = (t0, seq, self.schedule, rows)
+        if last.tick == S - 1:  # the window's last tick: the next one's warm start
+            self._rows, self._next_rows = ahead, None
+            if self.warm_starter:
+                self.warm_starter.prepare(t0, seq, ahead[3])
         self.prepare_time = time.perf_counter() - started
 
     def _clock(self, t: float) -> tuple[float, int]:
