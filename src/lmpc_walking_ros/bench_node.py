@@ -154,9 +154,17 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         gc.callbacks.append(on_gc)
         end = time.perf_counter() + duration
         try:
-            if driven:
+            if driven:  # with the diagnostics and visualisation at their rates, as timers
+                cfg = node.settings  # would run them (the statistics' window resets there)
+                every_diag = max(1, round(rate / cfg.diagnostics_rate))
+                every_viz = (max(1, round(rate / cfg.visualization_rate))
+                             if cfg.visualization_rate > 0 else 0)
                 for k in range(round(rate), round(rate * (duration + 1.0))):
                     node.tick(now + k * period_ns)
+                    if k % every_diag == 0:
+                        node.publish_diagnostics()
+                    if every_viz and k % every_viz == 0:
+                        node.publish_visualization()
             while not driven and time.perf_counter() < end:
                 executor.spin_once(timeout_sec=0.05)
         finally:
