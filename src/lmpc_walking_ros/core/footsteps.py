@@ -5,6 +5,11 @@ Timing convention: footstep i carries its touchdown time t_i. Footsteps 0 and 1 
 ground at the start. The robot is in double support on footsteps i-1 and i from t_i (from the
 plan's start for i = 1) until t_i + T_d, then in single support on footstep i until t_{i+1};
 after the last touchdown it stays in double support on the last two footsteps.
+
+Sides: footsteps alternate feet, and footstep 0's side is given by geometry (a plan carries no
+side): footstep 0 is the LEFT foot if footstep 1 lies to its right (a negative lateral offset
+in footstep 0's frame), else the right one; every consecutive pair's lateral offset must then
+alternate in sign accordingly (``footstep_sides``), or the plan is refused.
 """
 
 from __future__ import annotations
@@ -39,7 +44,8 @@ class FootstepPlan:
 
     ``array`` holds them as one read-only (n, 4) array of [x, y, yaw, time] rows, made once
     here, so that validation and the support schedule work on arrays whatever the length;
-    ``double_support`` is the T_d it was validated for (touchdowns more than T_d apart).
+    ``double_support`` is the T_d it was validated for (touchdowns more than T_d apart);
+    ``sides`` the side of each footstep, ``LEFT`` (+1) or ``RIGHT`` (-1) (``footstep_sides``).
     """
 
     footsteps: tuple[Footstep, ...]
@@ -54,6 +60,7 @@ class FootstepPlan:
         object.__setattr__(self, 'array', array)
         validate_plan(steps, double_support, array)
         object.__setattr__(self, 'double_support', double_support)
+        object.__setattr__(self, 'sides', footstep_sides(array))
 
     def __len__(self) -> int:
         return len(self.footsteps)
@@ -92,6 +99,51 @@ def validate_plan(steps: Sequence[Footstep], double_support: float,
                         f'{steps[i + 1].time} leave no single support after the '
                         f'{double_support} s double support (times must increase by '
                         'more than T_d)')
+
+
+# -- sides: left and right, derived from the plan's geometry -----------------------------------
+
+LEFT, RIGHT = 1, -1
+SIDE_NAMES = {LEFT: 'left', RIGHT: 'right'}
+
+
+def lateral_offsets(array: Array) -> Array:
+    """(n - 1,): how far footstep i + 1 lies to the left of footstep i, in footstep i's frame
+    [m] (negative: to its right). ``array``: (n, >= 3) rows [x, y, yaw, ...]."""
+    d = np.diff(array[:, :2], axis=0)
+    yaw = array[:-1, 2]
+    return -np.sin(yaw) * d[:, 0] + np.cos(yaw) * d[:, 1]
+
+
+def footstep_sides(array: Array) -> NDArray[np.int8]:
+    """The side of every footstep of a plan, ``LEFT`` (+1) or ``RIGHT`` (-1), read-only.
+
+    Feet alternate; footstep 0 is the left foot if footstep 1 lies to its right (negative
+    lateral offset in footstep 0's frame), else the right foot.
+
+    Raises
+    ------
+    PlanError
+        A pair of consecutive footsteps whose lateral offset does not alternate with the sides
+        (the message names them: "footsteps 4 and 5 are on the same side").
+    """
+    lat = lateral_offsets(array)
+    n = len(array)
+    first = LEFT if lat[0] < 0.0 else RIGHT
+    sides = np.where(np.arange(n) % 2 == 0, first, -first).astype(np.int8)
+    # footstep i on the left needs footstep i + 1 to its right (lat < 0), and vice versa
+    bad = lat * sides[:-1] >= 0.0
+    if bad.any():
+        i = int(bad.argmax())
+        side = SIDE_NAMES[int(sides[i])]
+        where = ('straight ahead of or behind it' if lat[i] == 0.0 else
+                 f'{abs(lat[i]):.3f} m to its {"left" if lat[i] > 0 else "right"}')
+        raise PlanError(f'footsteps {i} and {i + 1} are on the same side: footstep {i} is the '
+                        f'{side} foot (feet alternate from footstep 0, the '
+                        f'{SIDE_NAMES[first]} one) and footstep {i + 1} lies {where}, where '
+                        f'the {SIDE_NAMES[-int(sides[i])]} foot cannot be')
+    sides.setflags(write=False)
+    return sides
 
 
 @dataclass(frozen=True, eq=False)
