@@ -50,3 +50,9 @@
     diagnostics_rate: 1.0      # [Hz] /diagnostics
     # Configure and activate at start; false under a lifecycle manager
     autostart: true
+    # The feet: foot_references (both sole frames, point 0 and the previews of com_reference)
+    # and support_state, every tick; a swing rises to step_height at mid-swing
+    publish_feet: true
+    step_height: 0.05          # [m]
+    left_foot_frame: left_foot
+    right_foot_frame: right_foot

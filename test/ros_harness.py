@@ -29,7 +29,9 @@ LOOP_20MS = {'sampling_period': 0.02, 'sub_intervals': 1, 'control_period': 0.02
 # what the probe records of each output (interface.py), by a short key
 OUTPUTS = {'com_reference': io.COM_REFERENCE, 'zmp_reference': io.ZMP_REFERENCE,
            'solver_record': io.SOLVER_RECORD, 'diagnostics': io.DIAGNOSTICS,
-           'com_path': io.COM_PATH, 'zmp_path': io.ZMP_PATH, 'markers': io.SUPPORT_POLYGONS}
+           'com_path': io.COM_PATH, 'zmp_path': io.ZMP_PATH, 'markers': io.SUPPORT_POLYGONS,
+           'foot_references': io.FOOT_REFERENCES, 'support_state': io.SUPPORT_STATE,
+           'reference_markers': io.REFERENCE_MARKERS}
 
 
 class Harness:

@@ -180,6 +180,32 @@ def test_trajectory_cdr_deserialises_to_the_message(frame, joint, n):
     assert deserialize_message(raw, MultiDOFJointTrajectory) == msg
 
 
+@pytest.mark.parametrize('frame, joints', [('world', ('left_foot', 'right_foot')),
+                                           ('', ('l', 'r')), ('odom_x', ('ab', 'cde'))])
+@pytest.mark.parametrize('n', [0, 1, 3])
+def test_feet_cdr_deserialises_to_the_message(frame, joints, n):
+    from diagnostic_msgs.msg import KeyValue
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    rng = np.random.default_rng(n)
+    feet = rng.standard_normal((n, 3, 2, 4))
+    offsets = np.arange(1, n + 1, dtype=np.int64) * 20_000_000 + 7
+    raw = cv.feet_cdr(EPOCH, frame, joints, offsets, feet)
+    msg = deserialize_message(raw, MultiDOFJointTrajectory)
+    assert msg == oracle.feet_msg(EPOCH, frame, joints, offsets, feet)
+    back_offsets, back = cv.feet_from_msg(msg)
+    assert back_offsets == offsets.tolist()
+    back[:, 0, :, 3] -= feet[:, 0, :, 3]
+    feet[:, 0, :, 3] = 0.0
+    back[:, 0, :, 3] = (back[:, 0, :, 3] + math.pi) % (2 * math.pi) - math.pi
+    assert np.allclose(back, feet, atol=1e-12)
+    raw = cv.support_cdr('left', 0.25)
+    assert deserialize_message(raw, KeyValue) == oracle.support_msg('left', 0.25)
+    assert cv.support_from_msg(deserialize_message(cv.support_cdr('double', math.inf),
+                                                   KeyValue)) == ('double', math.inf)
+
+
 @pytest.mark.parametrize('frame', ['world', '', 'map_frame'])
 def test_path_cdr_deserialises_to_the_message(frame):
     from nav_msgs.msg import Path

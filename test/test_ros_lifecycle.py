@@ -140,8 +140,8 @@ def test_deadline_miss_counted_not_fatal(monkeypatch):
 @pytest.mark.parametrize('executor', ['single', 'events'])
 def test_ticks_follow_a_simulated_clock(executor):
     """use_sim_time: the control timer fires as /clock advances (no explicit tick), with
-    either executor."""
-    h = Harness({'visualization_rate': 10.0}, executor=executor)
+    either executor (the feet off: the probe's two spins per clock message are the CoM's)."""
+    h = Harness({'visualization_rate': 10.0, 'publish_feet': False}, executor=executor)
     try:
         clock = h.probe.create_publisher(Clock, '/clock', 10)
         start = 1 * cv.NS

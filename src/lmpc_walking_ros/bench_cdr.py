@@ -14,6 +14,7 @@ import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
+from diagnostic_msgs.msg import KeyValue
 from geometry_msgs.msg import PointStamped, PoseStamped, Transform, Twist
 from nav_msgs.msg import Path
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -88,6 +89,38 @@ def record_msg(values: Sequence[float]) -> Float64MultiArray:
     return msg
 
 
+def feet_msg(stamp: int, frame_id: str, joints: tuple[str, str], offsets: Sequence[int],
+             feet: Array) -> MultiDOFJointTrajectory:
+    """``cv.feet_cdr`` as a message object."""
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = cv.time_msg(stamp)
+    msg.header.frame_id = frame_id
+    msg.joint_names = list(joints)
+    for offset, (pose, vel, acc) in zip(offsets, feet, strict=True):
+        p = MultiDOFJointTrajectoryPoint()
+        for f in (0, 1):
+            tr = Transform()
+            tr.translation.x, tr.translation.y, tr.translation.z = (float(v) for v in
+                                                                    pose[f, :3])
+            tr.rotation = cv.quaternion_of_yaw(float(pose[f, 3]))
+            v, a = Twist(), Twist()
+            v.linear.x, v.linear.y, v.linear.z = (float(x) for x in vel[f, :3])
+            v.angular.z = float(vel[f, 3])
+            a.linear.x, a.linear.y, a.linear.z = (float(x) for x in acc[f, :3])
+            a.angular.z = float(acc[f, 3])
+            p.transforms.append(tr)
+            p.velocities.append(v)
+            p.accelerations.append(a)
+        p.time_from_start = cv.duration_msg(int(offset))
+        msg.points.append(p)
+    return msg
+
+
+def support_msg(kind: str, time_left: float) -> KeyValue:
+    """``cv.support_cdr`` as a message object."""
+    return KeyValue(key=kind, value=f'{time_left:.6f}')
+
+
 # -- the benchmark -----------------------------------------------------------------------------
 
 def _cpu_us(publish: Callable[[], None], repeat: int) -> float:
@@ -118,6 +151,8 @@ def measure(repeat: int = 2000) -> list[dict]:
     record = rng.standard_normal(len(cv.RECORD_FIELDS)).tolist()
     stamps = [stamp + k * 20_000_000 for k in range(35)]
     xy = rng.standard_normal((35, 2))
+    feet = rng.standard_normal((9, 3, 2, 4))
+    joints = ('left_foot', 'right_foot')
     cases = (
         ('com_reference', io.COM_REFERENCE,
          lambda: cv.trajectory_cdr_arrays(stamp, 'world', 'com', 0.814, offsets, states),
@@ -128,6 +163,11 @@ def measure(repeat: int = 2000) -> list[dict]:
          lambda: record_msg(record)),
         ('preview/com_path', io.COM_PATH, lambda: cv.path_cdr(stamps, xy, 0.814, 'world'),
          lambda: preview_path(stamps, xy, 0.814, 'world')),
+        ('foot_references', io.FOOT_REFERENCES,
+         lambda: cv.feet_cdr(stamp, 'world', joints, offsets, feet),
+         lambda: feet_msg(stamp, 'world', joints, offsets, feet)),
+        ('support_state', io.SUPPORT_STATE, lambda: cv.support_cdr('left', 0.3125),
+         lambda: support_msg('left', 0.3125)),
     )
     ctx = rclpy.Context()
     rclpy.init(context=ctx)

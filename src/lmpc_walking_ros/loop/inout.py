@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.controller import ControlStep
+from ..core.feet import SupportState
 from ..core.footsteps import Footstep, FootstepPlan, SupportSchedule
 from ..core.lip import Array
 from .record import TickRecord, TickTiming
@@ -94,6 +95,10 @@ class References:
     states: Array  # (k, 3, 2) CoM position, velocity, acceleration at those offsets
     jerk: Array  # (2,) the jerk applied from t_k over the control period
     zmp: Array  # (2,) the ZMP of point 0
+    # the feet at the same offsets (core/feet.py): (k, 3, 2, 4) pose, velocity, acceleration
+    # of [left, right] as [x, y, z, yaw], and the support at point 0; None: not computed
+    feet: Array | None = None
+    support: SupportState | None = None
 
     @property
     def zmp_stamp_ns(self) -> int:

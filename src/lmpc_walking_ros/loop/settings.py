@@ -138,6 +138,13 @@ class Settings:
     diagnostics_rate: float = _setting(1.0, 'rate [Hz] of /diagnostics', 0.1, 100.0)
     autostart: bool = _setting(True, 'configure and activate at start (no lifecycle manager '
                                'needed)', read_only=True)
+    # -- the feet (foot_references, support_state) ------------------------------------------
+    publish_feet: bool = _setting(True, 'publish foot_references and support_state every tick')
+    step_height: float = _setting(0.05, 'apex of a swing foot above the ground [m]; a change '
+                                  'applies from the next swing on, without a jump', 0.0, 0.5)
+    left_foot_frame: str = _setting('left_foot', 'joint name of the left foot in '
+                                    'foot_references (the frame of its sole centre)')
+    right_foot_frame: str = _setting('right_foot', 'the same, of the right foot')
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -150,6 +157,10 @@ class Settings:
         if self.time_budget > period:
             raise InputError(f'time_budget {self.time_budget} s exceeds control_period '
                              f'{period} s')
+        if not (self.left_foot_frame and self.right_foot_frame) or (
+                self.left_foot_frame == self.right_foot_frame):
+            raise InputError(f'left_foot_frame {self.left_foot_frame!r} and right_foot_frame '
+                             f'{self.right_foot_frame!r} must be two non-empty, different names')
 
     # -- derived values ------------------------------------------------------------------------
 
@@ -237,7 +248,8 @@ def cross_check(values: Mapping[str, Any]) -> str | None:
 
     Checks the core's own validation (ranges, preview a multiple of the sampling period, the
     variable intervals), a given ``control_period`` against sampling_period / sub_intervals,
-    the solver's availability, and ``time_budget <= control_period``.
+    the solver's availability, ``time_budget <= control_period``, and two different foot
+    frames.
     """
     try:
         Settings.from_values(values)

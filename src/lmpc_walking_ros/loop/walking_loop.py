@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from ..core.controller import ControlStep, RecedingHorizonController, check_state
 from ..core.errors import InputError, LmpcError
+from ..core.feet import FootTrajectories
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.lip import Array, integrate
 from .engine import Engine
@@ -93,6 +94,7 @@ class WalkingLoop:
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
+        self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -106,6 +108,10 @@ class WalkingLoop:
 
     def apply(self, settings: Settings) -> None:
         """Settings that apply at once (the engine's own change only through a rebuild)."""
+        height = settings.step_height
+        if self.feet is not None and height != self.feet.step_height:
+            t = self._last_t if self._last_t is not None else 0
+            self.feet.retarget(self.feet.schedule, t * 1e-9, height)  # no jump
         self.settings = settings
 
     def request_rebuild(self, settings: Settings, names: Iterable[str]) -> None:
@@ -186,6 +192,7 @@ class WalkingLoop:
             except InputError as exc:
                 self._refuse(Source.PLAN, str(exc))
                 return
+            self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height)
         else:
             try:
                 new = SupportSchedule(plan, self.engine.params.timing.double_support_duration,
@@ -200,6 +207,7 @@ class WalkingLoop:
                 self._refuse(Source.PLAN, reason)
                 return
             self.controller.set_plan(plan)
+            self.feet.retarget(self.controller.schedule, t_ns * 1e-9)
         self._plan_stamp = stamp or self._plan_stamp
         self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
                      f'{t_ns * 1e-9:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
@@ -224,6 +232,7 @@ class WalkingLoop:
         self.engine = engine
         if controller is not None:
             self.controller = controller
+            self.feet.retarget(controller.schedule, t_ns * 1e-9)  # T_d may have changed
         self._report(Level.INFO, Source.PARAMETERS,
                      f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
                      f'{t_ns * 1e-9:.3f} s')
@@ -405,8 +414,13 @@ class WalkingLoop:
         self._model = ref.copy()
         self._model_t = t_ns + first
         self._last_refs = (t_ns + first, zmp)
+        feet = support = None
+        if self.settings.publish_feet:  # the feet at the same instants (core/feet.py)
+            times = (t_ns + offsets) * 1e-9
+            feet = self.feet.samples(times)
+            support = self.feet.support(float(times[0]))
         return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
-                          jerk=self.jerk, zmp=zmp)
+                          jerk=self.jerk, zmp=zmp, feet=feet, support=support)
 
     # -- visualisation -------------------------------------------------------------------------
 

@@ -15,6 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import KeyValue
 from geometry_msgs.msg import Point, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from numpy.typing import NDArray
@@ -26,6 +27,7 @@ from ..core.controller import check_state
 from ..core.errors import InputError, PlanError
 from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array
+from ..core.params import FootGeometry
 from ..core.polygons import foot_corners
 from ..loop.inout import StampedPlan, TimedFootstep
 from ..loop.record import NAMES
@@ -200,6 +202,73 @@ def zmp_cdr(zmp: Array, stamp: int, frame_id: str) -> bytes:
         (float(zmp[0]), float(zmp[1]), 0.0)).bytes()
 
 
+# -- the feet (foot_references, support_state) -----------------------------------------------
+
+# A point of the feet's trajectory in CDR that starts on 8 bytes: 2 transforms, 2 velocity and
+# 2 acceleration twists, time_from_start (see _POINT_DTYPE); a point that starts 4 bytes off
+# lacks the first padding, and every point ends on 8 bytes.
+_FEET_DTYPE = np.dtype([
+    ('n_tr', '<u4'), ('pad_tr', 'V4'), ('tr', '<f8', (2, 7)),
+    ('n_vel', '<u4'), ('pad_vel', 'V4'), ('vel', '<f8', (2, 6)),
+    ('n_acc', '<u4'), ('pad_acc', 'V4'), ('acc', '<f8', (2, 6)),
+    ('sec', '<i4'), ('nanosec', '<u4')])
+
+
+@lru_cache(maxsize=16)
+def _feet_head(frame_id: str, left: str, right: str) -> bytes:
+    """A ``MultiDOFJointTrajectory`` up to its points: header, ``joint_names = [left, right]``."""
+    return CdrWriter(_head(frame_id)).u32(2).string(left).string(right).bytes()
+
+
+def feet_cdr(stamp: int, frame_id: str, joints: tuple[str, str], offsets: NDArray[np.int64],
+             feet: Array) -> bytes:
+    """A serialized ``MultiDOFJointTrajectory`` of both feet: ``offsets`` (k,) time_from_start
+    [ns], ``feet`` (k, 3, 2, 4) pose, velocity, acceleration of [left, right] as [x, y, z, yaw]
+    (``core.feet``); the yaw goes into the rotation (about z) and the angular ``z``."""
+    w = CdrWriter(_feet_head(frame_id, *joints)).stamp(stamp).u32(len(offsets))
+    block = np.zeros(len(offsets), dtype=_FEET_DTYPE)
+    block['n_tr'] = block['n_vel'] = block['n_acc'] = 2
+    pose, vel, acc = feet[:, 0], feet[:, 1], feet[:, 2]
+    tr = block['tr']
+    tr[..., :3] = pose[..., :3]
+    half = 0.5 * pose[..., 3]
+    tr[..., 5], tr[..., 6] = np.sin(half), np.cos(half)
+    block['vel'][..., :3], block['vel'][..., 5] = vel[..., :3], vel[..., 3]
+    block['acc'][..., :3], block['acc'][..., 5] = acc[..., :3], acc[..., 3]
+    block['sec'], block['nanosec'] = np.divmod(offsets, NS)
+    data = block.tobytes()
+    if w.offset % 8:  # the first point starts 4 bytes off: its first count needs no padding
+        data = data[:4] + data[8:]
+    w.buf += data
+    return w.bytes()
+
+
+def support_cdr(kind: str, time_left: float) -> bytes:
+    """A serialized ``diagnostic_msgs/KeyValue``: the support (``double``, ``left``, ``right``)
+    and the time left in its phase [s] as a decimal."""
+    return CdrWriter().string(kind).string(f'{time_left:.6f}').bytes()
+
+
+def support_from_msg(msg: KeyValue) -> tuple[str, float]:
+    """(support, time left [s]) of a ``support_state``."""
+    return msg.key, float(msg.value)
+
+
+def feet_from_msg(msg: MultiDOFJointTrajectory) -> tuple[list[int], Array]:
+    """(time_from_start [ns] of each point, (k, 3, 2, 4) feet) of a ``foot_references``."""
+    offsets, out = [], np.zeros((len(msg.points), 3, 2, 4))
+    for k, p in enumerate(msg.points):
+        offsets.append(duration_ns(p.time_from_start))
+        for f in (0, 1):
+            tr, v, a = p.transforms[f], p.velocities[f], p.accelerations[f]
+            q = tr.rotation
+            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+            out[k, 0, f] = (tr.translation.x, tr.translation.y, tr.translation.z, yaw)
+            out[k, 1, f] = (v.linear.x, v.linear.y, v.linear.z, v.angular.z)
+            out[k, 2, f] = (a.linear.x, a.linear.y, a.linear.z, a.angular.z)
+    return offsets, out
+
+
 # -- visualisation ---------------------------------------------------------------------------
 
 def path_cdr(stamps: Sequence[int], xy: Array, z: float, frame_id: str) -> bytes:
@@ -262,6 +331,34 @@ def support_markers(schedule: SupportSchedule, stamp: int, frame_id: str,
         pts = np.array([q for seg in edges for q in seg])
         out.append(_strip('active_edges', 0, pts, False, 0.012, _color(0.9, 0.1, 0.1),
                           stamp, frame_id, kind=Marker.LINE_LIST))
+    return MarkerArray(markers=out)
+
+
+def reference_markers(stamp: int, frame_id: str, com: Array, height: float, zmp: Array,
+                      feet: Array | None, foot: FootGeometry) -> MarkerArray:
+    """The CoM (ns ``com``, a sphere at ``height``), the ZMP (``zmp``, a flat disc) and, if
+    given, the feet ``(2, 4)`` [x, y, z, yaw] of [left, right] (``feet``, the soles as thin
+    boxes, left blue, right green) of one instant."""
+    def marker(ns: str, i: int, kind: int, xyz, scale, color, yaw: float = 0.0) -> Marker:
+        m = Marker()
+        m.header.stamp = time_msg(stamp)
+        m.header.frame_id = frame_id
+        m.ns, m.id, m.type, m.action = ns, i, kind, Marker.ADD
+        m.pose.position = Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
+        m.pose.orientation = quaternion_of_yaw(yaw)
+        m.scale.x, m.scale.y, m.scale.z = (float(v) for v in scale)
+        m.color = color
+        return m
+
+    out = [marker('com', 0, Marker.SPHERE, (com[0], com[1], height), (0.06,) * 3,
+                  _color(0.1, 0.1, 0.1)),
+           marker('zmp', 0, Marker.CYLINDER, (zmp[0], zmp[1], 0.002), (0.04, 0.04, 0.004),
+                  _color(0.9, 0.1, 0.1))]
+    if feet is not None:
+        for f, color in enumerate((_color(0.2, 0.4, 0.9, 0.8), _color(0.2, 0.7, 0.3, 0.8))):
+            x, y, z, yaw = feet[f]
+            out.append(marker('feet', f, Marker.CUBE, (x, y, z + 0.005),
+                              (foot.foot_length, foot.foot_width, 0.01), color, yaw))
     return MarkerArray(markers=out)
 
 

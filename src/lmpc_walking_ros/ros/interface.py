@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -91,15 +91,36 @@ SUPPORT_POLYGONS = Topic(
     'a `DELETEALL`, then namespaces `footprints` (one closed line strip per footstep), '
     '`double_support` (the hulls), `active_edges` (a red line list: the polygon edge of every '
     'active constraint of the last window), at `visualization_rate`')
+# -- the feet (issue 10) ---------------------------------------------------------------------
+FOOT_REFERENCES = Topic(
+    'foot_references', MultiDOFJointTrajectory, REFERENCE_QOS, 'out',
+    'every tick, with `com_reference`: the same `header` and points (point 0 at t_k + control '
+    'period, then the same previewed samples, same `time_from_start`); `joint_names = '
+    '[left_foot_frame, right_foot_frame]`; per point, per foot: `transforms` the sole centre '
+    '(z above the ground, yaw as a quaternion about z), `velocities` and `accelerations` '
+    '(linear, and the yaw rate as `angular.z`)')
+SUPPORT_STATE = Topic(
+    'support_state', KeyValue, REFERENCE_QOS, 'out',
+    'every tick, with `com_reference`: the support at its point 0; `key`: `double`, `left` or '
+    '`right` (the foot of a single support); `value`: the time left in that phase [s], a '
+    'decimal (`inf` after the last touchdown)')
+REFERENCE_MARKERS = Topic(
+    'reference_markers', MarkerArray, REFERENCE_QOS, 'out',
+    'point 0 of the latest references for RViz, at `visualization_rate`: namespaces `com` (a '
+    'sphere at the CoM), `zmp` (a disc at the ZMP), `feet` (the two soles, left blue, right '
+    'green, id 0 and 1)')
+
 DIAGNOSTICS = Topic(
     '/diagnostics', DiagnosticArray, DIAGNOSTICS_QOS, 'out',
     'one `DiagnosticStatus` at `diagnostics_rate` (also when inactive)')
 
 TOPICS: tuple[Topic, ...] = (FOOTSTEP_PLAN, COM_STATE, COM_REFERENCE, ZMP_REFERENCE,
-                             SOLVER_RECORD, COM_PATH, ZMP_PATH, SUPPORT_POLYGONS, DIAGNOSTICS)
+                             SOLVER_RECORD, COM_PATH, ZMP_PATH, SUPPORT_POLYGONS, DIAGNOSTICS,
+                             FOOT_REFERENCES, SUPPORT_STATE, REFERENCE_MARKERS)
 # published only when active (lifecycle publishers); /diagnostics is published in any state
 LIFECYCLE_OUTPUTS: tuple[Topic, ...] = (COM_REFERENCE, ZMP_REFERENCE, SOLVER_RECORD, COM_PATH,
-                                        ZMP_PATH, SUPPORT_POLYGONS)
+                                        ZMP_PATH, SUPPORT_POLYGONS, FOOT_REFERENCES,
+                                        SUPPORT_STATE, REFERENCE_MARKERS)
 
 
 def type_name(msg_type: type) -> str:

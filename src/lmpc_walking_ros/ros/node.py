@@ -23,7 +23,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
 from ..loop.engine import Engine, build_engine
-from ..loop.inout import Event, Level, Source, TickOutput
+from ..loop.inout import Event, Level, References, Source, TickOutput
 from ..loop.record import TickRecord, wire_values
 from ..loop.settings import SPECS, Settings, cross_check, range_error
 from ..loop.stats import TickStats
@@ -59,6 +59,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self._loop_timers: dict[str, Any] = {}
         self._reverting = False
         self._timer_period_ns = 0
+        self._latest: References | None = None  # the last references out (reference_markers)
 
     # -- what the tests and tools read ---------------------------------------------------------
 
@@ -165,6 +166,7 @@ class WalkingPatternGenerator(LifecycleNode):
         if self.loop is not None:
             self.loop.close()
         self.loop, self.settings, self.active = None, None, False
+        self._latest = None
         self.stats = TickStats()
 
     def destroy_node(self) -> None:
@@ -349,6 +351,13 @@ class WalkingPatternGenerator(LifecycleNode):
             self.loop.engine.params.lip.com_height, refs.offsets_ns, refs.states))
         self._pubs[io.ZMP_REFERENCE.name].publish(
             cv.zmp_cdr(refs.zmp, refs.zmp_stamp_ns, cfg.world_frame))
+        if refs.feet is not None:  # the feet at the same instants, and the support
+            self._pubs[io.FOOT_REFERENCES.name].publish(cv.feet_cdr(
+                refs.stamp_ns, cfg.world_frame, (cfg.left_foot_frame, cfg.right_foot_frame),
+                refs.offsets_ns, refs.feet))
+            self._pubs[io.SUPPORT_STATE.name].publish(
+                cv.support_cdr(refs.support.kind, refs.support.time_left))
+        self._latest = refs
 
     def _log_fallback(self, out: TickOutput) -> None:
         reason, t = out.record.fallback, out.record.t
@@ -378,6 +387,12 @@ class WalkingPatternGenerator(LifecycleNode):
         self._pubs[io.SUPPORT_POLYGONS.name].publish(cv.support_markers(
             preview.schedule, preview.window_stamp_ns, frame, preview.edges,
             span=preview.span))
+        refs = self._latest
+        if refs is not None:
+            params = self.loop.engine.params
+            self._pubs[io.REFERENCE_MARKERS.name].publish(cv.reference_markers(
+                refs.zmp_stamp_ns, frame, refs.states[0, 0], params.lip.com_height, refs.zmp,
+                None if refs.feet is None else refs.feet[0, 0], params.foot))
 
     def diagnostic_status(self, reset: bool = True) -> DiagnosticStatus:
         """The current ``DiagnosticStatus`` (and, with ``reset``, a new statistics window)."""
