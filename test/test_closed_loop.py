@@ -11,15 +11,24 @@ import pytest
 
 from lmpc_walking_ros.core.controller import RecedingHorizonController
 from lmpc_walking_ros.core.plans import walking_plan
-from lmpc_walking_ros.core.simulation import Push, StateNoise, simulate
+from lmpc_walking_ros.core.simulation import (
+    REST_DISTANCE,
+    REST_SPEED,
+    Push,
+    StateNoise,
+    at_rest,
+    simulate,
+)
 from lmpc_walking_ros.core.solvers import make_solver
 
 TOL = 1e-3  # [m]
 
 
-def walk(params, plan, pushes=(), noise=None, settle=1.5):
+def walk(params, plan, pushes=(), noise=None, settle=1.5, until_rest=False):
     controller = RecedingHorizonController(params, plan, make_solver('proxsuite'))
-    log = simulate(controller, plan.last_touchdown + settle, pushes=pushes, noise=noise)
+    rest = (lambda t, state: at_rest(controller.schedule, t, state)) if until_rest else None
+    log = simulate(controller, plan.last_touchdown + settle, pushes=pushes, noise=noise,
+                   until=rest)
     return controller, log
 
 
@@ -36,15 +45,21 @@ def assert_walked(controller, log, plan):
 
 
 @pytest.mark.parametrize('turn', [0.0, 0.15])
-def test_ten_step_walk_keeps_zmp_inside(params, turn):
+def test_ten_step_walk_keeps_zmp_inside_and_ends_at_rest(params, turn):
+    """The walk, then the robot comes to rest on the final stance: the CoM within 2 cm of its
+    reference and slower than 1 cm/s (at_rest), with the paper's weights some 15 s after the
+    last touchdown; 1.5 s after it the CoM still moves at 2-3 cm/s, 15 cm away."""
     plan = walking_plan(10, turn=turn)
-    controller, log = walk(params, plan)
+    controller, log = walk(params, plan, settle=25.0, until_rest=True)
     arrays = assert_walked(controller, log, plan)
-    # it really walked, and settles towards the middle of the final stance
+    assert np.linalg.norm(arrays['com'][-1]) > 1.5  # it really walked
+    t, com = arrays['t'], arrays['com']
     ref = controller.schedule.final.reference
-    gap = np.linalg.norm(arrays['com'] - ref, axis=1)
-    assert np.linalg.norm(arrays['com'][-1]) > 1.5
-    assert gap[-1] < gap[-1000] < 0.25
+    assert t[-1] < plan.last_touchdown + 25.0, 'not at rest 25 s after the last touchdown'
+    speed = np.linalg.norm(np.diff(com[-2:], axis=0)) / 1e-3
+    assert np.linalg.norm(com[-1] - ref) < REST_DISTANCE and speed < REST_SPEED
+    early = np.searchsorted(t, plan.last_touchdown + 1.5)
+    assert np.linalg.norm(com[early] - ref) > 0.1  # the old end: still far and moving
 
 
 def test_off_grid_touchdowns(params):

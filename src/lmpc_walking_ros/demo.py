@@ -13,13 +13,28 @@ import numpy as np
 
 from .core.config import load_walking_params
 from .core.controller import RecedingHorizonController
+from .core.footsteps import SupportSchedule
 from .core.plans import default_plan
-from .core.simulation import Push, WalkLog, lateral_push, simulate
+from .core.simulation import (
+    REST_WAIT,
+    Push,
+    WalkLog,
+    at_rest,
+    lateral_push,
+    rest_summary,
+    simulate,
+)
 from .core.solvers import make_solver
 from .ros.share import params_file
 
 
-def summary(log: WalkLog, push: Push | None) -> str:
+def _rest(log: WalkLog, schedule: SupportSchedule) -> str:
+    t, com = np.array(log.t[-2:]), np.array(log.com[-2:])
+    state = np.array([com[-1], (com[-1] - com[-2]) / (t[-1] - t[-2]), [0.0, 0.0]])
+    return rest_summary(schedule, float(t[-1]), state)
+
+
+def summary(log: WalkLog, push: Push | None, schedule: SupportSchedule | None = None) -> str:
     times = np.array([s.solution.solve_time for s in log.steps]) * 1e6
     m = [s.qp.m for s in log.steps]
     active = [len(s.solution.active) for s in log.steps]
@@ -30,6 +45,7 @@ def summary(log: WalkLog, push: Push | None) -> str:
         f'{log.steps[0].qp.n} variables, '
         f'{min(m)}-{max(m)} inequality rows',
         f'- push: {push}' if push else '- push: none',
+        *([f'- {_rest(log, schedule)}'] if schedule is not None else []),
         f'- worst ZMP margin over {len(log.t)} simulation steps (1 ms): '
         f'{log.worst_margin * 1e3:.3f} mm (negative = outside)',
         f'- active constraints per window: median {np.median(active):.0f}, max {max(active)}',
@@ -52,7 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--push-time', type=float, default=4.7, help='[s], < 0 for no push')
     parser.add_argument('--push-speed', type=float, default=0.1, help='[m/s]')
     parser.add_argument('--duration', type=float, default=None,
-                        help='ROS demo: simulated seconds (default: the plan + 1.5 s)')
+                        help='simulated seconds (default: until the robot is at rest on the '
+                             'final stance: CoM within 2 cm of its reference, under 1 cm/s)')
     args = parser.parse_args(argv)
     if not args.core:
         from . import demo_ros
@@ -70,7 +87,10 @@ def run_core(args: argparse.Namespace) -> int:
     controller = RecedingHorizonController(params, plan, make_solver(args.solver or 'proxsuite'))
     push = (lateral_push(controller.schedule, args.push_time, args.push_speed)
             if args.push_time >= 0 else None)
-    log = simulate(controller, plan.last_touchdown + 1.5, pushes=[push] if push else [])
+    duration = args.duration or plan.last_touchdown + REST_WAIT
+    log = simulate(controller, duration, pushes=[push] if push else [],
+                   until=None if args.duration else (
+                       lambda t, state: at_rest(controller.schedule, t, state)))
     a = log.arrays()
     args.out.mkdir(parents=True, exist_ok=True)
     k = min(range(len(log.steps)), key=lambda i: abs(log.steps[i].t0 - 3.0))
@@ -83,7 +103,7 @@ def run_core(args: argparse.Namespace) -> int:
     fig.savefig(args.out / 'top_view.png', dpi=110)
     fig = plotting.zmp_bounds(a['t'], a['zmp'], a['margin'], controller.schedule.phase_at)
     fig.savefig(args.out / 'zmp.png', dpi=110)
-    text = summary(log, push)
+    text = summary(log, push, controller.schedule)
     (args.out / 'summary.md').write_text(text)
     print(text, end='')
     print(f'pictures: {args.out / "top_view.png"}, {args.out / "zmp.png"}')

@@ -24,7 +24,7 @@ from rosgraph_msgs.msg import Clock
 
 from .core.footsteps import SupportSchedule, initial_state
 from .core.plans import default_plan
-from .core.simulation import Push, lateral_push
+from .core.simulation import REST_WAIT, Push, at_rest, lateral_push, rest_summary
 from .ros import conversions as cv
 from .ros import interface as io
 from .ros.bag import BagRecorder, bag_counts, read_bag
@@ -44,6 +44,7 @@ class Run:
     schedule: SupportSchedule
     t: np.ndarray  # every 1 ms [s after the plan start]
     com: np.ndarray
+    speed: np.ndarray  # CoM velocity
     zmp: np.ndarray
     margin: np.ndarray
     push: Push | None
@@ -72,7 +73,8 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     params_file : Path, optional
         The node's parameters file (default: ``config/hrp2.yaml``).
     duration : float, optional
-        Simulated seconds (default: the plan's last touchdown + 1.5 s).
+        Simulated seconds (default: until the robot is at rest on the final stance,
+        ``core.simulation.at_rest``, at most ``REST_WAIT`` s after the last touchdown).
     push_time, push_speed : float
         The lateral push [s], [m/s]; ``push_time < 0`` for none.
     preview_at : float
@@ -135,7 +137,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         executor.add_node(robot)
         period = node.engine.control_period_ns
         steps = period // robot.dt_ns
-        total = duration if duration is not None else plan.last_touchdown + 1.5
+        total = duration if duration is not None else plan.last_touchdown + REST_WAIT
         ticks = round(total * 1e9 / period)
         log_t, log_state = [0.0], [robot.state.copy()]
         preview = None
@@ -155,6 +157,9 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
             step = node.last_step
             if preview is None and step is not None and step.t0 >= preview_at:
                 preview = (step.com.copy(), step.zmp.copy())
+            if duration is None and at_rest(node.controller.schedule, log_t[-1], robot.state):
+                ticks = k
+                break
         spin_until(lambda: recorder.counts[io.SOLVER_RECORD.absolute] >= node.stats.ticks
                    and recorder.counts[io.COM_REFERENCE.absolute] >= node.stats.ticks)
         wall = time.perf_counter() - started
@@ -173,7 +178,8 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
                                                                                  strict=True)])
     records = [cv.record_from_msg(m) for _, _, m in
                read_bag(bag, {io.SOLVER_RECORD.absolute: io.SOLVER_RECORD.type})]
-    return Run(schedule=schedule, t=t, com=com, zmp=zmp, margin=margin, push=push,
+    return Run(schedule=schedule, t=t, com=com, speed=states[:, 1], zmp=zmp, margin=margin,
+               push=push,
                preview=preview, records=records, counts=bag_counts(bag), wall=wall,
                simulated=ticks * period * 1e-9, bag=bag)
 
@@ -232,6 +238,8 @@ def summary(r: Run, period: float) -> str:
         f'({r.simulated / r.wall:.1f}x real time); {len(rec)} ticks every '
         f'{period * 1e3:g} ms',
         f'- push: {r.push}' if r.push else '- push: none',
+        '- ' + rest_summary(r.schedule, float(r.t[-1]),
+                            np.array([r.com[-1], r.speed[-1], [0.0, 0.0]])),
         f'- worst ZMP margin over {len(r.t)} robot steps (1 ms): {r.margin.min() * 1e3:.3f} mm '
         '(negative = outside)',
         f'- solver status optimal on {sum(x["status"] == 0 for x in rec)} of {len(rec)} ticks; '

@@ -100,13 +100,39 @@ def lateral_push(schedule: SupportSchedule, time: float, speed: float) -> Push:
     return Push(time, (speed * math.sin(yaw), -speed * math.cos(yaw)))
 
 
+REST_DISTANCE = 0.02  # [m] at rest: the CoM this close to the final stance's reference ...
+REST_SPEED = 0.01  # [m/s] ... and slower than this
+REST_WAIT = 30.0  # [s] after the last touchdown: the longest the demos wait for it
+
+
+def at_rest(schedule: SupportSchedule, t: float, state: Array) -> bool:
+    """Whether the walk is over and the robot stands still: after the last touchdown, the CoM
+    within ``REST_DISTANCE`` of the final stance's reference and slower than ``REST_SPEED``."""
+    return bool(t >= schedule.plan.last_touchdown
+                and math.hypot(*(state[0] - schedule.final.reference)) < REST_DISTANCE
+                and math.hypot(*state[1]) < REST_SPEED)
+
+
+def rest_summary(schedule: SupportSchedule, t: float, state: Array) -> str:
+    """How a walk ended, in words: at rest or not, when after the last touchdown, how far the
+    CoM is from the final stance's reference and how fast it moves."""
+    gap = math.hypot(*(state[0] - schedule.final.reference))
+    speed = math.hypot(*state[1])
+    rest = 'at rest' if at_rest(schedule, t, state) else 'not at rest'
+    return (f'ended {rest} {t - schedule.plan.last_touchdown:.2f} s after the last touchdown: '
+            f"CoM {gap * 1e2:.1f} cm from the final stance's reference, moving at "
+            f'{speed * 1e2:.2f} cm/s')
+
+
 def simulate(controller, duration: float, pushes: Sequence[Push] = (),
              noise: StateNoise | None = None, dt: float = 1e-3, t0: float = 0.0,
-             state: Array | None = None, keep_steps: bool = True) -> WalkLog:
+             state: Array | None = None, keep_steps: bool = True,
+             until: Callable[[float, Array], bool] | None = None) -> WalkLog:
     """Close ``controller`` (anything with ``step(t, state)`` and ``schedule``) on the LIP.
 
     The controller runs every ``controller.control_period``; the ZMP is checked against the
-    support polygon of the current phase at every step of ``dt``.
+    support polygon of the current phase at every step of ``dt``. ``until(t, state)``, asked
+    after every control period, ends the walk early (e.g. ``at_rest`` on the schedule).
     """
     schedule = controller.schedule
     lip = controller.params.lip
@@ -133,4 +159,6 @@ def simulate(controller, duration: float, pushes: Sequence[Push] = (),
         if prepare is not None:
             prepare()
         sim.advance(step.jerk, step.interval, record)
+        if until is not None and until(sim.t, sim.state):
+            break
     return log
