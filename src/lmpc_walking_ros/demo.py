@@ -2,6 +2,8 @@
 
     lmpc-walking-demo --out out          # through the ROS node, on simulated time (demo_ros)
     lmpc-walking-demo --core --out out   # the core alone, no ROS
+    lmpc-walking-demo --cmd-vel          # a cmd_vel script through velocity_footstep_planner
+                                         # and the node (demo_cmd_vel), into out/cmd_vel
 """
 
 from __future__ import annotations
@@ -57,11 +59,16 @@ def summary(log: WalkLog, push: Push | None, schedule: SupportSchedule | None = 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--out', type=Path, default=Path('out'), help='output directory')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='output directory (default: out, with --cmd-vel out/cmd_vel)')
     parser.add_argument('--params-file', type=Path, default=None,
                         help='ROS 2 parameters file (default: config/hrp2.yaml)')
-    parser.add_argument('--core', action='store_true',
-                        help='the core alone (no ROS): the closed loop of core.simulation')
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument('--core', action='store_true',
+                      help='the core alone (no ROS): the closed loop of core.simulation')
+    mode.add_argument('--cmd-vel', action='store_true',
+                      help='a scripted cmd_vel (forward, clamped, turning, sideways, stop) '
+                           'through the velocity_footstep_planner node and the generator')
     parser.add_argument('--solver', default=None,
                         help="QP backend (default: the parameters file's solver; --core: "
                              'proxsuite)')
@@ -71,6 +78,11 @@ def main(argv: list[str] | None = None) -> int:
                         help='simulated seconds (default: until the robot is at rest on the '
                              'final stance: CoM within 2 cm of its reference, under 1 cm/s)')
     args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = Path('out') / 'cmd_vel' if args.cmd_vel else Path('out')
+    if args.cmd_vel:
+        from . import demo_cmd_vel
+        return demo_cmd_vel.main(args.out, args.params_file, args.duration, args.solver)
     if not args.core:
         from . import demo_ros
         return demo_ros.main(args.out, args.params_file, args.push_time, args.push_speed,

@@ -11,20 +11,23 @@ until each of these has happened, so the run does not depend on wall-clock timin
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import rclpy
+from geometry_msgs.msg import Twist
 from matplotlib.figure import Figure
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 
-from .core.footsteps import SupportSchedule, initial_state
+from .core.footsteps import Footstep, SupportSchedule, initial_state
 from .core.plans import default_plan
 from .core.simulation import REST_WAIT, Push, at_rest, lateral_push, rest_summary
+from .core.velocity_planner import Command, Stride
 from .ros import conversions as cv
 from .ros import interface as io
 from .ros.bag import BagRecorder, bag_counts, read_bag
@@ -32,8 +35,11 @@ from .ros.node import WalkingPatternGenerator
 from .ros.plan_publisher import PlanPublisher
 from .ros.share import params_file as shipped_params_file
 from .ros.sim_robot import SimulatedRobot
+from .ros.velocity_planner import SPECS as PLANNER_SPECS
+from .ros.velocity_planner import VelocityFootstepPlanner
 
 START_NS = 1 * cv.NS  # simulated ROS time of the plan's t = 0
+COMMAND_PERIOD = 0.1  # [s] between two cmd_vel messages of a commands script
 MAX_SPINS = 5000
 
 
@@ -54,6 +60,9 @@ class Run:
     wall: float
     simulated: float
     bag: Path
+    walked: list[Footstep] | None = None  # with commands: every footstep of the walk
+    strides: list[tuple[float, Stride]] = field(default_factory=list)  # commands as met
+    refused: int = 0  # inputs the node refused (plans among them)
 
 
 CLOCK_QOS = QoSProfile(depth=10)
@@ -63,8 +72,10 @@ TOPICS = tuple((t.absolute, t.type, t.qos) for t in io.TOPICS) + (('/clock', Clo
 
 def run(out: Path, params_file: Path | None = None, duration: float | None = None,
         push_time: float = 4.7, push_speed: float = 0.1, preview_at: float = 3.0,
-        solver: str | None = None) -> Run:
-    """Walk the default plan through the node; write the bag into ``out/bag``.
+        solver: str | None = None, commands: Sequence[tuple[float, Command]] | None = None,
+        overrides: dict | None = None) -> Run:
+    """Walk the default plan through the node (or, with ``commands``, the velocity footstep
+    planner's plans); write the bag into ``out/bag``.
 
     Parameters
     ----------
@@ -81,6 +92,13 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         The first window starting at or after this time [s] is kept for the top view.
     solver : str, optional
         Overrides the file's ``solver``.
+    commands : sequence of (time [s], Command), optional
+        A cmd_vel script: from each time on, that command, published on ``cmd_vel`` every
+        ``COMMAND_PERIOD`` to the ``velocity_footstep_planner`` node (on the same simulated
+        time, its update called once per control period), whose plans the node walks; the
+        run goes on until the robot is at rest after the last command (or ``duration``).
+    overrides : dict, optional
+        Parameters of the generator (and the planner) over the file's.
     """
     params_file = params_file or shipped_params_file()
     bag = out / 'bag'
@@ -93,17 +111,27 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     sim = [Parameter('use_sim_time', value=True)]
     nodes = []
     try:
-        overrides = sim + ([Parameter('solver', value=solver)] if solver else [])
+        given = dict(overrides or {}) | ({'solver': solver} if solver else {})
+        cli = ['--ros-args', '--params-file', str(params_file)]
         node = WalkingPatternGenerator(
-            context=ctx, cli_args=['--ros-args', '--params-file', str(params_file)],
-            parameter_overrides=overrides)
+            context=ctx, cli_args=cli,
+            parameter_overrides=sim + [Parameter(k, value=v) for k, v in given.items()])
         # only the node under test follows /clock; the others are stepped by this driver
         sim_now = [START_NS]
         # (the helpers need no parameter services: fewer entities, cheaper executor waits)
         lean = {'context': ctx, 'start_parameter_services': False}
-        planner = PlanPublisher(**lean)
         driver = rclpy.create_node('sim_clock', **lean)
-        recorder = BagRecorder(bag, TOPICS, now_ns=lambda: sim_now[0], **lean)
+        topics = TOPICS + ((io.CMD_VEL.absolute, io.CMD_VEL.type, io.CMD_VEL.qos),) * bool(
+            commands)
+        recorder = BagRecorder(bag, topics, now_ns=lambda: sim_now[0], **lean)
+        if commands:  # the planner follows /clock too; its update is called by this driver
+            planner = VelocityFootstepPlanner(
+                context=ctx, cli_args=cli, start_parameter_services=False,
+                parameter_overrides=sim + [Parameter('update_rate', value=0.0)] + [
+                    Parameter(k, value=v) for k, v in given.items() if k in PLANNER_SPECS])
+            cmd_pub = driver.create_publisher(io.CMD_VEL.type, io.CMD_VEL.name, io.CMD_VEL.qos)
+        else:
+            planner = PlanPublisher(**lean)
         nodes = [node, planner, driver, recorder]
         clock = driver.create_publisher(Clock, '/clock', CLOCK_QOS,
                                         event_callbacks=io.QUIET_PUBLISHER)
@@ -121,11 +149,22 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         def set_clock(ns: int) -> None:
             sim_now[0] = ns
             clock.publish(Clock(clock=cv.time_msg(ns)))
-            spin_until(lambda: node.get_clock().now().nanoseconds == ns)
+            spin_until(lambda: node.get_clock().now().nanoseconds == ns and (
+                not commands or planner.get_clock().now().nanoseconds == ns))
+
+        def planner_update() -> None:
+            n = planner.published
+            planner.update()
+            if planner.published > n:  # a plan: the node has it before the next tick
+                spin_until(lambda: node.received[io.FOOTSTEP_PLAN.name] >= planner.published)
 
         set_clock(START_NS)
-        plan = default_plan(node.engine.params.timing if node.engine else None)
-        planner.publish_plan(plan, START_NS, stamp_ns=START_NS)
+        if commands:
+            planner.update()  # its standing plan (latched)
+            plan = planner.planner.plan
+        else:
+            plan = default_plan(node.engine.params.timing if node.engine else None)
+            planner.publish_plan(plan, START_NS, stamp_ns=START_NS)
         if not node.start():
             raise RuntimeError('the node did not start (see its log)')
         spin_until(lambda: node.received[io.FOOTSTEP_PLAN.name] > 0)
@@ -137,10 +176,14 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
         executor.add_node(robot)
         period = node.engine.control_period_ns
         steps = period // robot.dt_ns
-        total = duration if duration is not None else plan.last_touchdown + REST_WAIT
+        end = commands[-1][0] if commands else plan.last_touchdown  # then wait for the rest
+        total = duration if duration is not None else end + REST_WAIT
         ticks = round(total * 1e9 / period)
         log_t, log_state = [0.0], [robot.state.copy()]
         preview = None
+        schedules: list[tuple[float, SupportSchedule]] = []  # (from [s], the schedule in use)
+        strides: list[tuple[float, Stride]] = []
+        every = round(COMMAND_PERIOD * 1e9 / period)
         started = time.perf_counter()
         for k in range(1, ticks + 1):
             for _ in range(steps):
@@ -151,20 +194,38 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
             n = node.received[io.COM_STATE.name]
             robot.publish_state()
             spin_until(lambda n=n: node.received[io.COM_STATE.name] > n)
+            if commands:  # cmd_vel (as a teleop would), then the planner on the last instant
+                t_prev = (instant - period - START_NS) * 1e-9
+                if (k - 1) % every == 0:
+                    cmd = [c for t0, c in commands if t0 <= t_prev]
+                    cmd = cmd[-1] if cmd else Command()
+                    received = planner.received
+                    msg = Twist()
+                    msg.linear.x, msg.linear.y, msg.angular.z = cmd.vx, cmd.vy, cmd.wz
+                    cmd_pub.publish(msg)
+                    spin_until(lambda r=received: planner.received > r)
+                planner_update()
+                if planner.last_stride is not None:
+                    strides.append((t_prev, planner.last_stride))
             set_clock(instant)
             spin_until(lambda i=instant: node.last_tick_ns == i
                        and robot.last_reference_ns == i)
+            if not schedules or node.controller.schedule is not schedules[-1][1]:
+                schedules.append(((instant - period - START_NS) * 1e-9, node.controller.schedule))
             step = node.last_step
             if preview is None and step is not None and step.t0 >= preview_at:
                 preview = (step.com.copy(), step.zmp.copy())
-            if duration is None and at_rest(node.controller.schedule, log_t[-1], robot.state):
+            if duration is None and log_t[-1] > end and at_rest(
+                    node.controller.schedule, log_t[-1], robot.state):
                 ticks = k
                 break
-        spin_until(lambda: recorder.counts[io.SOLVER_RECORD.absolute] >= node.stats.ticks
-                   and recorder.counts[io.COM_REFERENCE.absolute] >= node.stats.ticks)
+        spin_until(lambda: all(recorder.counts[t.absolute] >= node.stats.ticks for t in (
+            io.SOLVER_RECORD, io.COM_REFERENCE, io.FOOT_REFERENCES, io.SUPPORT_STATE)))
         wall = time.perf_counter() - started
         schedule = node.controller.schedule
         zeta = node.engine.params.lip.zeta
+        walked = planner.planner.footsteps() if commands else None
+        refused = node.stats.refused
     finally:
         for n in nodes:
             if isinstance(n, BagRecorder):
@@ -174,14 +235,16 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     states = np.array(log_state)
     t = np.array(log_t)
     com, zmp = states[:, 0], states[:, 0] - zeta * states[:, 2]
-    margin = np.array([schedule.phase_at(ti).polygon.margin(z) for ti, z in zip(t, zmp,
-                                                                                 strict=True)])
+    starts = np.array([t0 for t0, _ in schedules])  # the schedule in use at each robot step
+    at = np.maximum(np.searchsorted(starts, t - 1e-9, side='right') - 1, 0)
+    margin = np.array([schedules[j][1].phase_at(ti).polygon.margin(z)
+                       for j, ti, z in zip(at, t, zmp, strict=True)])
     records = [cv.record_from_msg(m) for _, _, m in
                read_bag(bag, {io.SOLVER_RECORD.absolute: io.SOLVER_RECORD.type})]
     return Run(schedule=schedule, t=t, com=com, speed=states[:, 1], zmp=zmp, margin=margin,
-               push=push,
-               preview=preview, records=records, counts=bag_counts(bag), wall=wall,
-               simulated=ticks * period * 1e-9, bag=bag)
+               push=push, preview=preview, records=records, counts=bag_counts(bag), wall=wall,
+               simulated=ticks * period * 1e-9, bag=bag, walked=walked, strides=strides,
+               refused=refused)
 
 
 def per_tick_figure(records: list[dict[str, float]], period: float) -> Figure:

@@ -1,6 +1,7 @@
 """The generated parts of the README and ``docs/``: each table is written from the one table in
 the code it shows (topics: ``ros/interface.py``; parameters: ``loop/settings.py``; the per-tick
-record and the loop modes: ``loop/record.py``; the diagnostics keys: ``loop/stats.py``), between
+record and the loop modes: ``loop/record.py``; the diagnostics keys: ``loop/stats.py``; the
+velocity planner's parameters: ``ros/velocity_planner.py``), between
 the markers ``<!-- generated: NAME -->`` and ``<!-- end: NAME -->``. The tests check that the
 files hold them as generated.
 
@@ -26,6 +27,19 @@ def _diagnostics_keys() -> str:
     return ', '.join(f'`{k}`' for k in keys + stats.figure_keys()) + '\n'
 
 
+def _planner_parameters() -> str:
+    from .ros.velocity_planner import SPECS, planner_defaults
+
+    defaults = planner_defaults()
+    lines = ['| name | type | default | range | meaning |', '|---|---|---|---|---|']
+    for name, (_, spec) in SPECS.items():
+        span = f'[{spec.low:g}, {spec.high:g}]' if spec.low is not None else '-'
+        meaning = spec.description + (' (read-only)' * spec.read_only)
+        lines.append(f'| `{name}` | {settings._TYPE_NAMES[spec.type]} | `{defaults[name]}` | '
+                     f'{span} | {meaning} |')
+    return '\n'.join(lines) + '\n'
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     'topics-brief': lambda: interface.markdown_table(brief=True),
     'topics': interface.markdown_table,
@@ -33,11 +47,14 @@ BLOCKS: dict[str, Callable[[], str]] = {
     'modes': record.modes_table,
     'diagnostics-keys': _diagnostics_keys,
     'parameters': settings.markdown_table,
+    'planner-topics': lambda: interface.markdown_table(topics=interface.PLANNER_TOPICS),
+    'planner-parameters': _planner_parameters,
 }
 # where each block lives
 FILES: dict[str, tuple[str, ...]] = {
     'README.md': ('topics-brief',),
-    'docs/interface.md': ('topics', 'record', 'modes', 'diagnostics-keys', 'parameters'),
+    'docs/interface.md': ('topics', 'record', 'modes', 'diagnostics-keys', 'parameters',
+                          'planner-topics', 'planner-parameters'),
 }
 
 

@@ -37,12 +37,16 @@ def draw_schedule(ax: Axes, schedule: SupportSchedule, label_steps: bool = True)
 
 def top_view(schedule: SupportSchedule, com: Array, zmp: Array,
              previews: Sequence[tuple[Array, Array]] = (),
-             pushes: Sequence[tuple[Array, Array]] = (), title: str = '') -> Figure:
-    """Footsteps, support polygons, CoM and ZMP paths (Fig. 1), optional previewed windows."""
+             pushes: Sequence[tuple[Array, Array]] = (), title: str = '',
+             feet: Sequence[tuple[Array, str, str]] = ()) -> Figure:
+    """Footsteps, support polygons, CoM and ZMP paths (Fig. 1), optional previewed windows
+    and feet paths ((k, 2) points, label, colour)."""
     fig, ax = plt.subplots(figsize=(11, 5.5), constrained_layout=True)
     draw_schedule(ax, schedule)
     ax.plot(zmp[:, 0], zmp[:, 1], color='tab:red', lw=1.0, label='ZMP (simulated, 1 ms)')
     ax.plot(com[:, 0], com[:, 1], color='k', lw=1.4, label='CoM (simulated)')
+    for xy, label, color in feet:
+        ax.plot(xy[:, 0], xy[:, 1], color=color, lw=0.8, ls=':', label=f'{label} (reference)')
     for i, (_, pz) in enumerate(previews):
         ax.plot(pz[:, 0], pz[:, 1], 'o', ms=2.5, mfc='none', color='tab:orange',
                 label='previewed ZMP (one window)' if i == 0 else None)

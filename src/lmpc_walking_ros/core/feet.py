@@ -244,8 +244,8 @@ class FootTrajectories:
             D = t_b - t_a
             finite = math.isfinite(D)
             self._t_a[f], self._rate[f] = t_a, 1.0 / D if finite else 0.0
-            self._coef[f] = (c[0, f], c[1, f] * D, c[2, f] * D * D) if finite else (
-                c[0, f], 0.0, 0.0)
+            self._coef[f, 0] = c[0, f]
+            self._coef[f, 1:] = (c[1, f] * D, c[2, f] * D * D) if finite else 0.0
             ends.append(t_b)
         self._end = max(ends)
         self._active = bool(np.any(c != 0.0))

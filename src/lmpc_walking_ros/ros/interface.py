@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray, KeyValue
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import PointStamped, Twist
 from nav_msgs.msg import Path
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -123,6 +123,24 @@ LIFECYCLE_OUTPUTS: tuple[Topic, ...] = (COM_REFERENCE, ZMP_REFERENCE, SOLVER_REC
                                         SUPPORT_STATE, REFERENCE_MARKERS)
 
 
+# -- the velocity footstep planner (a node of its own) ---------------------------------------
+CMD_VEL_QOS = _qos(1, reliable=False)  # the newest command; best effort takes any publisher
+CMD_VEL = Topic(
+    'cmd_vel', Twist, CMD_VEL_QOS, 'in',
+    '`linear.x` forward, `linear.y` lateral [m/s], `angular.z` yaw rate [rad/s], in the walking '
+    'frame (the other fields are ignored); older than `cmd_timeout`: zero (the robot stops)')
+PLANNER_PLAN = Topic(
+    'footstep_plan', Path, PLAN_QOS, 'out',
+    'the plan for the newest command (the `footstep_plan` above): the two footsteps on the '
+    'ground, those whose swing has begun, `steps_ahead` steps, and a closing step; a new one at '
+    'every touchdown while walking, and when a command starts a walk from a stop')
+PLANNER_DIAGNOSTICS = Topic(
+    '/diagnostics', DiagnosticArray, DIAGNOSTICS_QOS, 'out',
+    'one `DiagnosticStatus` at `diagnostics_rate`: standing or walking, the command and the '
+    'command applied; WARN when a command was clamped (the reason names the limit)')
+PLANNER_TOPICS: tuple[Topic, ...] = (CMD_VEL, PLANNER_PLAN, PLANNER_DIAGNOSTICS)
+
+
 def type_name(msg_type: type) -> str:
     """'pkg/msg/Name' of a generated message class."""
     return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
@@ -136,13 +154,13 @@ def qos_text(qos: QoSProfile) -> str:
     return f'{rel}, {dur}, depth {qos.depth}'
 
 
-def markdown_table(brief: bool = False) -> str:
+def markdown_table(brief: bool = False, topics: tuple[Topic, ...] = TOPICS) -> str:
     """The docs' topic table (``brief``: the README's, without QoS and content)."""
     if brief:
         lines = ['| topic | type | direction |', '|---|---|---|']
-        lines += [f'| `{t.name}` | `{type_name(t.type)}` | {t.direction} |' for t in TOPICS]
+        lines += [f'| `{t.name}` | `{type_name(t.type)}` | {t.direction} |' for t in topics]
     else:
         lines = ['| topic | type | QoS | direction | content |', '|---|---|---|---|---|']
         lines += [f'| `{t.name}` | `{type_name(t.type)}` | {qos_text(t.qos)} | {t.direction} '
-                  f'| {t.content} |' for t in TOPICS]
+                  f'| {t.content} |' for t in topics]
     return '\n'.join(lines) + '\n'

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
+import textwrap
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import rclpy
 from rclpy.context import Context
@@ -17,8 +19,11 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
+from ..loop.settings import SPECS, Spec, default_values
 from . import node as node_module
+from .interface import TOPICS, Topic, qos_text, type_name
 from .node import NODE_NAME, WalkingPatternGenerator
+from .share import params_file
 
 
 def spin(executor: Executor, node: Node, stop: Callable[[], bool] = lambda: False,
@@ -58,6 +63,44 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None,
     return 0
 
 
+def first_paragraph(doc: str) -> str:
+    """The first paragraph of a docstring, on one line."""
+    return ' '.join(doc.strip().split('\n\n')[0].split()) + '\n'
+
+
+def parse_cli(prog: str, doc: str, args: list[str] | None,
+              parameters: Mapping[str, tuple[Any, Spec]] | None = None,
+              topics: Sequence[Topic] = (),
+              add_arguments: Callable[[argparse.ArgumentParser], None] | None = None,
+              ) -> argparse.Namespace:
+    """The options of a node's console script (``--help`` prints the module's docstring, the
+    ROS parameters with their defaults and ranges and the topics, and exits before anything
+    starts); the ROS arguments (``--ros-args ...``) are left to rclpy."""
+    lines = []
+    if parameters:
+        lines += ['ROS parameters (--ros-args -p NAME:=VALUE, or --params-file FILE):']
+        for name, (default, spec) in parameters.items():
+            span = f' in [{spec.low:g}, {spec.high:g}]' if spec.low is not None else ''
+            ro = ', read-only' if spec.read_only else ''
+            lines.append(f'  {name} ({spec.type.__name__}, default {default!r}{span}{ro})')
+            text = spec.description + (f' ({spec.choices})' if spec.choices else '')
+            lines += textwrap.wrap(text, 76, initial_indent='      ',
+                                   subsequent_indent='      ')
+    if topics:
+        lines += ['', 'topics:'] if lines else ['topics:']
+        for t in topics:
+            lines.append(f'  {t.name} ({type_name(t.type)}, {t.direction}, {qos_text(t.qos)})')
+            text = t.content.replace('`', '')
+            lines += textwrap.wrap(text, 76, initial_indent='      ',
+                                   subsequent_indent='      ')
+    parser = argparse.ArgumentParser(prog=prog, description=doc.strip(),
+                                     epilog='\n'.join(lines),
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    if add_arguments is not None:
+        add_arguments(parser)
+    return parser.parse_args(remove_ros_args(sys.argv if args is None else args)[1:])
+
+
 def autostart(node: WalkingPatternGenerator) -> None:
     """Configure and activate if the ``autostart`` parameter says so."""
     if node.get_parameter('autostart').value and not node.start():
@@ -66,12 +109,24 @@ def autostart(node: WalkingPatternGenerator) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Create the node, configure and activate it if ``autostart``, spin until shutdown."""
-    about = ' '.join(node_module.__doc__.split('\n\n')[0].split())  # its first paragraph
-    parser = argparse.ArgumentParser(prog=NODE_NAME, description=about)
-    parser.add_argument('--executor', default='single', choices=('single', 'events'),
-                        help='rclpy executor (see docs/benchmarks.md for the measurement)')
-    opts = parser.parse_args(remove_ros_args(sys.argv if args is None else args)[1:])
+    defaults = default_values(params_file())
+    opts = parse_cli(
+        NODE_NAME, first_paragraph(node_module.__doc__) + USAGE, args,
+        parameters={name: (defaults[name], spec) for name, spec in SPECS.items()},
+        topics=TOPICS,
+        add_arguments=lambda p: p.add_argument(
+            '--executor', default='single', choices=('single', 'events'),
+            help='rclpy executor (see docs/benchmarks.md for the measurement)'))
     return run(WalkingPatternGenerator, args, opts.executor, autostart)
+
+
+USAGE = """
+    ros2 run lmpc_walking_ros walking_pattern_generator [--executor single|events] \\
+        --ros-args --params-file config/hrp2.yaml [-p NAME:=VALUE ...]
+
+The defaults below are the shipped config/hrp2.yaml's; docs/interface.md has the whole
+interface (lifecycle, topics, the per-tick record, diagnostics, bad input).
+"""
 
 
 if __name__ == '__main__':

@@ -14,7 +14,7 @@ from rcl_interfaces.msg import (
 )
 from rclpy.node import Node
 
-from ..loop.settings import SPECS, default_values
+from ..loop.settings import SPECS, Spec, default_values
 from .share import params_file
 
 ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
@@ -22,8 +22,9 @@ ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER
              list: ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
-def descriptor(name: str) -> ParameterDescriptor:
-    spec = SPECS[name]
+def descriptor(name: str, spec: Spec | None = None) -> ParameterDescriptor:
+    """The descriptor of ``name`` from its spec (default: the generator's table)."""
+    spec = spec or SPECS[name]
     d = ParameterDescriptor(name=name, type=ROS_TYPES[spec.type], description=spec.description,
                             read_only=spec.read_only, additional_constraints=spec.choices)
     if spec.low is not None and spec.type is float:
