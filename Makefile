@@ -25,7 +25,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q test
 
 lint: $(STAMP)
-	$(BIN)/ruff check src test
+	$(BIN)/ruff check src test launch
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info src/*.egg-info

@@ -31,6 +31,16 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>proxsuite</exec_depend>
+  <!-- the demos' MCAP bags (ros/bag.py) -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the launch files (share/lmpc_walking_ros/launch); rviz2 (simulation.launch.py
+       rviz:=true) is optional and not declared -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <!-- Optional QP backends (the `solver` parameter lists the ones that import): quadprog
+       (rosdep key quadprog-pip) when LMPC_WALKING_OPTIONAL_SOLVERS=1 is set for rosdep;
+       daqp has no rosdep key: pip install daqp==0.11.0 (docs/interface.md, Packaging) -->
+  <exec_depend condition="$LMPC_WALKING_OPTIONAL_SOLVERS == 1">quadprog-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>quadprog-pip</test_depend>

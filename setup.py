@@ -13,6 +13,8 @@ setup(
         ('share/ament_index/resource_index/packages', [f'resource/{package_name}']),
         (f'share/{package_name}', ['package.xml']),
         (f'share/{package_name}/config', glob('config/*.yaml')),
+        (f'share/{package_name}/launch', glob('launch/*.launch.py')),
+        (f'share/{package_name}/rviz', glob('rviz/*.rviz')),
     ],
     # Runtime dependencies come from package.xml (rosdep) in a ROS workspace and from
     # requirements.txt (pinned) with pip; see the README.
@@ -31,6 +33,7 @@ setup(
             'default_plan_publisher = lmpc_walking_ros.ros.plan_publisher:main',
             'lmpc-walking-bench-node = lmpc_walking_ros.bench_node:main',
             'velocity_footstep_planner = lmpc_walking_ros.ros.velocity_planner:main',
+            'simulated_robot = lmpc_walking_ros.ros.sim_robot:main',
         ],
     },
 )

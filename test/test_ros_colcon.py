@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGE_FILES = ('package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', 'src',
-                 'README.md')
+PACKAGE_FILES = ('package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', 'launch', 'rviz',
+                 'src', 'README.md')
 
 
 def test_colcon_build_layout(tmp_path):
@@ -31,10 +31,16 @@ def test_colcon_build_layout(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     prefix = ws / 'install' / 'lmpc_walking_ros'
     script = prefix / 'lib' / 'lmpc_walking_ros' / 'walking_pattern_generator'
-    assert script.is_file() and os.access(script, os.X_OK)
+    for name in ('walking_pattern_generator', 'default_plan_publisher',
+                 'velocity_footstep_planner', 'simulated_robot'):
+        exe = prefix / 'lib' / 'lmpc_walking_ros' / name
+        assert exe.is_file() and os.access(exe, os.X_OK), name
     share = prefix / 'share' / 'lmpc_walking_ros'
     assert (share / 'package.xml').is_file()
     assert (share / 'config' / 'hrp2.yaml').is_file()
+    for name in ('walking_pattern_generator.launch.py', 'simulation.launch.py'):
+        assert (share / 'launch' / name).is_file(), name
+    assert (share / 'rviz' / 'lmpc_walking.rviz').is_file()
     marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'lmpc_walking_ros'
     assert marker.is_file()
     # the installed script runs from the install space and finds the installed config

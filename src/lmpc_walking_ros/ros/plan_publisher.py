@@ -1,21 +1,35 @@
-"""A footstep-plan publisher: ``core.plans.default_plan()`` (or any plan) as a ``nav_msgs/Path``
-on ``footstep_plan``, reliable and transient local, so a generator started later still gets it.
+"""A footstep-plan publisher: the demo's default plan (``core.plans.default_plan()``: a dozen
+steps, four straight, six turning left, two straight, a closing stance) as a ``nav_msgs/Path``
+on ``footstep_plan``, reliable and transient local, once the generator subscribes (with
+``wait_for_subscriber``); the walk starts ``start_delay`` seconds after it is published.
 
-    default_plan_publisher --ros-args -p start_delay:=1.0 -p frame_id:=world
+    ros2 run lmpc_walking_ros default_plan_publisher --ros-args -p start_delay:=1.0 \
+        -p frame_id:=world
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from nav_msgs.msg import Path
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
 from ..core.footsteps import FootstepPlan
 from ..core.plans import default_plan
+from ..loop.settings import Spec
 from . import conversions as cv
 from .interface import FOOTSTEP_PLAN
+from .parameters import descriptor
+
+PARAMETERS = {  # name: (default, spec)
+    'frame_id': ('world', Spec(str, 'world frame of the plan')),
+    'start_delay': (1.0, Spec(float, 'the plan starts this long [s] after it is published',
+                              0.0, 3600.0)),
+    'wait_for_subscriber': (True, Spec(bool, 'publish once footstep_plan has a subscriber '
+                                       '(the generator, configured), so that the walk does '
+                                       'not start in the past')),
+}
 
 
 class PlanPublisher(Node):
@@ -23,13 +37,11 @@ class PlanPublisher(Node):
 
     def __init__(self, node_name: str = 'plan_publisher', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        self.declare_parameter('frame_id', 'world', ParameterDescriptor(
-            description='world frame of the plan'))
-        self.declare_parameter('start_delay', 1.0, ParameterDescriptor(
-            description='the plan starts this long [s] after the node', floating_point_range=[
-                FloatingPointRange(from_value=0.0, to_value=3600.0, step=0.0)]))
+        self.declare_parameters('', [(n, d, descriptor(n, spec))
+                                     for n, (d, spec) in PARAMETERS.items()])
         self.pub = self.create_publisher(FOOTSTEP_PLAN.type, FOOTSTEP_PLAN.name,
                                          FOOTSTEP_PLAN.qos)
+        self._waiting = None
 
     def publish_plan(self, plan: FootstepPlan, start_ns: int,
                      stamp_ns: int | None = None) -> Path:
@@ -49,8 +61,26 @@ class PlanPublisher(Node):
         start = self.get_clock().now().nanoseconds + round(delay * 1e9)
         return self.publish_plan(default_plan(), start)
 
+    def publish_when_subscribed(self) -> None:
+        """Publish the default plan now, or (``wait_for_subscriber``) once ``footstep_plan``
+        has a subscriber."""
+        if not self.get_parameter('wait_for_subscriber').value:
+            self.publish_default()
+            return
+        self.get_logger().info('waiting for a subscriber to footstep_plan')
+
+        def check() -> None:
+            if self.pub.get_subscription_count() > 0 and self.get_clock().now().nanoseconds:
+                self.destroy_timer(self._waiting)
+                self.publish_default()
+
+        self._waiting = self.create_timer(0.1, check)
+
 
 def main(args: list[str] | None = None) -> int:
-    from .main import run
+    """The ``default_plan_publisher`` console script."""
+    from .main import parse_cli, run
 
-    return run(PlanPublisher, args, start=lambda node: node.publish_default())
+    parse_cli('default_plan_publisher', __doc__, args, parameters=PARAMETERS,
+              topics=(dataclasses.replace(FOOTSTEP_PLAN, direction='out'),))
+    return run(PlanPublisher, args, start=lambda node: node.publish_when_subscribed())

@@ -4,25 +4,37 @@
 Tracking: on each reference it applies the constant jerk that takes its CoM acceleration to
 the reference acceleration at the reference's point 0 time (the piecewise-constant jerk of
 the pattern generator, when the robot is where the generator thinks), and holds it until the
-next reference. Its owner steps it (:meth:`advance`, :meth:`publish_state`), so a run is
-deterministic.
+next reference. :class:`SimulatedRobot` is stepped by its owner (:meth:`advance`,
+:meth:`publish_state`), so a demo's run is deterministic; :class:`StandaloneRobot`, the
+``simulated_robot`` console script, runs on its own clock (ROS time, or ``/clock`` with
+``use_sim_time``): every control period it integrates up to now and publishes its state.
+
+    ros2 run lmpc_walking_ros simulated_robot --ros-args --params-file config/hrp2.yaml
+    ros2 param set /simulated_robot push "[0.0, -0.1]"   # a push: the CoM velocity jumps
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import InputError
 from ..core.lip import Array
 from ..core.params import LipParams
 from ..core.simulation import LipSimulator, Push
+from ..loop.settings import SPECS, WALKING_SPECS, Spec, default_values
 from . import conversions as cv
 from .interface import COM_REFERENCE, COM_STATE, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
+from .parameters import descriptor
+from .share import params_file
 
 
 class SimulatedRobot(Node):
@@ -79,3 +91,84 @@ class SimulatedRobot(Node):
     def publish_state(self) -> None:
         self.pub.publish(cv.trajectory_cdr(self.now_ns, self.frame_id, 'com', 0.0,
                                            [(0, self.sim.measure())]))
+
+
+# the standalone robot's parameters: (default, spec); the LIP and the control period's under
+# the generator's names, from the same parameters file
+def _robot_specs() -> dict[str, tuple[Any, Spec]]:
+    shipped = default_values(params_file())
+    own = {
+        'start_x': (0.0, Spec(float, 'initial CoM x [m], at rest (the middle of the first '
+                              'stance: 0 for the default plan and the velocity planner)',
+                              read_only=True)),
+        'start_y': (0.0, Spec(float, 'initial CoM y [m]', read_only=True)),
+        'push': ([0.0, 0.0], Spec(list, 'setting it pushes the robot: the CoM velocity jumps '
+                                  'by [vx, vy] [m/s] at once')),
+    }
+    walking = {n: (shipped[n], dataclasses.replace(WALKING_SPECS[n], rebuild=False,
+                                                   read_only=True))
+               for n in ('com_height', 'gravity', 'sampling_period', 'sub_intervals')}
+    frame = {'world_frame': (shipped['world_frame'], dataclasses.replace(
+        SPECS['world_frame'], read_only=True))}
+    return walking | frame | own
+
+
+class StandaloneRobot(SimulatedRobot):
+    """The simulated robot on its own clock (the ``simulated_robot`` console script)."""
+
+    def __init__(self, node_name: str = 'simulated_robot', **kwargs: Any) -> None:
+        super().__init__(LipParams(), np.zeros((3, 2)), node_name=node_name, **kwargs)
+        specs = _robot_specs()
+        self.declare_parameters('', [(n, d, descriptor(n, s)) for n, (d, s) in specs.items()])
+        p = {n: self.get_parameter(n).value for n in specs}
+        state = np.zeros((3, 2))
+        state[0] = (p['start_x'], p['start_y'])
+        self.sim = LipSimulator(LipParams(p['com_height'], p['gravity']), state, 0.0,
+                                self.dt_ns * 1e-9)
+        self.frame_id = p['world_frame']
+        self.t0_ns = None  # set by the first timer callback (simulated time may start late)
+        self.add_on_set_parameters_callback(self._on_push)
+        period = p['sampling_period'] / p['sub_intervals']
+        self.create_timer(period, self.step_to_now)
+
+    @property
+    def now_ns(self) -> int:
+        return (self.t0_ns or 0) + self.steps * self.dt_ns
+
+    def _on_push(self, params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            if p.name == 'push':
+                v = [float(x) for x in p.value]
+                if len(v) != 2 or not all(math.isfinite(x) for x in v):
+                    return SetParametersResult(successful=False,
+                                               reason=f'push must be [vx, vy], got {v}')
+                self.sim.state[1] += v
+                self.get_logger().info(f'pushed: CoM velocity + {v} m/s')
+        return SetParametersResult(successful=True)
+
+    def step_to_now(self) -> None:
+        """Integrate (1 ms steps, the held jerk) up to the clock's now and publish the state."""
+        now = self.get_clock().now().nanoseconds
+        if now <= 0:
+            return
+        if self.t0_ns is None:
+            self.t0_ns = now
+        steps = min((now - self.now_ns) // self.dt_ns, 1000)  # at most 1 s after a stall
+        for _ in range(max(steps, 0)):
+            self.advance()
+        if self.now_ns < now - 1000 * self.dt_ns:  # a long stall: resume from now
+            self.t0_ns = now - self.steps * self.dt_ns
+        self.publish_state()
+
+
+def main(args: list[str] | None = None) -> int:
+    """The ``simulated_robot`` console script."""
+    from .main import parse_cli, run
+
+    parse_cli('simulated_robot', __doc__, args, topics=(
+        dataclasses.replace(COM_REFERENCE, direction='in', content='tracked: the jerk that '
+                            "reaches point 0's acceleration at its time"),
+        dataclasses.replace(COM_STATE, direction='out', content='its LIP state every control '
+                            'period, stamped with its clock')),
+        parameters={n: (d, s) for n, (d, s) in _robot_specs().items()})
+    return run(StandaloneRobot, args)
