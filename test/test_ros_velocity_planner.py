@@ -74,8 +74,9 @@ def test_cmd_vel_to_plans_clamped_and_stale_commands():
         assert steps[1] == START + round(1.3e9)  # start_duration after the command
         at(1.32)  # after footstep 1's touchdown: the next plan, for the (now stale) command
         assert node.command(node.get_clock().now().nanoseconds).is_zero
-        plan = node.update()  # zero before the first lift-off: the feet side by side, stand
-        assert plan is not None and len(plan) == 2 and plan.last_touchdown == 1.3
+        plan = node.update()  # zero before the first lift-off: a step in place, then stand
+        assert plan is not None and len(plan) == 3
+        assert (plan[2].x, plan[2].y) == (plan[0].x, plan[0].y)  # (taken late, it still fits)
         bad, n = Twist(), node.refused
         bad.linear.x = math.nan
         cmd.publish(bad)

@@ -28,10 +28,13 @@ EPOCH = 3_000_000_000
 # (from [s], command): stand, forward, forward and turn left, sideways left, then stop
 SCRIPT = ((0.0, Command()), (0.3, Command(0.2)), (3.5, Command(0.15, 0.0, 0.2)),
           (6.7, Command(0.0, 0.05)), (9.1, Command(-0.05)), (10.7, Command()))
+# sideways, then stop when the feet are side by side (after the following foot's step) or not
+SIDEWAYS = tuple(((0.0, Command()), (0.3, Command(0.0, 0.05)), (stop, Command()))
+                 for stop in (4.3, 5.1))
 
 
-def command_at(t: float) -> Command:
-    return [c for start, c in SCRIPT if start <= t][-1]
+def command_at(script, t: float) -> Command:
+    return [c for start, c in script if start <= t][-1]
 
 
 def test_strides_are_clamped_and_said_so():
@@ -48,7 +51,13 @@ def test_strides_are_clamped_and_said_so():
         stride_of(Command(math.nan), limits, T)
 
 
-def test_a_commanded_walk_is_taken_at_every_replan_and_stops_in_double_support():
+@pytest.mark.parametrize('latency, script', [(0.0, SCRIPT), (0.3, SCRIPT), (0.3, SIDEWAYS[0]),
+                                             (0.3, SIDEWAYS[1])],
+                         ids=['walk', 'walk-late', 'sideways-late-a', 'sideways-late-b'])
+def test_a_commanded_walk_is_taken_at_every_replan_and_stops_in_double_support(latency, script):
+    """Each plan reaches the generator ``latency`` [s] after it is made (0.3 s: after the next
+    lift-off): taken all the same. The planner's clock runs 3.7 ms ahead of the generator's
+    control grid (its touchdowns fall between two ticks)."""
     settings = Settings()  # constant 20 ms sampling, one tick per window
     loop = WalkingLoop(build_engine(settings), on_event=(events := []).append)
     try:
@@ -56,10 +65,14 @@ def test_a_commanded_walk_is_taken_at_every_replan_and_stops_in_double_support()
         planner = VelocityPlanner(settings.walking.timing)
         loop.offer_plan(StampedPlan.of(planner.plan, EPOCH, stamp_ns=EPOCH))
         sim = None
-        margins, replans, t = [], 0, 0.0
+        margins, replans, t, sent = [], 0, 0.0, []
+        delay = round(latency * 1e9 / period)
         for k in range(round(16.0e9 / period)):
             t = k * period * 1e-9
-            plan, _ = planner.update(t, command_at(t))
+            made, _ = planner.update(t + 0.0037, command_at(script, t))
+            if made is not None:
+                sent.append((k + delay, made))
+            plan = sent.pop(0)[1] if sent and sent[0][0] <= k else None
             if plan is not None:
                 assert loop.offer_plan(StampedPlan.of(plan, EPOCH,
                                                       stamp_ns=EPOCH + k * period)) is None
@@ -75,17 +88,21 @@ def test_a_commanded_walk_is_taken_at_every_replan_and_stops_in_double_support()
             sim.advance(out.references.jerk, period * 1e-9,
                         lambda t_, s, p=schedule, z=sim.lip.zeta: margins.append(
                             float(p.phase_at(t_).polygon.margin(s[0] - z * s[2]))))
-            if t > 11.0 and sim.t > schedule.plan.last_touchdown + 1.0:
+            if t > script[-1][0] and sim.t > schedule.plan.last_touchdown + 1.0:
                 break  # stopped for a second
         assert not [e.text for e in events if e.level is Level.REFUSED]
-        assert replans >= 12  # one per step while walking
+        steps = round((script[-1][0] - script[1][0]) / 0.8)
+        assert replans >= steps - 1  # one per step while walking
         assert min(margins) >= -1e-3, f'ZMP left the support by {-min(margins) * 1e3:.2f} mm'
-        # it walked, turned and stepped sideways, then stopped on a closing stance
+        # it walked, then stopped on a closing stance
         plan = loop.controller.plan
         a = plan.array
-        assert a[-1, 0] > 0.6 and a[-1, 2] > 0.5  # forward, then left 0.64 rad
+        if script is SCRIPT:  # forward, then left 0.64 rad
+            assert a[-1, 0] > 0.6 and a[-1, 2] > 0.5
+        else:
+            assert a[-2:, 1].mean() > 0.1  # to the left
         assert support_state(loop.controller.schedule, sim.t).kind == 'double'
-        assert 11.0 < plan.last_touchdown < t < 16.0
+        assert script[-1][0] < plan.last_touchdown < t < 16.0
         width = abs(lateral_offsets(a[-2:])[0])
         assert width == pytest.approx(planner.limits.step_width, abs=1e-9)
         assert abs(a[-1, 2] - a[-2, 2]) < 1e-9  # side by side, the same heading

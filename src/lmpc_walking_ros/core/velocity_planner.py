@@ -24,6 +24,9 @@ from .footsteps import LEFT, Footstep, FootstepPlan
 from .params import GaitTiming
 
 COMMIT_MARGIN = 0.05  # [s] a footstep whose lift-off is this close is kept as it was planned
+# [s] a touchdown is re-planned this long after it: the generator takes a plan at its next tick,
+# whose instant (on its own control grid) must be past the touchdown, where both plans agree
+REPLAN_DELAY = 0.02
 
 
 @dataclass(frozen=True)
@@ -177,8 +180,9 @@ class VelocityPlanner:
         """The plan to publish at time t for ``command`` (None: keep the plan in use), and how
         the command was met.
 
-        A new plan is made once per touchdown (from the touchdown on, in the double support
-        before the next lift-off), or at once from a stop when the command is not zero.
+        A new plan is made once per touchdown (``REPLAN_DELAY`` after it, in the double
+        support before the next lift-off), or at once from a stop when the command is not
+        zero.
         """
         stride = stride_of(command, self.limits, self.step_period)
         plan, t_d = self.plan, self.timing.double_support_duration
@@ -191,7 +195,7 @@ class VelocityPlanner:
             keep = [plan[last - 1], _moved(plan[last], t + self.start_duration)]
             first_side = int(plan.sides[last - 1])
             start, replanned = last - 1, 0  # re-planned again at footstep 1's touchdown
-        elif i > self._replanned:  # a touchdown since the last plan: re-plan this step
+        elif i > self._replanned and t >= times[i] + REPLAN_DELAY:  # re-plan this step
             # footsteps whose swing has started (or is about to) stay as planned
             committed = i + 1 if times[i] + t_d <= t + COMMIT_MARGIN else i
             keep = list(plan.footsteps[i - 1:committed + 1])
@@ -208,7 +212,9 @@ class VelocityPlanner:
 
     def _steps(self, keep: list[Footstep], first_side: int, cmd: Command) -> list[Footstep]:
         """The footsteps after ``keep`` for ``cmd``: ``steps_ahead`` steps, then the closing
-        one (only the closing one for a zero command, none if the feet are side by side)."""
+        one (only the closing one for a zero command: a step in place if the feet are side
+        by side already, for the plan in use has a lift-off coming, which a plan taken after
+        it must keep)."""
         half, T = self.limits.step_width / 2.0, self.step_period
         side = first_side * (1 if len(keep) % 2 == 1 else -1)  # the side of keep[-1]
         frame = _frame_of(keep[-1], side, half)
@@ -224,16 +230,8 @@ class VelocityPlanner:
                            frame.y + dx * math.sin(yaw) + dy * math.cos(yaw), yaw)
             t += T
             out.append(frame.foot(side, half, t))
-        closing = frame.foot(-side, half, t + T)
-        if not out and _same_place(keep[-2], closing):
-            return []  # the feet are side by side already
-        return [*out, closing]
+        return [*out, frame.foot(-side, half, t + T)]
 
 
 def _moved(step: Footstep, t: float) -> Footstep:
     return Footstep(step.x, step.y, step.yaw, t)
-
-
-def _same_place(a: Footstep, b: Footstep, tol: float = 1e-6) -> bool:
-    return (math.hypot(a.x - b.x, a.y - b.y) < tol
-            and abs((a.yaw - b.yaw + math.pi) % (2 * math.pi) - math.pi) < tol)

@@ -3,9 +3,12 @@
 
 Tracking: on each reference it applies the constant jerk that takes its CoM acceleration to
 the reference acceleration at the reference's point 0 time (the piecewise-constant jerk of
-the pattern generator, when the robot is where the generator thinks), and holds it until the
-next reference. :class:`SimulatedRobot` is stepped by its owner (:meth:`advance`,
-:meth:`publish_state`), so a demo's run is deterministic; :class:`StandaloneRobot`, the
+the pattern generator, when the robot is where the generator thinks); if no new reference
+comes by then (a stalled generator), it follows the reference's previewed points (the jerk
+from one's acceleration to the next's), then holds its acceleration.
+
+:class:`SimulatedRobot` is stepped by its owner (:meth:`advance`, :meth:`publish_state`), so a
+demo's run is deterministic; :class:`StandaloneRobot`, the
 ``simulated_robot`` console script, runs on its own clock (ROS time, or ``/clock`` with
 ``use_sim_time``): every control period it integrates up to now and publishes its state.
 
@@ -60,6 +63,11 @@ class SimulatedRobot(Node):
         self.create_subscription(COM_REFERENCE.type, COM_REFERENCE.name, self._on_reference,
                                  COM_REFERENCE.qos, event_callbacks=QUIET_SUBSCRIPTION)
         self.steps = 0
+        # [s] the shortest time to reach a reference's acceleration (a reference that arrives
+        # late on a robot with its own clock must not ask for an unbounded jerk)
+        self.min_horizon = 0.0
+        self._ahead: list[tuple[int, Array]] = []  # (time [ns], acceleration) after point 0
+        self._until_ns: int | None = None  # when the jerk in force reaches its point
 
     @property
     def now_ns(self) -> int:
@@ -77,16 +85,35 @@ class SimulatedRobot(Node):
             self.refused += 1
             self.get_logger().error(f'com_reference refused: {exc}')
             return
-        remaining = (stamp + offset - self.now_ns) * 1e-9
+        remaining = max((stamp + offset - self.now_ns) * 1e-9, self.min_horizon)
         if remaining > 1e-9:
             self.jerk = (ref[2] - self.sim.state[2]) / remaining
+        self._until_ns = stamp + offset
+        self._ahead = [(stamp + cv.duration_ns(p.time_from_start),
+                        np.array([p.accelerations[0].linear.x, p.accelerations[0].linear.y]))
+                       for p in msg.points[1:] if p.accelerations]
         self.references += 1
         self.last_reference_ns = stamp
 
     def advance(self) -> None:
-        """One step of dt with the held jerk (and the pushes due)."""
+        """One step of dt with the jerk in force (and the pushes due)."""
+        if self._until_ns is not None and self.now_ns >= self._until_ns:
+            self._next_segment()
         self.sim.advance(self.jerk, self.dt_ns * 1e-9)
         self.steps += 1
+
+    def _next_segment(self) -> None:
+        """Past the point the jerk was for: on to the next previewed point, else hold the
+        acceleration (zero jerk)."""
+        while self._ahead and self._ahead[0][0] <= self.now_ns:
+            self._ahead.pop(0)
+        if self._ahead:
+            t, acc = self._ahead[0]
+            self.jerk = (acc - self.sim.state[2]) / ((t - self.now_ns) * 1e-9)
+            self._until_ns = t
+        else:
+            self.jerk = np.zeros(2)
+            self._until_ns = None
 
     def publish_state(self) -> None:
         self.pub.publish(cv.trajectory_cdr(self.now_ns, self.frame_id, 'com', 0.0,
@@ -129,6 +156,7 @@ class StandaloneRobot(SimulatedRobot):
         self.t0_ns = None  # set by the first timer callback (simulated time may start late)
         self.add_on_set_parameters_callback(self._on_push)
         period = p['sampling_period'] / p['sub_intervals']
+        self.min_horizon = period
         self.create_timer(period, self.step_to_now)
 
     @property
