@@ -6,9 +6,11 @@ It owns the time axis: the core works in float seconds after an epoch, the touch
 footstep 0 of the first plan offered; control instants are the multiples of the control
 period on that axis, in integer nanoseconds (exact). It owns the plan in use and the one
 offered next (taken at a tick, if the support agrees: ``handover.py``), the measured state or
-its own open-loop model, the solve and its fallback, and the engine (swapped at a window
-start after a rebuild: ``rebuild.py``). What it refuses, warns or reports goes to the
-``on_event`` sink as an :class:`~.inout.Event`; what it takes and gives is in ``inout.py``.
+its own open-loop model, the solve and its fallback, the feet's references on the plan in use
+(``core/feet.py``, retargeted without a jump when the plan, T_d or ``step_height`` change),
+and the engine (swapped at a window start after a rebuild: ``rebuild.py``). What it refuses,
+warns or reports goes to the ``on_event`` sink as an :class:`~.inout.Event`; what it takes and
+gives is in ``inout.py``.
 """
 
 from __future__ import annotations
