@@ -37,13 +37,13 @@
        rviz:=true) is optional and not declared -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
-  <!-- Optional QP backends (the `solver` parameter lists the ones that import): quadprog
-       (rosdep key quadprog-pip) when LMPC_WALKING_OPTIONAL_SOLVERS=1 is set for rosdep;
-       daqp has no rosdep key: pip install daqp==0.11.0 (docs/interface.md, Packaging) -->
-  <exec_depend condition="$LMPC_WALKING_OPTIONAL_SOLVERS == 1">quadprog-pip</exec_depend>
+  <!-- quadprog: the recovery QP (core/recovery.py) and the `solver: quadprog` backend; the
+       optional daqp backend has no rosdep key: pip install daqp==0.11.0 (docs/interface.md,
+       Packaging) -->
+  <exec_depend>quadprog-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>quadprog-pip</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
   <test_depend>ament_flake8</test_depend>
 
   <export>

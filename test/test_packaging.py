@@ -23,7 +23,7 @@ KEYS = {
     'builtin_interfaces': 'builtin_interfaces', 'rcl_interfaces': 'rcl_interfaces',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'quadprog': 'quadprog-pip', 'daqp': None,
 }
-OPTIONAL = {'quadprog', 'daqp'}  # solvers the registry lists only when they import
+OPTIONAL = {'daqp'}  # a solver the registry lists only when it imports (pip only)
 
 
 def _third_party_imports() -> set[str]:
@@ -43,14 +43,12 @@ def test_every_import_is_declared_with_its_rosdep_key():
     package = parse_package(ROOT / 'package.xml')
     package.evaluate_conditions({})
     required = {d.name for d in package.exec_depends if d.evaluated_condition}
-    package.evaluate_conditions({'LMPC_WALKING_OPTIONAL_SOLVERS': '1'})
-    optional = {d.name for d in package.exec_depends if d.evaluated_condition} - required
     for name in _third_party_imports():
         key = name if name.endswith('_msgs') else KEYS.get(name, '?')
         assert key != '?', f'{name} is imported: add its rosdep key to KEYS and package.xml'
         if name in OPTIONAL:
-            assert key is None or key in optional, name
+            assert key is None, name
         else:
             assert key in required, f'{name} is imported but {key} is not an exec_depend'
     interface = (ROOT / 'docs' / 'interface.md').read_text()
-    assert 'pip install daqp' in interface and 'LMPC_WALKING_OPTIONAL_SOLVERS' in interface
+    assert 'pip install daqp' in interface
