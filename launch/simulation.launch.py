@@ -9,8 +9,9 @@ package's configuration on rviz:=true (rviz2 is not a dependency of the package)
 Every node reads the same parameters file (T_s, T_d, the LIP, the frames).
 """
 
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
+from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription, LogInfo, OpaqueFunction
 from launch.conditions import IfCondition
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
@@ -58,7 +59,17 @@ def generate_launch_description() -> LaunchDescription:
              condition=IfCondition(EqualsSubstitution(planner, 'default'))),
         node('velocity_footstep_planner', name='velocity_footstep_planner',
              condition=IfCondition(EqualsSubstitution(planner, 'cmd_vel'))),
-        Node(package='rviz2', executable='rviz2', name='rviz2', output='screen',
-             arguments=['-d', PathJoinSubstitution([share, 'rviz', 'lmpc_walking.rviz'])],
-             parameters=[sim_time], condition=IfCondition(LaunchConfiguration('rviz'))),
+        OpaqueFunction(function=_rviz, kwargs={'share': share, 'sim_time': sim_time},
+                       condition=IfCondition(LaunchConfiguration('rviz'))),
     ])
+
+
+def _rviz(context, share, sim_time):
+    """rviz2 with the package's configuration, or a warning if rviz2 is not installed."""
+    try:
+        get_package_share_directory('rviz2')
+    except PackageNotFoundError:
+        return [LogInfo(msg='rviz:=true, but rviz2 is not installed: starting without it')]
+    return [Node(package='rviz2', executable='rviz2', name='rviz2', output='screen',
+                 arguments=['-d', PathJoinSubstitution([share, 'rviz', 'lmpc_walking.rviz'])],
+                 parameters=[sim_time])]
