@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import fnmatch
+import importlib
 import importlib.util
 import os
 import re
@@ -99,6 +100,11 @@ def test_help_is_complete_and_does_nothing_else(script):
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith('usage:') and not out.stderr, out.stderr
     module = SCRIPTS[script].split(':')[0]
+    first = ' '.join(importlib.import_module(module).__doc__.split('\n\n')[0].split())
+    if script == 'walking_pattern_generator':  # the node module's, not main's
+        first = ' '.join(importlib.import_module('lmpc_walking_ros.ros.node').__doc__
+                         .split('\n\n')[0].split())
+    assert first in ' '.join(out.stdout.split()), 'the description is cut'
     if '.ros.' in module:  # a node: its ROS parameters and topics are listed
         assert 'ROS parameters' in out.stdout and 'topics:' in out.stdout
         assert '--ros-args' in out.stdout

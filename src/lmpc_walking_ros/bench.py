@@ -426,7 +426,8 @@ def main(argv: list[str] | None = None) -> int:
         from . import bench_pushes
 
         return bench_pushes.main([a for a in argv if a != '--pushes'])
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--pushes', action='store_true',
                         help='the push benchmark instead (see lmpc-walking-bench --pushes -h)')
     parser.add_argument('--quick', action='store_true', help='a reduced walk (< 1 min)')

@@ -176,7 +176,8 @@ def markdown(rows: list[dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--duration', type=float, default=60.0, help='seconds per run')
     parser.add_argument('--rate', type=float, default=200.0, help='control rate [Hz]')
     parser.add_argument('--executors', default='single,events')

@@ -58,7 +58,8 @@ def summary(log: WalkLog, push: Push | None, schedule: SupportSchedule | None = 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--out', type=Path, default=None,
                         help='output directory (default: out, with --cmd-vel out/cmd_vel)')
     parser.add_argument('--params-file', type=Path, default=None,
