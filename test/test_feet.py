@@ -159,3 +159,24 @@ def test_continuous_across_a_plan_handover(params, when):
         i = k + 1
         nxt = feet.at(np.linspace(plan[i - 1].time + T_d, plan[i].time, 101))
         assert nxt.pose[50, 1 - f, 2] == pytest.approx(2 * H)
+
+
+def test_the_loop_never_publishes_non_finite_feet(monkeypatch):
+    from lmpc_walking_ros.loop.engine import build_engine
+    from lmpc_walking_ros.loop.inout import Level, StampedPlan
+    from lmpc_walking_ros.loop.settings import Settings
+    from lmpc_walking_ros.loop.walking_loop import WalkingLoop
+
+    events = []
+    loop = WalkingLoop(build_engine(Settings()), on_event=events.append)
+    try:
+        epoch = 10**9
+        loop.offer_plan(StampedPlan.of(default_plan(), epoch))
+        out = loop.tick(epoch)
+        assert out.references.feet.shape == (9, 3, 2, 4) and out.references.support.kind
+        monkeypatch.setattr(loop.feet, 'samples', lambda t: np.full((len(t), 3, 2, 4), np.nan))
+        out = loop.tick(epoch + 20_000_000)
+        assert out.references is not None and out.references.feet is None
+        assert any(e.level is Level.ERROR and 'foot references' in e.text for e in events)
+    finally:
+        loop.close()

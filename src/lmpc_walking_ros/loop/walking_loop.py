@@ -421,6 +421,10 @@ class WalkingLoop:
             times = (t_ns + offsets) * 1e-9
             feet = self.feet.samples(times)
             support = self.feet.support(float(times[0]))
+            if not all_finite(feet):  # (a validated plan gives finite feet: a bug, reported)
+                self._report(Level.ERROR, Source.LOOP, f'non-finite foot references at t = '
+                             f'{t_ns * 1e-9:.3f} s were not published')
+                feet = support = None
         return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
                           jerk=self.jerk, zmp=zmp, feet=feet, support=support)
 
