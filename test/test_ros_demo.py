@@ -68,5 +68,6 @@ def test_cmd_vel_demo_walks_the_planner_and_stops_in_double_support(tmp_path):
 
 
 def test_core_demo_still_works(tmp_path):
-    assert demo.main(['--core', '--out', str(tmp_path), '--push-time', '-1']) == 0
+    assert demo.main(['--core', '--out', str(tmp_path), '--push-time', '-1',
+                      '--duration', '2.0']) == 0
     assert (tmp_path / 'top_view.png').is_file() and (tmp_path / 'zmp.png').is_file()
