@@ -272,15 +272,22 @@ def per_tick_figure(records: list[dict[str, float]], period: float) -> Figure:
     ax.legend(loc='upper right', fontsize=8)
     ax.set_title("Solve time and tick compute per tick (from the bag's /solver_record)")
     known = [(k, label) for k, label in TICK_PARTS if records and k in records[0]]
-    if known:
-        parts.stackplot(t, *[np.array([r[k] for r in records]) * 1e3 for k, _ in known],
+    if known:  # the mean of each part over bins of ticks (single ticks are too many to read)
+        size = max(1, len(t) // 300)
+        n = len(t) // size * size
+
+        def binned(a: np.ndarray) -> np.ndarray:
+            return a[:n].reshape(-1, size).mean(axis=1)
+
+        parts.stackplot(binned(t), *[binned(np.array([r[k] for r in records])) * 1e3
+                                     for k, _ in known],
                         labels=[label for _, label in known], lw=0.0)
     parts.set_xlabel('t [s]')
     parts.set_ylabel('[ms]')
     parts.grid(alpha=0.3)
     parts.legend(loc='upper right', fontsize=8, ncols=2)
-    parts.set_title('Where the time of each tick went (stacked; the last two after the '
-                    'publish)')
+    parts.set_title("Where the ticks' time went (stacked means over bins of ticks; the last "
+                    'two after the publish)')
     return fig
 
 
