@@ -59,3 +59,10 @@
     step_height: 0.05          # [m]
     left_foot_frame: left_foot
     right_foot_frame: right_foot
+    # Real-time set-up (docs/realtime.md): opt-in; refused with a WARN where not permitted
+    realtime_priority: 0       # SCHED_FIFO priority of the control thread, 1-99; 0 = off
+    cpu_affinity: -1           # CPU the control thread is pinned to; -1 = any
+    lock_memory: false         # mlockall: no page faults on the control path
+    blas_threads: 1            # BLAS/OpenMP threads of the process; 0 = the libraries' default
+    gc_control: true           # gc.freeze after configure, collections between ticks
+    rebuild_switch_interval: 0.0002   # [s] thread switch interval while a rebuild builds

@@ -222,7 +222,7 @@ class WalkingLoop:
             engine = self.rebuild.take(t_ns)
             if engine is None:
                 return
-            controller = engine.controller(self.controller.plan) if self.controller else None
+            controller = self._controller_for(engine) if self.controller else None
         except RebuildError as exc:
             self._report(Level.ERROR, Source.PARAMETERS, str(exc), revert=exc.names)
             return
@@ -238,6 +238,21 @@ class WalkingLoop:
         self._report(Level.INFO, Source.PARAMETERS,
                      f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
                      f'{t_ns * 1e-9:.3f} s')
+
+    def _controller_for(self, engine: Engine) -> RecedingHorizonController:
+        """The controller of a new engine on the plan in use, cheap enough for the tick of
+        the swap: the support schedule in use when the new parameters keep its T_d and feet
+        (else the plan's own, rebuilt), and the warm start of the controller in use (the
+        guess works by row keys, whatever the QP), so that the first window after a swap is
+        not solved cold."""
+        old = self.controller
+        timing, foot = engine.params.timing, engine.params.foot
+        same_support = (old.schedule.double_support == timing.double_support_duration
+                        and old.schedule.foot == foot)
+        controller = engine.controller(old.schedule if same_support else old.plan)
+        if controller.warm_starter is not None and old.warm_starter is not None:
+            controller.warm_starter = old.warm_starter
+        return controller
 
     # -- the state -----------------------------------------------------------------------------
 
@@ -275,8 +290,18 @@ class WalkingLoop:
         if self._model_t is None:
             self._model_t = t_ns
         gap = t_ns - self._model_t
+        if gap > MAX_MODEL_GAP * self.engine.control_period_ns and self.last_step is not None:
+            # a long stall (the process was not run): the robot went on with the last
+            # references' preview, so the model follows the last good window's plan to t
+            # (stopping it instead leaves it behind the footsteps, for many windows)
+            self._report(Level.WARN, Source.LOOP,
+                         f'no tick for {gap * 1e-9:.3f} s: the model follows the last plan')
+            states, jerks = self.last_step.state_at([t_ns * 1e-9])
+            self._model, self._model_t = states[0].copy(), t_ns
+            self.jerk = jerks[0].copy()
+            return self._model.copy()
         if gap > MAX_MODEL_GAP * self.engine.control_period_ns or gap < 0:
-            # a clock jump (or a long stall): do not extrapolate the jerk over it
+            # a clock jump: do not extrapolate the jerk over it
             self._report(Level.WARN, Source.LOOP,
                          f'time jumped by {gap * 1e-9:.3f} s: holding the model')
             self._model_t = t_ns
