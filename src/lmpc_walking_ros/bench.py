@@ -53,7 +53,14 @@ from .core.footsteps import FootstepPlan, SupportSchedule
 from .core.lip import integrate
 from .core.plans import default_plan, walking_plan
 from .core.qp import WindowQP
-from .core.simulation import Push, initial_state, lateral_push, simulate
+from .core.simulation import (
+    REST_DISTANCE,
+    REST_SPEED,
+    Push,
+    initial_state,
+    lateral_push,
+    simulate,
+)
 from .core.solvers import QPSolution, QPSolver, make_solver, prepare_solver
 from .core.solvers.proxsuite_ import ProxsuiteSettings
 from .core.warm import WarmStarter
@@ -336,16 +343,19 @@ def window_figures(quick: bool = False) -> dict:
     state = initial_state(controller.schedule)
     prepare, first, later, solve, whole = [], [], [], [], []
     period = controller.control_period
+    ahead = 0.0  # what prepare_next built for the next window (over the ticks before it)
     for k in range(round((plan.last_touchdown + 1.0) / period)):
         step = controller.step(k * period, state)
         (first if step.tick == 0 else later).append(step.window_time)
         solve.append(step.solution.solve_time)
-        if step.tick == 0 and k > 0:  # the window built after the last tick, and its tick
-            whole.append(controller.prepare_time + step.window_time)
+        if step.tick == 0 and k > 0:  # the window built ahead, and its first tick
+            whole.append(ahead + step.window_time)
+            ahead = 0.0
         controller.prepare_time = 0.0
         controller.prepare_next()
         if controller.prepare_time:
             prepare.append(controller.prepare_time)
+            ahead += controller.prepare_time
         state = step.next_state
     seq = controller.scheme.sequences[0]
     return {'scheme': controller.scheme.description, 'n': seq.n,
@@ -424,7 +434,8 @@ def _window_table(fig: dict) -> str:
              f'{fig["control_period_ms"]:g} ms (config/hrp2.yaml, active-set)', '',
              '| part | p50 [us] | p90 | p99 | max | count |', '|---|---|---|---|---|---|']
     names = {'construction_per_window_us': 'construction per window (rows, keys, g, guess)',
-             'prepare_next_us': 'prepare_next: rows, keys, warm start (after the last tick)',
+             'prepare_next_us': 'prepare_next, each call: rows and keys (after the tick before '
+                                'the last), warm start (after the last)',
              'tick_window_first_us': "first tick's window: g, QP, prepared warm start",
              'tick_window_later_us': 'later ticks: g, QP (pins), working set',
              'solve_us': 'solve (every tick)'}
@@ -435,10 +446,11 @@ def _window_table(fig: dict) -> str:
     return '\n'.join(lines) + '\n'
 
 
-def settling_time(log, schedule, after: float, distance: float = 0.02,
-                  speed: float = 0.01) -> float:
+def settling_time(log, schedule, after: float, distance: float = REST_DISTANCE,
+                  speed: float = REST_SPEED) -> float:
     """Time [s] after ``after`` from which the CoM stays within ``distance`` [m] of the final
-    stance's reference and slower than ``speed`` [m/s] (nan if it never does)."""
+    stance's reference and slower than ``speed`` [m/s] (nan if it never does): the demos'
+    ``core.simulation.at_rest``, from then on."""
     a = log.arrays()
     t, com = a['t'], a['com']
     v = np.gradient(com, t, axis=0)
@@ -524,7 +536,8 @@ def main(argv: list[str] | None = None) -> int:
         from . import bench_pushes
 
         return bench_pushes.main([a for a in argv if a != '--pushes'])
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--pushes', action='store_true',
                         help='the push benchmark instead (see lmpc-walking-bench --pushes -h)')
     parser.add_argument('--quick', action='store_true', help='a reduced walk (< 1 min)')

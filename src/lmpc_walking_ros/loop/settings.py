@@ -143,6 +143,36 @@ class Settings:
     diagnostics_rate: float = _setting(1.0, 'rate [Hz] of /diagnostics', 0.1, 100.0)
     autostart: bool = _setting(True, 'configure and activate at start (no lifecycle manager '
                                'needed)', read_only=True)
+    # -- the feet (foot_references, support_state) ------------------------------------------
+    publish_feet: bool = _setting(True, 'publish foot_references and support_state every tick')
+    step_height: float = _setting(0.05, 'apex of a swing foot above the ground [m]; a change '
+                                  'applies from the next swing on, without a jump', 0.0, 0.5)
+    left_foot_frame: str = _setting('left_foot', 'joint name of the left foot in '
+                                    'foot_references (the frame of its sole centre)')
+    right_foot_frame: str = _setting('right_foot', 'the same, of the right foot')
+
+    # ---- real-time set-up of the control thread and the process (loop/realtime.py,
+    # docs/realtime.md): applied by the control thread at its next tick after activate or a
+    # change; a setting the system does not permit is refused with a WARN, never an error ----
+    realtime_priority: int = _setting(
+        0, 'SCHED_FIFO priority of the control thread (1-99; 0: the default scheduler). Needs '
+        'an rtprio limit or CAP_SYS_NICE; refused with a WARN otherwise', 0, 99)
+    cpu_affinity: int = _setting(
+        -1, 'CPU the control thread is pinned to (-1: any CPU the process may use)', -1, 1023)
+    lock_memory: bool = _setting(
+        False, 'lock the process memory (mlockall current and future pages: no page faults on '
+        'the control path). Needs a memlock limit or CAP_IPC_LOCK; refused with a WARN '
+        'otherwise')
+    blas_threads: int = _setting(
+        1, 'threads of the BLAS and OpenMP pools of the process (threadpoolctl); 0 leaves the '
+        "libraries' default (one per core)", 0, 1024)
+    gc_control: bool = _setting(
+        True, 'freeze what configure allocated (gc.freeze) and run the garbage collector '
+        'between ticks, after the references are published, instead of inside them')
+    rebuild_switch_interval: float = _setting(
+        2e-4, "the interpreter's thread switch interval [s] while a rebuild builds on its "
+        "worker thread (the control thread waits up to that long for the GIL); 0: Python's "
+        'own (5 ms)', 0.0, 0.1)
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -155,6 +185,10 @@ class Settings:
         if self.time_budget > period:
             raise InputError(f'time_budget {self.time_budget} s exceeds control_period '
                              f'{period} s')
+        if not (self.left_foot_frame and self.right_foot_frame) or (
+                self.left_foot_frame == self.right_foot_frame):
+            raise InputError(f'left_foot_frame {self.left_foot_frame!r} and right_foot_frame '
+                             f'{self.right_foot_frame!r} must be two non-empty, different names')
 
     # -- derived values ------------------------------------------------------------------------
 
@@ -242,7 +276,8 @@ def cross_check(values: Mapping[str, Any]) -> str | None:
 
     Checks the core's own validation (ranges, preview a multiple of the sampling period, the
     variable intervals), a given ``control_period`` against sampling_period / sub_intervals,
-    the solver's availability, and ``time_budget <= control_period``.
+    the solver's availability, ``time_budget <= control_period``, and two different foot
+    frames.
     """
     try:
         Settings.from_values(values)

@@ -6,9 +6,11 @@ It owns the time axis: the core works in float seconds after an epoch, the touch
 footstep 0 of the first plan offered; control instants are the multiples of the control
 period on that axis, in integer nanoseconds (exact). It owns the plan in use and the one
 offered next (taken at a tick, if the support agrees: ``handover.py``), the measured state or
-its own open-loop model, the solve and its fallback, and the engine (swapped at a window
-start after a rebuild: ``rebuild.py``). What it refuses, warns or reports goes to the
-``on_event`` sink as an :class:`~.inout.Event`; what it takes and gives is in ``inout.py``.
+its own open-loop model, the solve and its fallback, the feet's references on the plan in use
+(``core/feet.py``, retargeted without a jump when the plan, T_d or ``step_height`` change),
+and the engine (swapped at a window start after a rebuild: ``rebuild.py``). What it refuses,
+warns or reports goes to the ``on_event`` sink as an :class:`~.inout.Event`; what it takes and
+gives is in ``inout.py``.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from numpy.typing import NDArray
 
 from ..core.controller import ControlStep, RecedingHorizonController, check_state
 from ..core.errors import InputError, LmpcError
+from ..core.feet import FootTrajectories
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.lip import Array, integrate
 from .engine import Engine
@@ -93,6 +96,7 @@ class WalkingLoop:
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
+        self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -106,6 +110,10 @@ class WalkingLoop:
 
     def apply(self, settings: Settings) -> None:
         """Settings that apply at once (the engine's own change only through a rebuild)."""
+        height = settings.step_height
+        if self.feet is not None and height != self.feet.step_height:
+            t = self._last_t if self._last_t is not None else 0
+            self.feet.retarget(self.feet.schedule, t * 1e-9, height)  # no jump
         self.settings = settings
 
     def request_rebuild(self, settings: Settings, names: Iterable[str]) -> None:
@@ -186,6 +194,7 @@ class WalkingLoop:
             except InputError as exc:
                 self._refuse(Source.PLAN, str(exc))
                 return
+            self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height)
         else:
             try:
                 new = SupportSchedule(plan, self.engine.params.timing.double_support_duration,
@@ -200,6 +209,7 @@ class WalkingLoop:
                 self._refuse(Source.PLAN, reason)
                 return
             self.controller.set_plan(plan)
+            self.feet.retarget(self.controller.schedule, t_ns * 1e-9)
         self._plan_stamp = stamp or self._plan_stamp
         self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
                      f'{t_ns * 1e-9:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
@@ -212,7 +222,7 @@ class WalkingLoop:
             engine = self.rebuild.take(t_ns)
             if engine is None:
                 return
-            controller = engine.controller(self.controller.plan) if self.controller else None
+            controller = self._controller_for(engine) if self.controller else None
         except RebuildError as exc:
             self._report(Level.ERROR, Source.PARAMETERS, str(exc), revert=exc.names)
             return
@@ -224,9 +234,25 @@ class WalkingLoop:
         self.engine = engine
         if controller is not None:
             self.controller = controller
+            self.feet.retarget(controller.schedule, t_ns * 1e-9)  # T_d may have changed
         self._report(Level.INFO, Source.PARAMETERS,
                      f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
                      f'{t_ns * 1e-9:.3f} s')
+
+    def _controller_for(self, engine: Engine) -> RecedingHorizonController:
+        """The controller of a new engine on the plan in use, cheap enough for the tick of
+        the swap: the support schedule in use when the new parameters keep its T_d and feet
+        (else the plan's own, rebuilt), and the warm start of the controller in use (the
+        guess works by row keys, whatever the QP), so that the first window after a swap is
+        not solved cold."""
+        old = self.controller
+        timing, foot = engine.params.timing, engine.params.foot
+        same_support = (old.schedule.double_support == timing.double_support_duration
+                        and old.schedule.foot == foot)
+        controller = engine.controller(old.schedule if same_support else old.plan)
+        if controller.warm_starter is not None and old.warm_starter is not None:
+            controller.warm_starter = old.warm_starter
+        return controller
 
     # -- the state -----------------------------------------------------------------------------
 
@@ -264,8 +290,18 @@ class WalkingLoop:
         if self._model_t is None:
             self._model_t = t_ns
         gap = t_ns - self._model_t
+        if gap > MAX_MODEL_GAP * self.engine.control_period_ns and self.last_step is not None:
+            # a long stall (the process was not run): the robot went on with the last
+            # references' preview, so the model follows the last good window's plan to t
+            # (stopping it instead leaves it behind the footsteps, for many windows)
+            self._report(Level.WARN, Source.LOOP,
+                         f'no tick for {gap * 1e-9:.3f} s: the model follows the last plan')
+            states, jerks = self.last_step.state_at([t_ns * 1e-9])
+            self._model, self._model_t = states[0].copy(), t_ns
+            self.jerk = jerks[0].copy()
+            return self._model.copy()
         if gap > MAX_MODEL_GAP * self.engine.control_period_ns or gap < 0:
-            # a clock jump (or a long stall): do not extrapolate the jerk over it
+            # a clock jump: do not extrapolate the jerk over it
             self._report(Level.WARN, Source.LOOP,
                          f'time jumped by {gap * 1e-9:.3f} s: holding the model')
             self._model_t = t_ns
@@ -405,8 +441,17 @@ class WalkingLoop:
         self._model = ref.copy()
         self._model_t = t_ns + first
         self._last_refs = (t_ns + first, zmp)
+        feet = support = None
+        if self.settings.publish_feet:  # the feet at the same instants (core/feet.py)
+            times = (t_ns + offsets) * 1e-9
+            feet = self.feet.samples(times)
+            support = self.feet.support(float(times[0]))
+            if not all_finite(feet):  # (a validated plan gives finite feet: a bug, reported)
+                self._report(Level.ERROR, Source.LOOP, f'non-finite foot references at t = '
+                             f'{t_ns * 1e-9:.3f} s were not published')
+                feet = support = None
         return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
-                          jerk=self.jerk, zmp=zmp)
+                          jerk=self.jerk, zmp=zmp, feet=feet, support=support)
 
     # -- visualisation -------------------------------------------------------------------------
 
