@@ -4,7 +4,6 @@ check, without a running node."""
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
@@ -28,22 +27,70 @@ EPOCH = 1_700_000_000 * cv.NS + 123_456_789
 
 
 def test_plan_round_trip_keeps_poses_and_times():
+    from rclpy.serialization import serialize_message
+
     plan = default_plan()
-    back = cv.stamped_plan(cv.path_from_plan(plan, EPOCH, 'world')).on_axis(EPOCH, 0.1)
-    for a, b in zip(plan.footsteps, back.footsteps, strict=True):
-        assert (a.x, a.y) == (b.x, b.y)
-        assert b.yaw == pytest.approx(a.yaw, abs=1e-12)
-        assert b.time == pytest.approx(a.time, abs=1e-9)
+    msg = cv.path_from_plan(plan, EPOCH, 'world')
+    for stamped in (cv.stamped_plan(msg), cv.stamped_plan_cdr(serialize_message(msg))):
+        back = stamped.on_axis(EPOCH, 0.1)
+        assert stamped.frame_id == 'world' and stamped.stamp_ns == EPOCH
+        for a, b in zip(plan.footsteps, back.footsteps, strict=True):
+            assert (a.x, a.y) == (b.x, b.y)
+            assert b.yaw == pytest.approx(a.yaw, abs=1e-12)
+            assert b.time == pytest.approx(a.time, abs=1e-9)
 
 
-@pytest.mark.parametrize('yaw', [0.0, 0.3, -2.0, math.pi - 1e-6])
-def test_yaw_of_quaternion(yaw):
-    assert cv.yaw_of(cv.quaternion_of_yaw(yaw)) == pytest.approx(yaw, abs=1e-12)
-    q = cv.quaternion_of_yaw(yaw)
-    scaled = Quaternion(x=0.0, y=0.0, z=3 * q.z, w=3 * q.w)  # not unit: still its yaw
-    assert cv.yaw_of(scaled) == pytest.approx(yaw, abs=1e-12)
-    with pytest.raises(InputError):
-        cv.yaw_of(Quaternion(x=0.0, y=0.0, z=0.0, w=0.0))
+@pytest.mark.parametrize('n', [0, 1, 2, 3, 40])
+def test_raw_path_reader_agrees_with_rclpy(n):
+    """``cdr.read_path`` against rclpy's deserialiser: frame ids of every length modulo 8 (the
+    poses' doubles move), the same in every pose (one numpy block) or not (one by one)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from lmpc_walking_ros.ros.cdr import read_path
+    r = np.random.default_rng(n)
+    for frame in ('', 'w', 'map', 'world', 'odom_12', 'a_longer_frame'):
+        msg = cv.path_from_plan(walking_plan(max(n - 3, 1)), EPOCH, frame)
+        msg.poses = msg.poses[:n] if n < 4 else msg.poses
+        for p in msg.poses:
+            p.pose.position.z = float(r.normal())
+            p.pose.orientation.x = float(r.normal())
+            p.header.stamp.nanosec = int(r.integers(0, cv.NS))
+        for mixed in (False, True):
+            if mixed and len(msg.poses) > 2:
+                msg.poses[2].header.frame_id = frame + 'xyz'
+            data = serialize_message(msg)
+            ref = deserialize_message(data, type(msg))
+            stamp, frame_id, stamps, poses = read_path(data)
+            assert (stamp, frame_id) == (cv.stamp_ns(ref.header.stamp), frame)
+            assert stamps.tolist() == [cv.stamp_ns(p.header.stamp) for p in ref.poses]
+            assert poses.tolist() == [[p.pose.position.x, p.pose.position.y,
+                                       p.pose.position.z, p.pose.orientation.x,
+                                       p.pose.orientation.y, p.pose.orientation.z,
+                                       p.pose.orientation.w] for p in ref.poses]
+            if n:
+                with pytest.raises(PlanError, match='malformed|cannot fit|bad string'):
+                    cv.stamped_plan_cdr(data[:-9])
+
+
+def test_orientations_normalised_or_refused():
+    from rclpy.serialization import serialize_message
+
+    plan = walking_plan(3, turn=0.4)
+    msg = cv.path_from_plan(plan, EPOCH, 'world')
+    for p in msg.poses:  # not unit: the same yaw
+        q = p.pose.orientation
+        q.z, q.w = 3.0 * q.z, 3.0 * q.w
+    back = cv.stamped_plan_cdr(serialize_message(msg)).poses[:, 2]
+    assert np.allclose(back, plan.array[:, 2], atol=1e-12)
+    for i, (field, value, why) in enumerate((('z', float('nan'), 'zero or not finite'),
+                                             ('x', 0.3, 'tilted by'))):
+        bad = cv.path_from_plan(plan, EPOCH, 'world')
+        setattr(bad.poses[i + 1].pose.orientation, field, value)
+        with pytest.raises(PlanError, match=f'footstep {i + 1}: .*{why}'):
+            cv.stamped_plan(bad)
+    bad.poses[1].pose.orientation = Quaternion(x=0.0, y=0.0, z=0.0, w=0.0)
+    with pytest.raises(PlanError, match='footstep 1: .*zero'):
+        cv.stamped_plan(bad)
 
 
 def test_bad_plans_raise_plan_errors():
@@ -52,7 +99,7 @@ def test_bad_plans_raise_plan_errors():
     with pytest.raises(PlanError, match='leave no single support'):
         cv.stamped_plan(msg).on_axis(EPOCH, 0.1)
     msg = cv.path_from_plan(walking_plan(3), EPOCH, 'world')
-    msg.poses[1].pose.orientation.z = float('nan')
+    msg.poses[1].pose.position.x = float('nan')
     with pytest.raises(PlanError, match='footstep 1'):
         cv.stamped_plan(msg).on_axis(EPOCH, 0.1)
     msg.poses = msg.poses[:1]
@@ -64,10 +111,12 @@ def test_state_and_reference_messages():
     state = np.array([[0.1, -0.2], [0.3, 0.4], [-0.5, 0.6]])
     msg = oracle.trajectory_msg(EPOCH, 'world', 'com', 0.814, [(20_000_000, state),
                                                                (40_000_000, 2 * state)])
-    stamp, back = cv.state_from_msg(msg)
-    assert stamp == EPOCH and np.array_equal(back, state)
     assert cv.reference_from_msg(msg)[1] == 20_000_000
-    assert msg.points[0].transforms[0].translation.z == 0.814
+    with pytest.raises(InputError, match='one point, got 2'):
+        cv.state_from_msg(msg)
+    msg.points = msg.points[:1]
+    stamp, back, height = cv.state_from_msg(msg)
+    assert stamp == EPOCH and np.array_equal(back, state) and height == 0.814
     msg.points[0].accelerations[0].linear.x = float('inf')
     with pytest.raises(InputError, match='non-finite'):
         cv.state_from_msg(msg)

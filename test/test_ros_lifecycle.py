@@ -10,6 +10,7 @@ from lifecycle_msgs.srv import ChangeState, GetState
 from rclpy.lifecycle import TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 
+from lmpc_walking_ros.core.footsteps import initial_state
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros.diagnostics import values_of
@@ -204,35 +205,64 @@ def test_params_file_loads_into_the_node(tmp_path):
         rclpy.shutdown(context=ctx)
 
 
-def test_console_script_autostarts_and_stops_on_sigint():
-    """``walking_pattern_generator --ros-args --params-file config/hrp2.yaml``: configures
-    and activates by itself (autostart), and exits cleanly on Ctrl-C."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    from lmpc_walking_ros.core.config import default_params_file
-
-    script = Path(sys.executable).parent / 'walking_pattern_generator'
-    proc = subprocess.Popen([str(script), '--ros-args', '--params-file',
-                             str(default_params_file()), '-r', '__ns:=/robot'],
-                            stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED='1'))
+def test_invalid_transitions_are_answered_not_fatal():
+    """rclpy 7.1.6 raises out of ``~/change_state`` for a transition the current state lacks
+    (``configure`` or ``activate`` while active): the node answers success=False and goes on."""
+    h = Harness()
     try:
-        lines = []
-        for line in proc.stderr:
-            lines.append(line)
-            if '[robot.walking_pattern_generator]: active' in line:
-                break
-        assert any(': active' in x for x in lines), ''.join(lines)
-        assert any('configured: variable sampling, 40 sequences of 35 intervals (70 variables), '
-                   'first interval split in 4, solver active-set, control period 0.005 s' in x
-                   for x in lines), ''.join(lines)
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=60) == 0
+        name = h.node.get_fully_qualified_name()
+        change = h.probe.create_client(ChangeState, f'{name}/change_state')
+        h.send_plan(default_plan())
+        h.tick(0)
+        for transition in (Transition(id=Transition.TRANSITION_CONFIGURE),
+                           Transition(label='activate'), Transition(label='cleanup'),
+                           Transition(id=99), Transition(label='no such')):
+            res = call(h, change, ChangeState.Request(transition=transition))
+            assert not res.success, transition
+        assert h.node.lifecycle_state == 'active'
+        assert finite_reference(h.tick(1))
+        assert h.node.trigger_configure() == TransitionCallbackReturn.FAILURE  # no exception
+        assert h.node.trigger_activate() == TransitionCallbackReturn.FAILURE
+        assert call(h, change, ChangeState.Request(
+            transition=Transition(label='deactivate'))).success
+        assert h.node.trigger_deactivate() == TransitionCallbackReturn.FAILURE
+        assert h.node.trigger_cleanup() == SUCCESS
+        assert h.node.trigger_activate() == TransitionCallbackReturn.FAILURE
+        assert h.node.lifecycle_state == 'unconfigured'
+        assert h.node.stats.callback_errors == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        h.close()
+
+
+def test_callback_exceptions_are_reported_and_the_node_goes_on(monkeypatch):
+    from lmpc_walking_ros.ros.main import spin
+
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        h.tick(0)
+
+        def broken(*args, **kwargs):
+            raise RuntimeError('a bug in the state intake')
+
+        monkeypatch.setattr(h.node.loop, 'offer_state', broken)
+        for _ in range(3):
+            h.send_state(initial_state(h.node.controller.schedule), EPOCH)
+        assert h.node.stats.callback_errors == 3
+        assert finite_reference(h.tick(1))  # the node goes on
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.ERROR
+        assert 'exception in com_state subscription: RuntimeError: a bug in the state ' \
+               'intake (x3)' in status.message
+        assert values_of(status)['callback errors total'] == '3'
+        # rclpy's own callbacks (a service of the node) are caught by the spin loop
+        get = h.probe.create_client(GetState, f'{h.node.get_fully_qualified_name()}/get_state')
+        assert get.wait_for_service(timeout_sec=5.0)
+        h.node._service_get_state.callback = broken
+        fut = get.call_async(GetState.Request())
+        spin(h.executor, h.node, stop=lambda: h.node.stats.callback_errors > 3, timeout=0.01)
+        assert 'executor: RuntimeError' in h.node.stats.last_callback_error
+        assert finite_reference(h.tick(2))
+        fut.cancel()
+    finally:
+        h.close()

@@ -183,10 +183,12 @@ def test_new_plan_mid_walk_accepted_when_support_agrees(harness):
     assert h.node.controller.schedule.phase_at(1.0).label == 'SS1'
     new = shifted(plan, 2, dx=0.03)  # the steps still in the air move
     h.send_plan(new)
-    h.tick(50)
+    h.tick(50)  # taken in (validated, its schedule built) after this tick's references
+    assert h.node.controller.plan[2].x == plan[2].x
+    h.tick(51)  # swapped in
     assert h.node.controller.plan[2].x == pytest.approx(plan[2].x + 0.03)
     assert h.node.stats.refused == 0
-    for k in range(51, 56):
+    for k in range(52, 56):
         h.tick(k)
     assert min(zmp_margin(h, m) for m in h.got['zmp_reference']) >= -1e-4
 
@@ -206,7 +208,8 @@ def test_new_plan_refused_when_support_disagrees(harness, change):
         steps[3:] = [dataclasses.replace(s, time=s.time - 0.5) for s in steps[3:]]
         new = FootstepPlan(steps)
     h.send_plan(new)
-    ref = h.tick(50)
+    h.tick(50)
+    ref = h.tick(51)
     assert h.node.controller.plan is not new
     assert h.node.controller.plan[1].y == plan[1].y
     assert h.node.stats.refused == 1
@@ -216,8 +219,14 @@ def test_new_plan_refused_when_support_disagrees(harness, change):
     assert status.level == DiagnosticStatus.WARN and 'refused' in status.message
 
 
-@pytest.mark.parametrize('bad', ['nan', 'empty', 'one', 'decreasing', 'frame', 'stale'])
+BAD_PLANS = ['nan', 'inf', 'empty', 'one', 'decreasing', 'frame', 'stale', 'zero_quaternion',
+             'tilted', 'long_step', 'wide_step', 'turned_step', 'moves_support']
+
+
+@pytest.mark.parametrize('bad', BAD_PLANS)
 def test_bad_plans_refused_node_keeps_publishing(harness, bad):
+    """Each class of bad plan is refused with its reason, counted and shown in diagnostics;
+    the plan in use stays and the references go on."""
     h = harness
     plan = walking_plan(4)
     h.send_plan(plan)
@@ -226,11 +235,21 @@ def test_bad_plans_refused_node_keeps_publishing(harness, bad):
     msg.header.stamp = cv.time_msg(EPOCH + 10)
     h.send_plan(msg=msg)
     h.tick(1)
+    h.tick(2)
     assert h.node.stats.refused == 0
+    in_use = h.node.controller.plan
     msg = cv.path_from_plan(plan, EPOCH, 'world')
     msg.header.stamp = cv.time_msg(EPOCH + 20)
+    p3 = msg.poses[3].pose
+    why = {'nan': 'non-finite', 'inf': 'non-finite', 'empty': 'empty plan',
+           'one': 'at least 2 footsteps', 'decreasing': 'leave no single support',
+           'frame': "frame 'odom'", 'stale': 'stale', 'zero_quaternion': 'zero or not finite',
+           'tilted': 'tilted', 'long_step': 'step length', 'wide_step': 'step width',
+           'turned_step': 'yaw change', 'moves_support': 'moves a foot on the ground'}[bad]
     if bad == 'nan':
-        msg.poses[3].pose.position.x = float('nan')
+        p3.position.x = float('nan')
+    elif bad == 'inf':
+        p3.position.y = float('inf')
     elif bad == 'empty':
         msg.poses = []
     elif bad == 'one':
@@ -241,40 +260,79 @@ def test_bad_plans_refused_node_keeps_publishing(harness, bad):
         msg.header.frame_id = 'odom'
     elif bad == 'stale':
         msg.header.stamp = cv.time_msg(EPOCH)
+    elif bad == 'zero_quaternion':
+        p3.orientation.z = p3.orientation.w = 0.0
+    elif bad == 'tilted':
+        p3.orientation.x = 0.5
+    elif bad == 'long_step':  # the probe's 5 m step
+        p3.position.x += 5.0
+    elif bad == 'wide_step':
+        p3.position.y += 0.5 * np.sign(p3.position.y - msg.poses[2].pose.position.y)
+    elif bad == 'turned_step':
+        p3.orientation = cv.quaternion_of_yaw(1.0)
+    elif bad == 'moves_support':  # footsteps 0 and 1 carry the robot at t = 0.06 s
+        msg.poses[0].pose.position.y += 0.05
     h.send_plan(msg=msg)
-    assert h.node.stats.refused == 1, h.node.stats.last_refusal
-    for k in range(2, 6):
+    for k in range(3, 6):
         assert finite_reference(h.tick(k))
-    assert h.node.controller.plan is not None
+    assert h.node.stats.refused == 1, h.node.stats.last_refusal
+    assert h.node.controller.plan is in_use
     values = {kv.key: kv.value for kv in h.diagnostics().values}
     assert values['refused inputs total'] == '1'
-    assert values['last refusal'].startswith('footstep_plan')
+    assert values['last refusal'].startswith('footstep_plan') and why in values['last refusal']
 
 
-@pytest.mark.parametrize('bad', ['nan', 'no_point', 'no_acceleration', 'future'])
+BAD_STATES = ['nan', 'no_point', 'two_points', 'no_acceleration', 'future', 'stale',
+              'out_of_order', 'far', 'height', 'frame']
+
+
+@pytest.mark.parametrize('bad', BAD_STATES)
 def test_bad_states_refused_node_keeps_publishing(harness, bad):
     h = harness
     h.send_plan(walking_plan(4))
     state = initial_state(h.node.engine.controller(walking_plan(4)).schedule)
-    h.send_state(state, EPOCH)
-    h.tick(0)
-    msg = trajectory_msg(EPOCH + h.period_ns, 'world', 'com', 0.8, [(0, state)])
+    h.send_state(state, EPOCH + h.period_ns)
+    h.tick(1)
+    assert h.records()[-1]['open_loop'] == 0.0
+    msg = trajectory_msg(EPOCH + 2 * h.period_ns, 'world', 'com', 0.8, [(0, state)])
+    point = msg.points[0]
+    why = {'nan': 'non-finite', 'no_point': 'no point', 'two_points': 'one point, got 2',
+           'no_acceleration': 'needs a transform', 'future': 'in the future',
+           'stale': 'state stale', 'out_of_order': 'out of order',
+           'far': 'from the support', 'height': 'com_height', 'frame': "frame 'odom'"}[bad]
     if bad == 'nan':
-        msg.points[0].velocities[0].linear.y = float('nan')
+        point.velocities[0].linear.y = float('nan')
     elif bad == 'no_point':
         msg.points = []
+    elif bad == 'two_points':
+        msg.points = [point, point]
     elif bad == 'no_acceleration':
-        msg.points[0].accelerations = []
+        point.accelerations = []
     elif bad == 'future':
         msg.header.stamp = cv.time_msg(EPOCH + 50 * h.period_ns)
-    n = h.node.received['com_state']
-    h.state_pub.publish(msg)
-    assert h.spin_until(lambda: h.node.received['com_state'] > n)
-    for k in range(1, 4):
+    elif bad == 'out_of_order':
+        msg.header.stamp = cv.time_msg(EPOCH)
+    elif bad == 'far':  # the probe's state 1 m sideways of the support
+        point.transforms[0].translation.y += 1.0
+    elif bad == 'height':
+        point.transforms[0].translation.z = 0.3
+    elif bad == 'frame':
+        msg.header.frame_id = 'odom'
+    if bad != 'stale':  # stale: no new state, the last one ages past state_timeout
+        n = h.node.received['com_state']
+        h.state_pub.publish(msg)
+        assert h.spin_until(lambda: h.node.received['com_state'] > n)
+    for k in range(2, 6):
         assert finite_reference(h.tick(k))
+    recs = h.records()
+    assert all(np.isfinite(v) for r in recs for v in r.values())
+    if bad == 'stale':
+        assert recs[-1]['open_loop'] == 1.0 and why in h.diagnostics().message
+        return
     assert h.node.stats.refused >= 1
-    assert 'com_state' in h.node.stats.last_refusal
-    assert all(np.isfinite(v) for r in h.records() for v in r.values())
+    assert h.node.stats.last_refusal.startswith('com_state') and why in h.node.stats.last_refusal
+    if bad != 'future':  # the state in force (1 tick old) went on closing the loop
+        assert recs[2]['open_loop'] == 0.0
 
 
 def test_solver_failures_keep_finite_references_on_the_last_good_plan(harness, monkeypatch):
@@ -337,8 +395,8 @@ def test_plan_publisher_default_plan_reaches_the_node(harness):
         h.executor.add_node(planner)
         planner.publish_default()
         assert h.spin_until(lambda: h.node.received['footstep_plan'] == 1)
-        assert h.node.epoch_ns == 500_000_000  # the sim clock is at 0: the plan starts at 0.5 s
-        h.node.tick(h.node.epoch_ns)
+        assert h.node.tick(500_000_000)  # the sim clock is at 0: the plan starts at 0.5 s
+        assert h.node.epoch_ns == 500_000_000
         assert len(h.node.controller.plan) == len(default_plan())
     finally:
         h.executor.remove_node(planner)

@@ -4,6 +4,8 @@ reverted when the rebuild fails."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
@@ -87,10 +89,10 @@ def test_out_of_range_refused_by_rclpy(walking):
     assert h.node.get_parameter('alpha').value == 10.0
     assert not h.node.rebuild_pending()
     assert h.node.stats.refused == 4
-    assert 'state_timeout = 0.0 is outside [0.001, 10]' in h.node.stats.last_refusal
+    assert 'state_timeout = 0.0 is outside its range [0.001, 10]' in h.node.stats.last_refusal
     res = h.node.set_parameters([Parameter('autostart', value=False)])[0]
     assert not res.successful and 'read-only' in h.node.stats.last_refusal
-    res = h.node.set_parameters([Parameter('alpha', value=3)])[0]  # an int for a double
+    res = h.node.set_parameters([Parameter('alpha', value='ten')])[0]
     assert not res.successful and 'expects a float' in h.node.stats.last_refusal
     values = {kv.key: kv.value for kv in h.diagnostics().values}
     assert values['refused inputs total'] == '6'
@@ -153,3 +155,62 @@ def test_shipped_parameter_files_pass_the_cross_check(name):
 
     values = settings.default_values(default_params_file(name))
     assert settings.cross_check(values) is None
+
+
+def test_parameters_as_users_type_them():
+    """Integers for doubles from overrides (files, ``-p``) and at run time through the
+    parameter service (what ``ros2 param set`` calls), and double arrays as rclpy hands them
+    over (``array('d')``), are taken."""
+    from rcl_interfaces.srv import SetParameters
+
+    h = Harness({'alpha': 10, 'beta': 3}, start=False)  # ints, as `alpha: 10` in a file
+    try:
+        assert h.node.get_parameter('alpha').value == 10.0
+        assert h.node.get_parameter('alpha').type_ == Parameter.Type.DOUBLE
+        assert h.node.start()
+        client = h.probe.create_client(SetParameters,
+                                       f'{h.node.get_fully_qualified_name()}/set_parameters')
+        assert client.wait_for_service(timeout_sec=5.0)
+        request = SetParameters.Request(parameters=[
+            Parameter('alpha', value=3).to_parameter_msg(),
+            Parameter('variable_intervals', value=[0.02, 0.04, 0.06]).to_parameter_msg(),
+            Parameter('max_step_length', value=1).to_parameter_msg()])
+        future = client.call_async(request)
+        assert h.spin_until(future.done)
+        assert [r.successful for r in future.result().results] == [True, True, True], [
+            r.reason for r in future.result().results]
+        assert h.node.get_parameter('alpha').value == 3.0
+        assert h.node.settings.max_step_length == 1.0
+        assert h.node.stats.refused == 0
+    finally:
+        h.close()
+
+
+def test_changes_that_cannot_be_built_are_refused_when_set(walking):
+    h = walking
+    res = h.node.set_parameters_atomically([Parameter('sampling_scheme', value='variable'),
+                                            Parameter('variable_horizon', value=2)])
+    assert not res.successful and 'no variable sampling sequence of 2 intervals' in res.reason
+    res = h.node.set_parameters([Parameter('double_support_duration', value=0.8)])[0]
+    assert not res.successful and 'does not fit the plan in use' in res.reason
+    assert not h.node.rebuild_pending() and h.node.engine.params.timing.double_support_duration \
+        == 0.1
+    h.tick(40)
+
+
+def test_startup_values_are_checked_before_declaring():
+    import rclpy
+
+    from lmpc_walking_ros.ros.node import WalkingPatternGenerator
+    from lmpc_walking_ros.ros.parameters import StartupParameterError
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        for name, value, why in (('com_height', 5.0, 'com_height = 5.0 is outside its range '
+                                  '[0.1, 3]'), ('alpha', 'ten', 'alpha expects a float')):
+            with pytest.raises(StartupParameterError, match=re.escape(why)):
+                WalkingPatternGenerator(context=ctx, parameter_overrides=[
+                    Parameter(name, value=value)])
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -48,8 +48,9 @@ def refused(lp: WalkingLoop) -> list[str]:
 def test_plan_taken_at_the_next_tick_on_its_own_time_axis(loop):
     assert loop.tick(EPOCH) is None  # no plan yet: nothing to tick
     assert loop.offer_plan(StampedPlan.of(default_plan(), EPOCH, stamp_ns=EPOCH)) is None
-    assert loop.controller is None and loop.epoch_ns == EPOCH  # taken at the next tick
+    assert loop.controller is None and loop.epoch_ns is None  # taken at the next tick
     out = loop.tick(EPOCH + 3 * PERIOD + 7)  # a late timer runs the instant it is in
+    assert loop.epoch_ns == EPOCH  # the plan's footstep 0 touchdown: t = 0
     assert out.t_ns == 3 * PERIOD and out.stamp_ns == EPOCH + 3 * PERIOD
     assert len(loop.controller.plan) == len(default_plan())
     assert loop.tick(EPOCH + 3 * PERIOD + 9) is None  # that instant again: skipped
@@ -106,13 +107,14 @@ def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     walk(loop, (1,))
     assert loop.controller.plan is not in_use and not refused(loop)
     in_use = loop.controller.plan
-    bad_time = list(ok.footsteps)
-    bad_time[3] = bad_time[3]._replace(touchdown_ns=bad_time[2].touchdown_ns)
+    bad_time = ok.touchdowns_ns.copy()
+    bad_time[3] = bad_time[2]
     for bad, why in (
             (dataclasses.replace(ok, frame_id='odom'), "frame 'odom', expected 'world'"),
-            (dataclasses.replace(ok, footsteps=()), 'empty plan'),
+            (dataclasses.replace(ok, poses=ok.poses[:0], touchdowns_ns=bad_time[:0]),
+             'empty plan'),
             (dataclasses.replace(ok, stamp_ns=EPOCH), 'stale'),
-            (dataclasses.replace(ok, footsteps=tuple(bad_time)), 'leave no single support')):
+            (dataclasses.replace(ok, touchdowns_ns=bad_time), 'leave no single support')):
         assert why in loop.offer_plan(bad)
     assert len(refused(loop)) == 4
     nan = initial_state(loop.controller.schedule)

@@ -68,9 +68,9 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         executor.add_node(node)
         executor.add_node(publisher)
         steps = math.ceil((duration + 5.0) / 0.8)
+        assert node.start()  # then the plan, starting now (configure takes a while)
         now = node.get_clock().now().nanoseconds
         pub.publish(cv.path_from_plan(walking_plan(steps), now, 'world'))
-        assert node.start()
         warm_until = time.perf_counter() + 1.0
         while time.perf_counter() < warm_until:
             executor.spin_once(timeout_sec=0.05)

@@ -137,6 +137,43 @@ def variable_sequence(phase: int, horizon: int, single: int, double: int,
     return None
 
 
+def variable_pattern(params: WalkingParams, N: int | None = None) -> dict[int, tuple[int, ...]]:
+    """The circular pattern of the variable scheme: phase -> its sequence in units of T_1
+    (integer work only, no matrix: cheap enough to check a parameter change when it is set).
+
+    Raises
+    ------
+    InputError
+        A duration that is not a multiple of T_1, or a phase that no sequence of N intervals
+        covers (the reason names the parameters).
+    """
+    pv, tm = params.preview, params.timing
+    base = pv.sampling_period
+    N = pv.variable_horizon if N is None else N
+    horizon = _units(pv.preview_duration, base, 'preview_duration')
+    single = _units(tm.single_support_duration, base, 'single_support_duration')
+    double = _units(tm.double_support_duration, base, 'double_support_duration')
+    sizes = tuple(sorted(_units(t, base, 'variable_intervals') for t in pv.variable_intervals))
+    pattern = {}
+    for phase in range(single + double):
+        units = variable_sequence(phase, horizon, single, double, sizes, N)
+        if units is None:
+            raise InputError(
+                f'no variable sampling sequence of {N} intervals (variable_horizon) from '
+                f'{list(pv.variable_intervals)} s covers T_p = {pv.preview_duration} s at phase '
+                f'{phase * base:g} s of the step cycle (T_s = {tm.single_support_duration} s, '
+                f'T_d = {tm.double_support_duration} s); choose variable_horizon between the '
+                'limits the support phases allow')
+        pattern[phase] = units
+    return pattern
+
+
+def check_scheme(params: WalkingParams) -> None:
+    """Raise InputError if ``make_scheme(params)`` cannot build (without building it)."""
+    if params.preview.sampling_scheme == 'variable':
+        variable_pattern(params)
+
+
 class VariableSampling:
     """Variable sampling times following a circular pattern (Sec. III-E-2).
 
@@ -149,28 +186,15 @@ class VariableSampling:
     """
 
     def __init__(self, params: WalkingParams, N: int | None = None) -> None:
-        pv, tm = params.preview, params.timing
+        pv = params.preview
         base = pv.sampling_period
         self.period = base
         self.sub_intervals = pv.sub_intervals
-        horizon = _units(pv.preview_duration, base, 'preview_duration')
-        single = _units(tm.single_support_duration, base, 'single_support_duration')
-        double = _units(tm.double_support_duration, base, 'double_support_duration')
-        sizes = tuple(sorted(_units(t, base, 'variable_intervals') for t in
-                             pv.variable_intervals))
-        self.cycle = single + double
         self.N = N if N is not None else pv.variable_horizon
-        self._units = {}
+        self._units = variable_pattern(params, self.N)
+        self.cycle = len(self._units)
         seqs = []
-        for phase in range(self.cycle):
-            units = variable_sequence(phase, horizon, single, double, sizes, self.N)
-            if units is None:
-                raise InputError(
-                    f'no variable sampling sequence of {self.N} intervals from '
-                    f'{pv.variable_intervals} s covers T_p = {pv.preview_duration} s at phase '
-                    f'{phase * base:g} s; choose variable_horizon between the limits the '
-                    'support phases allow')
-            self._units[phase] = units
+        for phase, units in self._units.items():
             intervals = split_first([u * base for u in units], self.sub_intervals)
             seqs.append(SequenceQP(Prediction.build(intervals, params.lip), params.weights,
                                    label=f'variable phase {phase * base * 1e3:.0f} ms',

@@ -7,9 +7,8 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,36 +23,37 @@ NS = 1_000_000_000
 
 # -- inputs and events -------------------------------------------------------------------------
 
-class TimedFootstep(NamedTuple):
-    """A footstep as a planner sends it: sole centre, yaw, touchdown stamp [ns]."""
-
-    x: float  # [m]
-    y: float  # [m]
-    yaw: float  # [rad]
-    touchdown_ns: int  # absolute time (ROS time) of its touchdown t_i
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class StampedPlan:
-    """A footstep plan as it arrives: absolute touchdown stamps, its frame and stamp."""
+    """A footstep plan as it arrives: sole centres and yaws, absolute touchdown stamps, its
+    frame and stamp, as arrays (a plan of any length is taken in with numpy)."""
 
-    footsteps: tuple[TimedFootstep, ...]
+    poses: Array  # (n, 3) x [m], y [m], yaw [rad] of each sole centre
+    touchdowns_ns: NDArray[np.int64]  # (n,) absolute time (ROS time) of each touchdown t_i
     frame_id: str = ''  # '' counts as the world frame
     stamp_ns: int = 0  # when it was made: a plan stamped before the one in use is stale
+
+    def __len__(self) -> int:
+        return len(self.touchdowns_ns)
 
     def on_axis(self, epoch_ns: int, double_support: float) -> FootstepPlan:
         """The core's plan, touchdowns in seconds after ``epoch_ns`` (PlanError if invalid
         with double support T_d)."""
-        return FootstepPlan([Footstep(float(s.x), float(s.y), float(s.yaw),
-                                      (s.touchdown_ns - epoch_ns) * 1e-9)
-                             for s in self.footsteps], double_support)
+        times = ((self.touchdowns_ns - epoch_ns) * 1e-9).tolist()
+        return FootstepPlan([Footstep(x, y, yaw, t) for (x, y, yaw), t in
+                             zip(self.poses.tolist(), times, strict=True)], double_support)
+
+    def shifted(self, delta_ns: int) -> StampedPlan:
+        """The same plan with every touchdown ``delta_ns`` later (re-timed)."""
+        return replace(self, touchdowns_ns=self.touchdowns_ns + np.int64(delta_ns))
 
     @classmethod
     def of(cls, plan: FootstepPlan, start_ns: int, frame_id: str = '',
            stamp_ns: int = 0) -> StampedPlan:
         """A core plan whose times are seconds after ``start_ns``, stamped."""
-        return cls(tuple(TimedFootstep(s.x, s.y, s.yaw, start_ns + round(s.time * NS))
-                         for s in plan.footsteps), frame_id, stamp_ns)
+        a = plan.array
+        return cls(np.array(a[:, :3]), start_ns + np.rint(a[:, 3] * NS).astype(np.int64),
+                   frame_id, stamp_ns)
 
 
 class Source(enum.Enum):

@@ -17,13 +17,16 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 from ..core.config import default_params_file, read_ros_parameters
 from ..core.errors import InputError
+from ..core.footsteps import FootstepPlan, validate_plan
+from ..core.kinematics import KinematicLimits
 from ..core.params import RANGES, WalkingParams
+from ..core.sampling import check_scheme
 from ..core.solvers import SOLVERS
 
 
@@ -139,6 +142,28 @@ class Settings:
     autostart: bool = _setting(True, 'configure and activate at start (no lifecycle manager '
                                'needed)', read_only=True)
 
+    # ---- safety (issue 7): kinematic limits, input plausibility, viability, joining ----
+    max_step_length: float = _setting(
+        0.4, "largest |forward offset| of a footstep in the previous one's frame [m]; a plan "
+        'beyond it is refused', 0.01, 2.0)
+    max_step_width: float = _setting(
+        0.4, "largest |lateral offset| of a footstep in the previous one's frame [m]", 0.01,
+        2.0)
+    max_step_yaw: float = _setting(0.6, 'largest yaw change between consecutive footsteps '
+                                   '[rad]', 0.0, math.pi)
+    com_height_tolerance: float = _setting(
+        0.1, 'a com_state whose CoM height is further than this from com_height [m] is '
+        'refused (the LIP holds the CoM at com_height)', 0.001, 10.0)
+    max_com_distance: float = _setting(
+        0.25, 'largest distance [m] of the CoM from the support polygon: a com_state further '
+        'away is refused, a reference further away is not published (hold)', 0.01, 5.0)
+    viability_margin: float = _setting(
+        0.0, 'capture-point margin [m] every published reference (and its preview) keeps '
+        'inside the region the footsteps can still reach; negative: a tolerance', -0.1, 0.5)
+    retime_late_plans: bool = _setting(
+        False, 'a plan that starts in the past while no plan is walked (the first one, or in '
+        'hold) is shifted to start now instead of refused')
+
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
             raise InputError(f'solver {self.solver!r} is not available; available: '
@@ -162,6 +187,10 @@ class Settings:
     @property
     def control_period_ns(self) -> int:
         return round(self.control_period * 1e9)
+
+    @property
+    def kinematic_limits(self) -> KinematicLimits:
+        return KinematicLimits(self.max_step_length, self.max_step_width, self.max_step_yaw)
 
     @property
     def solve_budget(self) -> float:
@@ -215,14 +244,32 @@ SPECS: dict[str, Spec] = {**WALKING_SPECS, 'control_period': CONTROL_PERIOD} | {
     f.name: f.metadata['spec'] for f in fields(Settings) if 'spec' in f.metadata}
 
 
-def _typed(name: str, spec: Spec, value: Any) -> Any:
-    """``value`` as the spec's type (an int is taken for a float), or InputError."""
-    if spec.type is float and isinstance(value, int) and not isinstance(value, bool):
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def coerce(name: str, value: Any) -> Any:
+    """``value`` as users type it, made the spec's type where that is lossless: an integer for
+    a double (``alpha: 10``, ``ros2 param set ... alpha 3``), integers in a list of doubles,
+    any sequence of numbers (rclpy hands double arrays over as ``array('d')``) as a list.
+    Anything else is returned as it is (the type check then names it)."""
+    spec = SPECS.get(name)
+    if spec is None:
+        return value
+    if spec.type is float and _number(value):
         return float(value)
+    if spec.type is list and isinstance(value, Sequence) and not isinstance(value, str) and all(
+            _number(v) for v in value):
+        return [float(v) for v in value]
+    return value
+
+
+def _typed(name: str, spec: Spec, value: Any) -> Any:
+    """``value`` as the spec's type (:func:`coerce`), or InputError."""
+    value = coerce(name, value)
     if spec.type is list:
-        if isinstance(value, (list, tuple)) and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-            return [float(v) for v in value]
+        if isinstance(value, list) and all(_number(v) for v in value):
+            return value
     elif isinstance(value, spec.type) and not (spec.type is int and isinstance(value, bool)):
         return value
     raise InputError(f'{name} expects {_a(spec.type)}, got {value!r}')
@@ -232,32 +279,46 @@ def _a(kind: type) -> str:
     return f'an {kind.__name__}' if kind is int else f'a {kind.__name__}'
 
 
-def cross_check(values: Mapping[str, Any]) -> str | None:
-    """The reason a full set of values is inconsistent, or None (the on-set callback's test).
+def cross_check(values: Mapping[str, Any], plans: Iterable[FootstepPlan] = ()) -> str | None:
+    """The reason a full set of values is inconsistent or cannot be built, or None (the
+    on-set callback's test: a change is refused when it is set, not when its rebuild fails).
 
     Checks the core's own validation (ranges, preview a multiple of the sampling period, the
     variable intervals), a given ``control_period`` against sampling_period / sub_intervals,
-    the solver's availability, and ``time_budget <= control_period``.
+    the solver's availability, ``time_budget <= control_period``, that the sampling scheme
+    can be built (the variable pattern, integer work only) and that ``plans`` (the plan in
+    use, the one offered next) stay valid with the new double-support duration.
     """
     try:
-        Settings.from_values(values)
+        settings = Settings.from_values(values)
+        check_scheme(settings.walking)
+        T_d = settings.walking.timing.double_support_duration
     except InputError as exc:
         return str(exc)
+    for plan in plans:
+        if T_d > plan.double_support:
+            try:
+                validate_plan(plan.footsteps, T_d, plan.array)
+            except InputError as exc:
+                return f'double_support_duration = {T_d} s does not fit the plan in use: {exc}'
     return None
 
 
-def range_error(name: str, value: Any) -> str | None:
-    """Why ``value`` breaks the spec of ``name`` by type, range or read-only, or None: what
-    ROS's own descriptor check refuses (the node logs and counts it with this reason)."""
+def range_error(name: str, value: Any, read_only: bool = True) -> str | None:
+    """Why ``value`` (after :func:`coerce`) breaks the spec of ``name`` by type, range or
+    (``read_only``) read-only, or None: what ROS's own descriptor check refuses (the node logs
+    and counts it with this reason)."""
     spec = SPECS.get(name)
     if spec is None:
         return None
-    if not isinstance(value, spec.type) or (spec.type is int and isinstance(value, bool)):
-        return f'{name} expects {_a(spec.type)}, got {value!r}'
-    if spec.read_only:
+    try:
+        value = _typed(name, spec, value)
+    except InputError as exc:
+        return str(exc)
+    if read_only and spec.read_only:
         return f'{name} is read-only'
     if spec.low is not None and not (spec.low <= value <= spec.high):
-        return f'{name} = {value!r} is outside [{spec.low:g}, {spec.high:g}]'
+        return f'{name} = {value!r} is outside its range [{spec.low:g}, {spec.high:g}]'
     return None
 
 

@@ -46,6 +46,10 @@ class TickStats:
     last_refusal: str = ''
     errors_window: list[str] = field(default_factory=list)  # e.g. a failed rebuild
     last: TickRecord | None = None
+    # ---- robustness (issue 7) ----
+    callback_errors: int = 0  # exceptions caught out of callbacks (the node went on)
+    last_callback_error: str = ''
+    superseded: int = 0  # plans replaced by a newer one before they were taken in
 
     def add(self, rec: TickRecord) -> None:
         self.window.append(rec)
@@ -63,6 +67,12 @@ class TickStats:
 
     def error(self, reason: str) -> None:
         self.errors_window.append(reason)
+
+    def callback_error(self, reason: str) -> None:
+        """Count an exception caught out of a callback (ERROR in the report)."""
+        self.callback_errors += 1
+        self.last_callback_error = reason
+        self.errors_window.append(f'exception in {reason}')
 
     def report(self, context: dict[str, str], reset: bool = True) -> Report:
         """The report of the window, then (``reset``) a new window.
@@ -82,7 +92,7 @@ class TickStats:
             why.append(f'solver failed on {len(failed)} ticks (last: {failed[-1]})')
         if self.errors_window:
             level = Health.ERROR
-            why.extend(self.errors_window)
+            why.extend(_counted(self.errors_window))
         misses = sum(r.deadline_miss for r in w)
         warns = []
         if misses:
@@ -155,7 +165,19 @@ class TickStats:
             'solver status': (('not solved' if last.status is None else last.status.value)
                               if last else 'n/a'),
             'sampling sequence': last.sequence if last else 'n/a',
+            # ---- robustness (issue 7) ----
+            'callback errors total': str(self.callback_errors),
+            'last callback error': self.last_callback_error or 'none',
+            'plans superseded total': str(self.superseded),
         }
+
+
+def _counted(texts: list[str]) -> list[str]:
+    """Each distinct text once, in order, with its count when repeated."""
+    counts: dict[str, int] = {}
+    for t in texts:
+        counts[t] = counts.get(t, 0) + 1
+    return [t if n == 1 else f'{t} (x{n})' for t, n in counts.items()]
 
 
 def figure_keys() -> list[str]:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,7 @@ from numpy.typing import NDArray
 from ..core.controller import ControlStep, RecedingHorizonController, check_state
 from ..core.errors import InputError, LmpcError
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
+from ..core.kinematics import check_kinematics
 from ..core.lip import Array, integrate
 from .engine import Engine
 from .handover import handover_error
@@ -41,6 +43,21 @@ from .record import LoopMode, TickRecord, TickTiming
 from .settings import Settings
 
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidate:
+    """A plan offered, validated and prepared, waiting for the next tick."""
+
+    schedule: SupportSchedule  # with the phases in reach built
+    controller: RecedingHorizonController | None  # a first plan's own controller
+    engine: Engine  # it was prepared for
+    epoch_ns: int  # the time axis it is on
+    stamp_ns: int
+
+    @property
+    def plan(self) -> FootstepPlan:
+        return self.schedule.plan
 
 
 def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
@@ -84,7 +101,8 @@ class WalkingLoop:
         self.controller: RecedingHorizonController | None = None
         self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
         self._plan_stamp: int | None = None
-        self._pending: tuple[FootstepPlan, int] | None = None  # (plan, stamp) offered
+        self._pending: _Candidate | None = None  # the plan offered, prepared
+        self.hold = None  # the safe mode (safety.py) when not None
         self._measured: tuple[int, Array] | None = None  # (stamp [ns], state)
         self._model: Array | None = None  # own model: state at _model_t
         self._model_t: int | None = None  # [ns] on the axis
@@ -127,6 +145,11 @@ class WalkingLoop:
     def close(self) -> None:
         self.rebuild.close()
 
+    def plans(self) -> list[FootstepPlan]:
+        """The plan in use and the one offered next (what a parameter change must fit)."""
+        out = [self.controller.plan] if self.controller is not None else []
+        return out + ([self._pending.plan] if self._pending is not None else [])
+
     @property
     def last_tick_ns(self) -> int | None:
         """ROS time [ns] of the last control instant ticked."""
@@ -141,68 +164,158 @@ class WalkingLoop:
             return f'frame {frame_id!r}, expected {world!r}'
         return None
 
-    def offer_plan(self, plan: StampedPlan) -> str | None:
-        """Validate a plan now; it replaces the plan in use at the next tick (if the support
-        agrees then). Returns the reason it was refused, or None."""
+    def offer_plan(self, plan: StampedPlan, now_ns: int | None = None) -> str | None:
+        """Validate and prepare a plan now, off the control path: its frame, stamp, timing
+        and kinematic limits, then its support schedule with the phases the preview reaches
+        from ``now_ns`` (ROS time; default: the plan's start). The next tick swaps it in if
+        the robot can join it then (``_take_plan``). A plan offered before that replaces it.
+        Returns the reason it was refused, or None."""
         reason = self._frame_error(plan.frame_id)
         if reason:
             return self._refuse(Source.PLAN, reason)
-        if not plan.footsteps:
-            return self._refuse(Source.PLAN, 'empty plan')
+        if len(plan) < 2:
+            return self._refuse(Source.PLAN, 'empty plan' if not len(plan) else
+                                f'a footstep plan needs at least 2 footsteps, got {len(plan)}')
         stamp = plan.stamp_ns
         if self._plan_stamp and stamp and stamp < self._plan_stamp:
             return self._refuse(Source.PLAN, f'stale: stamped '
                                 f'{(self._plan_stamp - stamp) * 1e-9:.3f} s before the plan '
                                 'in use')
-        epoch = self.epoch_ns if self.epoch_ns is not None else plan.footsteps[0].touchdown_ns
+        start = int(plan.touchdowns_ns[0])
+        if (self.settings.retime_late_plans and now_ns is not None and start < now_ns
+                and not self.walking):
+            plan = plan.shifted(now_ns - start)
+            self._report(Level.WARN, Source.PLAN, f'plan of {len(plan)} footsteps started '
+                         f'{(now_ns - start) * 1e-9:.3f} s ago: re-timed to start now '
+                         '(retime_late_plans)')
+            start = now_ns
+        epoch = self.epoch_ns if self.epoch_ns is not None else start
+        engine = self.engine
         try:
-            core_plan = plan.on_axis(epoch, self.engine.params.timing.double_support_duration)
+            core_plan = plan.on_axis(epoch, engine.params.timing.double_support_duration)
+            check_kinematics(core_plan.array, self.settings.kinematic_limits)
+            t = (now_ns - epoch) * 1e-9 if now_ns is not None else core_plan[0].time
+            candidate = self._prepare(core_plan, engine, max(t, core_plan[0].time))
         except InputError as exc:
             return self._refuse(Source.PLAN, str(exc))
-        self.epoch_ns = epoch
-        self._pending = (core_plan, stamp)
+        self._pending = _Candidate(candidate[0], candidate[1], engine, epoch, stamp)
         return None
 
-    def offer_state(self, state: Array, stamp_ns: int, frame_id: str = '') -> str | None:
-        """The newest CoM state (3, 2) estimated at ``stamp_ns``; returns the reason it was
-        refused, or None."""
+    @property
+    def walking(self) -> bool:
+        """Whether a plan is being walked (the node publishes references on it)."""
+        return self.controller is not None and self.hold is None
+
+    def _prepare(self, plan: FootstepPlan, engine: Engine, t: float
+                 ) -> tuple[SupportSchedule, RecedingHorizonController | None]:
+        """The plan's schedule with the phases in reach from t (and, for a first plan, its
+        controller): the work a plan costs, done once, off the tick."""
+        if self.controller is not None and engine is self.engine:
+            return self.controller.prepare_plan(plan, t), None
+        controller = engine.controller(plan)
+        return controller.prepare_plan(plan, t), controller
+
+    def offer_state(self, state: Array, stamp_ns: int, frame_id: str = '',
+                    height: float | None = None) -> str | None:
+        """The newest CoM state (3, 2) estimated at ``stamp_ns`` (``height``: its CoM height
+        z, checked against com_height when given); returns the reason it was refused, or
+        None. A state older than the one in force, one with the CoM at another height, or
+        further than ``max_com_distance`` from the support polygon at its stamp is refused
+        (the last good state stays in force); its age is judged at the tick."""
         reason = self._frame_error(frame_id)
         if reason:
             return self._refuse(Source.STATE, reason)
         try:
-            self._measured = (int(stamp_ns), check_state(np.array(state, dtype=float)))
+            state = check_state(np.array(state, dtype=float))
         except InputError as exc:
             return self._refuse(Source.STATE, str(exc))
+        stamp = int(stamp_ns)
+        cfg = self.settings
+        if self._measured is not None and stamp < self._measured[0]:
+            return self._refuse(Source.STATE, f'out of order: stamped '
+                                f'{(self._measured[0] - stamp) * 1e-9:.4f} s before the state '
+                                'in force')
+        h = self.engine.params.lip.com_height
+        if height is not None and not abs(height - h) <= cfg.com_height_tolerance:
+            return self._refuse(Source.STATE, f'CoM height {height:.3f} m is not com_height '
+                                f'{h:g} m (com_height_tolerance {cfg.com_height_tolerance:g}'
+                                ' m)')
+        if self.controller is not None and self.epoch_ns is not None:
+            support = self.controller.schedule.phase_at((stamp - self.epoch_ns) * 1e-9)
+            far = -float(support.polygon.margin(state[0]))
+            if not far <= cfg.max_com_distance:
+                return self._refuse(Source.STATE, f'CoM ({state[0, 0]:.3f}, {state[0, 1]:.3f})'
+                                    f' m is {far:.3f} m from the support {support.label} '
+                                    f'(max_com_distance {cfg.max_com_distance:g} m)')
+        self._measured = (stamp, state)
         return None
 
+    def _fresh_state(self, t_ns: int, epoch_ns: int | None = None) -> Array | None:
+        """The measured state brought to the control instant t_ns, if state feedback is on
+        and it is fresh (neither stale nor from the future), else None."""
+        cfg = self.settings
+        if not cfg.state_feedback or self._measured is None:
+            return None
+        stamp, state = self._measured
+        age_ns = (self._epoch() if epoch_ns is None else epoch_ns) + t_ns - stamp
+        if age_ns < -self.engine.control_period_ns or age_ns > cfg.state_timeout * 1e9:
+            return None
+        return integrate(state, self.jerk, age_ns * 1e-9) if age_ns else state.copy()
+
+    def _epoch(self) -> int:
+        if self.epoch_ns is not None:
+            return self.epoch_ns
+        return self._pending.epoch_ns
+
     def _take_plan(self, t_ns: int) -> None:
-        """Use the pending plan from the control instant t_ns on, if it agrees with the
-        support in use."""
-        plan, stamp = self._pending
+        """Use the pending plan from the control instant t_ns on, if the robot can join it:
+        its support agrees with the one in use, and the state (measured, else the loop's own
+        model, else at rest on the plan's initial stance) can follow it."""
+        cand = self._pending
         self._pending = None
-        if self.controller is None:
+        t = t_ns * 1e-9
+        if cand.engine is not self.engine:  # a rebuild came in between: prepare it again
             try:
-                self.controller = self.engine.controller(plan)
+                cand = _Candidate(*self._prepare(cand.plan, self.engine, t), self.engine,
+                                  cand.epoch_ns, cand.stamp_ns)
             except InputError as exc:
                 self._refuse(Source.PLAN, str(exc))
                 return
+        reason = self._join_error(cand, t_ns)
+        if reason:
+            self._refuse(Source.PLAN, reason)
+            return
+        if cand.controller is not None:
+            self.controller = cand.controller
+            self.epoch_ns = cand.epoch_ns
+            self._model = None  # at rest on the new plan's initial stance
         else:
-            try:
-                new = SupportSchedule(plan, self.engine.params.timing.double_support_duration,
-                                      self.engine.params.foot)
-            except InputError as exc:  # validated with another T_d than the one now in use
-                self._refuse(Source.PLAN, str(exc))
-                return
-            reason = handover_error(self.controller.schedule, new, t_ns * 1e-9,
-                                    self.settings.plan_position_tolerance,
-                                    self.settings.plan_yaw_tolerance)
-            if reason:
-                self._refuse(Source.PLAN, reason)
-                return
-            self.controller.set_plan(plan)
-        self._plan_stamp = stamp or self._plan_stamp
+            self.controller.set_plan(cand.schedule)
+        self._plan_stamp = cand.stamp_ns or self._plan_stamp
+        plan = cand.plan
         self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
-                     f'{t_ns * 1e-9:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
+                     f'{t:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
+
+    def _join_error(self, cand: _Candidate, t_ns: int) -> str | None:
+        """Why the robot cannot join the candidate plan at t_ns, or None."""
+        t = t_ns * 1e-9
+        schedule = cand.schedule
+        measured = self._fresh_state(t_ns, cand.epoch_ns)
+        if cand.controller is not None and measured is None:
+            # no state: the model starts at rest on the plan's initial stance, which the plan
+            # must still be on
+            if schedule.index_at(t) != 0:
+                phase = schedule.phase_at(t)
+                return (f'plan already under way: at t = {t:.3f} s it is in {phase.label} '
+                        f'(its initial stance ended at {schedule.phases[0].end:.3f} s); no '
+                        'measured state to join it (publish com_state, send a plan that '
+                        'starts later, or set retime_late_plans)')
+            return None
+        if cand.controller is None:
+            return handover_error(self.controller.schedule, schedule, t,
+                                  self.settings.plan_position_tolerance,
+                                  self.settings.plan_yaw_tolerance)
+        return None
 
     # -- the rebuild ---------------------------------------------------------------------------
 
@@ -280,13 +393,13 @@ class WalkingLoop:
         newest state, the solve, the references. None when there is nothing to tick (no plan
         yet, or the instant was ticked already)."""
         started = time.perf_counter()
-        if self.epoch_ns is None:
+        if self.epoch_ns is None and self._pending is None:
             return None
         period = self.engine.control_period_ns
-        t_ns = (now_ns - self.epoch_ns) // period * period
+        t_ns = (now_ns - self._epoch()) // period * period
         self._swap_engine(t_ns)
         period = self.engine.control_period_ns
-        t_ns = (now_ns - self.epoch_ns) // period * period
+        t_ns = (now_ns - self._epoch()) // period * period
         if self._last_t is not None and t_ns <= self._last_t:
             return None
         if self._pending is not None:

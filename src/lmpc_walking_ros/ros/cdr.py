@@ -2,15 +2,23 @@
 with the alignment arithmetic written once: a value of n bytes starts at a multiple of n
 counted from the end of the 4-byte encapsulation header.
 
-The node's hot-path encoders (``conversions.py``) use it: filling rclpy's message objects and
-converting them costs several times more (``lmpc-walking-bench-node --encoders``); each encoder
-is tested to deserialise with rclpy into the message it stands for.
+It also reads the one message the node takes in raw, the footstep plan's ``nav_msgs/Path``
+(:func:`read_path`): rclpy's deserialiser builds five Python objects per pose (about 0.1 s
+for 5000 footsteps here), numpy reads the same bytes in a few hundred microseconds.
+
+The node's hot-path encoders (``conversions.py``) use the writer: filling rclpy's message
+objects and converting them costs several times more (``lmpc-walking-bench-node
+--encoders``); each encoder is tested to deserialise with rclpy into the message it stands
+for.
 """
 
 from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
 
 HEADER = b'\x00\x01\x00\x00'  # CDR, little endian
 NS = 1_000_000_000
@@ -78,3 +86,69 @@ class CdrWriter:
 
     def bytes(self) -> bytes:
         return bytes(self.buf)
+
+
+# -- reading: a nav_msgs/Path taken raw (the footstep plan) -----------------------------------
+
+class CdrError(ValueError):
+    """Bytes that are not the CDR of the message they should be."""
+
+
+def _align(offset: int, n: int) -> int:
+    return offset + (-offset % n)
+
+
+def _read_string(buf: bytes, offset: int) -> tuple[str, int]:
+    """(string, offset after it) of a CDR string at ``offset`` (after the 4-byte header)."""
+    offset = _align(offset, 4)
+    (n,) = _U32.unpack_from(buf, 4 + offset)
+    start = 4 + offset + 4
+    if n < 1 or start + n > len(buf) or buf[start + n - 1] != 0:
+        raise CdrError(f'bad string of length {n} at offset {offset}')
+    return buf[start:start + n - 1].decode('utf-8', 'replace'), offset + 4 + n
+
+
+def read_path(buf: bytes) -> tuple[int, str, NDArray[np.int64], NDArray[np.float64]]:
+    """A serialized ``nav_msgs/Path`` as (stamp [ns], frame_id, stamps [ns] (n,), poses (n, 7)
+    [x, y, z, qx, qy, qz, qw]), read with numpy whatever its length.
+
+    The poses after the first one are one numpy record each when their frame ids have the
+    same length (the usual case: every pose in the plan's frame); otherwise they are read one
+    by one. Raises :class:`CdrError` if the bytes do not hold a whole Path.
+    """
+    try:
+        if buf[:2] != HEADER[:2]:
+            raise CdrError('not little-endian CDR')
+        sec, nsec = _TIME.unpack_from(buf, 4)
+        frame, off = _read_string(buf, 8)
+        off = _align(off, 4)
+        (n,) = _U32.unpack_from(buf, 4 + off)
+        off += 4
+        if n > (len(buf) - 4 - off) // 68:  # a pose takes 68 bytes at least
+            raise CdrError(f'{n} poses cannot fit in {len(buf)} bytes')
+        stamps = np.empty(n, dtype=np.int64)
+        poses = np.empty((n, 7))
+        i = 0
+        while i < n:
+            off = _align(off, 4)
+            if i == 1 and n > 1:  # the rest at once, if they share pose 1's layout
+                (length,) = _U32.unpack_from(buf, 4 + off + 8)
+                head = _align(12 + length, 8)  # pose 1 starts on 8 bytes (pose 0 ends on 8)
+                dtype = np.dtype([('sec', '<i4'), ('nsec', '<u4'), ('len', '<u4'),
+                                  ('chars', f'V{head - 12}'), ('pose', '<f8', (7,))])
+                if off % 8 == 0 and 4 + off + (n - 1) * dtype.itemsize <= len(buf):
+                    block = np.frombuffer(buf, dtype, count=n - 1, offset=4 + off)
+                    if np.all(block['len'] == length):
+                        stamps[1:] = block['sec'].astype(np.int64) * NS + block['nsec']
+                        poses[1:] = block['pose']
+                        break
+            s, ns = _TIME.unpack_from(buf, 4 + off)
+            _, off = _read_string(buf, off + 8)
+            off = _align(off, 8)
+            poses[i] = struct.unpack_from('<7d', buf, 4 + off)
+            stamps[i] = s * NS + ns
+            off += 56
+            i += 1
+    except (struct.error, IndexError, UnicodeDecodeError) as exc:
+        raise CdrError(f'truncated or malformed Path: {exc}') from None
+    return sec * NS + nsec, frame, stamps, poses

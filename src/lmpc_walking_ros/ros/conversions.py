@@ -27,9 +27,9 @@ from ..core.errors import InputError, PlanError
 from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array
 from ..core.polygons import foot_corners
-from ..loop.inout import StampedPlan, TimedFootstep
+from ..loop.inout import StampedPlan
 from ..loop.record import NAMES
-from .cdr import NS, CdrWriter
+from .cdr import NS, CdrError, CdrWriter, read_path
 
 # -- time -------------------------------------------------------------------------------------
 
@@ -55,39 +55,72 @@ def duration_ns(d: Duration) -> int:
 
 # -- orientation -----------------------------------------------------------------------------
 
-def yaw_of(q: Quaternion) -> float:
-    """Yaw (rotation about z) of a quaternion; InputError if it is not finite or is zero."""
-    x, y, z, w = q.x, q.y, q.z, q.w
-    norm2 = x * x + y * y + z * z + w * w
-    if not math.isfinite(norm2) or norm2 < 1e-12:
-        raise InputError(f'orientation quaternion is zero or not finite: {(x, y, z, w)}')
-    return math.atan2(2.0 * (w * z + x * y), norm2 - 2.0 * (y * y + z * z))
-
-
 def quaternion_of_yaw(yaw: float) -> Quaternion:
     return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
 
 
 # -- footstep plan ---------------------------------------------------------------------------
 
-def stamped_plan(msg: Path) -> StampedPlan:
-    """The footstep plan of a ``nav_msgs/Path``: ``poses[i].pose`` is the sole centre of
-    footstep i (x, y, yaw; z ignored) and ``poses[i].header.stamp`` its touchdown time.
+MAX_TILT = 0.1  # [rad] a footstep's sole tilted more than this is refused (flat feet, a2)
+
+
+def plan_from_arrays(stamps: NDArray[np.int64], poses: Array, frame_id: str = '',
+                     stamp: int = 0) -> StampedPlan:
+    """The plan of touchdown stamps (n,) [ns] and poses (n, 7) [x, y, z, qx, qy, qz, qw] of
+    the sole centres (z ignored).
+
+    A quaternion need not be of unit norm (the yaw does not depend on it); one that is zero
+    or not finite, or tilts the sole by more than ``MAX_TILT`` (the model's feet are flat on
+    horizontal ground, assumption a2: its yaw would be misread), is refused.
 
     Raises
     ------
     PlanError
-        A zero or non-finite orientation (the loop validates the rest: ``StampedPlan.on_axis``).
+        The first footstep whose orientation cannot be read (the loop validates the rest:
+        ``StampedPlan.on_axis``).
     """
-    steps = []
-    for i, p in enumerate(msg.poses):
-        pos = p.pose.position
-        try:
-            yaw = yaw_of(p.pose.orientation)
-        except InputError as exc:
-            raise PlanError(f'footstep {i}: {exc}') from None
-        steps.append(TimedFootstep(float(pos.x), float(pos.y), yaw, stamp_ns(p.header.stamp)))
-    return StampedPlan(tuple(steps), msg.header.frame_id, stamp_ns(msg.header.stamp))
+    poses = np.asarray(poses, dtype=float).reshape(-1, 7)
+    qx, qy, qz, qw = poses[:, 3:7].T
+    norm2 = qx * qx + qy * qy + qz * qz + qw * qw
+    bad = ~(np.isfinite(norm2) & (norm2 > 1e-12))
+    if bad.any():
+        i = int(bad.argmax())
+        raise PlanError(f'footstep {i}: orientation quaternion is zero or not finite: '
+                        f'{tuple(poses[i, 3:7].tolist())}')
+    with np.errstate(invalid='ignore', divide='ignore'):
+        cos_tilt = (norm2 - 2.0 * (qx * qx + qy * qy)) / norm2  # z axis of the sole, up
+    tilted = ~(cos_tilt >= math.cos(MAX_TILT))
+    if tilted.any():
+        i = int(tilted.argmax())
+        angle = math.degrees(math.acos(max(-1.0, min(1.0, float(cos_tilt[i])))))
+        raise PlanError(f'footstep {i}: the sole is tilted by {angle:.1f} deg (at most '
+                        f'{math.degrees(MAX_TILT):.1f}: feet lie flat on the ground)')
+    yaw = np.arctan2(2.0 * (qw * qz + qx * qy), norm2 - 2.0 * (qy * qy + qz * qz))
+    out = np.empty((len(poses), 3))
+    out[:, :2] = poses[:, :2]
+    out[:, 2] = yaw
+    return StampedPlan(out, np.asarray(stamps, dtype=np.int64), frame_id, int(stamp))
+
+
+def stamped_plan(msg: Path) -> StampedPlan:
+    """The footstep plan of a ``nav_msgs/Path``: ``poses[i].pose`` is the sole centre of
+    footstep i (x, y, yaw; z ignored) and ``poses[i].header.stamp`` its touchdown time
+    (PlanError as :func:`plan_from_arrays`)."""
+    poses = np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z,
+                       p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
+                       p.pose.orientation.w) for p in msg.poses], dtype=float).reshape(-1, 7)
+    stamps = np.array([stamp_ns(p.header.stamp) for p in msg.poses], dtype=np.int64)
+    return plan_from_arrays(stamps, poses, msg.header.frame_id, stamp_ns(msg.header.stamp))
+
+
+def stamped_plan_cdr(data: bytes) -> StampedPlan:
+    """:func:`stamped_plan` of a serialized ``nav_msgs/Path`` (the node takes plans raw:
+    ``cdr.read_path``, numpy whatever the plan's length)."""
+    try:
+        stamp, frame, stamps, poses = read_path(data)
+    except CdrError as exc:
+        raise PlanError(str(exc)) from None
+    return plan_from_arrays(stamps, poses, frame, stamp)
 
 
 def path_from_plan(plan: FootstepPlan, epoch_ns: int, frame_id: str,
@@ -109,24 +142,36 @@ def path_from_plan(plan: FootstepPlan, epoch_ns: int, frame_id: str,
 
 # -- CoM state and references ----------------------------------------------------------------
 
-def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array]:
-    """(stamp [ns], state (3, 2)) of a ``com_state`` message (its first point).
-
-    Raises
-    ------
-    InputError
-        No point, a missing transform, velocity or acceleration, or a non-finite value.
-    """
+def _point_state(msg: MultiDOFJointTrajectory, what: str) -> tuple[Array, float]:
+    """(state (3, 2), CoM height z) of point 0 (InputError if a field is missing or not
+    finite)."""
     if not msg.points:
-        raise InputError('com_state has no point')
+        raise InputError(f'{what} has no point')
     p = msg.points[0]
     if not (p.transforms and p.velocities and p.accelerations):
-        raise InputError(f'com_state point 0 needs a transform, a velocity and an '
+        raise InputError(f'{what} point 0 needs a transform, a velocity and an '
                          f'acceleration, got {len(p.transforms)}, {len(p.velocities)}, '
                          f'{len(p.accelerations)}')
     pos, vel, acc = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear
     state = check_state([[pos.x, pos.y], [vel.x, vel.y], [acc.x, acc.y]])  # finite (3, 2)
-    return stamp_ns(msg.header.stamp), state
+    if not math.isfinite(pos.z):
+        raise InputError(f'{what} has a non-finite CoM height: {pos.z}')
+    return state, float(pos.z)
+
+
+def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array, float]:
+    """(stamp [ns], state (3, 2), CoM height z [m]) of a ``com_state`` message (one point).
+
+    Raises
+    ------
+    InputError
+        No point or several, a missing transform, velocity or acceleration, or a non-finite
+        value.
+    """
+    if len(msg.points) > 1:
+        raise InputError(f'com_state must have one point, got {len(msg.points)}')
+    state, z = _point_state(msg, 'com_state')
+    return stamp_ns(msg.header.stamp), state, z
 
 
 # A trajectory point in CDR: 1 transform (translation, rotation: 7 doubles), 1 velocity twist
@@ -190,8 +235,8 @@ def trajectory_cdr_arrays(stamp: int, frame_id: str, joint: str, height: float,
 def reference_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, int, Array]:
     """(stamp [ns], time_from_start of point 0 [ns], state (3, 2) of point 0) of a
     ``com_reference``; InputError as :func:`state_from_msg`."""
-    stamp, state = state_from_msg(msg)
-    return stamp, duration_ns(msg.points[0].time_from_start), state
+    state, _ = _point_state(msg, 'com_reference')
+    return stamp_ns(msg.header.stamp), duration_ns(msg.points[0].time_from_start), state
 
 
 def zmp_cdr(zmp: Array, stamp: int, frame_id: str) -> bytes:

@@ -13,8 +13,8 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
+import lifecycle_msgs.msg
 from diagnostic_msgs.msg import DiagnosticStatus
-from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
@@ -44,10 +44,17 @@ class WalkingPatternGenerator(LifecycleNode):
 
     def __init__(self, node_name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        parameters.declare(self)
-        self.add_pre_set_parameters_callback(self._report_descriptor_refusals)
+        unknown = parameters.declare(self)  # StartupParameterError: main exits (code 2)
+        for name in unknown:
+            self.get_logger().warning(f'parameter {name!r} given at start-up is not a '
+                                      'parameter of this node: ignored')
+        self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
+        self._guard_change_state()
+        self._failures: dict[tuple[str, str], int] = {}  # callback failures by where and what
+        self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
+        self._diagnostics_due = False  # a safety event: publish /diagnostics after the tick
         self.settings: Settings | None = None  # the parameters in force (from configure on)
         self.loop: WalkingLoop | None = None
         self.stats = TickStats()
@@ -109,10 +116,13 @@ class WalkingPatternGenerator(LifecycleNode):
         d = io.DIAGNOSTICS
         self._pubs[d.name] = self.create_publisher(d.type, d.name, d.qos,
                                                    event_callbacks=io.QUIET_PUBLISHER)
+        self._plan_inbox = None
         self._subs = [
             self.create_subscription(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name,
-                                     self._on_plan, io.FOOTSTEP_PLAN.qos),
-            self.create_subscription(io.COM_STATE.type, io.COM_STATE.name, self._on_state,
+                                     self.guarded('footstep_plan subscription', self._on_plan),
+                                     io.FOOTSTEP_PLAN.qos, raw=True),
+            self.create_subscription(io.COM_STATE.type, io.COM_STATE.name,
+                                     self.guarded('com_state subscription', self._on_state),
                                      io.COM_STATE.qos),
         ]
         self._make_timer('diagnostics', 1.0 / settings.diagnostics_rate,
@@ -178,9 +188,69 @@ class WalkingPatternGenerator(LifecycleNode):
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
 
+    # rclpy 7.1.6 lets the RCLError of a transition the state machine does not have from the
+    # current state (``configure`` while active, ...) escape from ``~/change_state`` and from
+    # ``trigger_*`` and end the process (ros2/rclpy issue 1209, fixed upstream later): every
+    # transition is checked against the available ones first, and refused as an answer
+    @property
+    def lifecycle_state(self) -> str:
+        """The label of the current lifecycle state ('unconfigured', 'active', ...)."""
+        return self._state_machine.current_state[1]
+
+    def transition_refusal(self, transition_id: int = 0, label: str = '') -> str | None:
+        """Why the transition (by label, else by id) is not available now, or None."""
+        available = self._state_machine.available_transitions  # (id, label, start, ...)
+        if any((t[1] == label) if label else (t[0] == transition_id) for t in available):
+            return None
+        what = repr(label) if label else f'id {transition_id}'
+        return (f'transition {what} is not available from state {self.lifecycle_state!r} '
+                f'(available: {", ".join(sorted({t[1] for t in available})) or "none"})')
+
+    def _checked(self, transition_id: int, trigger: Callable[[], TransitionCallbackReturn]
+                 ) -> TransitionCallbackReturn:
+        reason = self.transition_refusal(transition_id)
+        if reason:
+            self.get_logger().warning(f'lifecycle request refused: {reason}')
+            return TransitionCallbackReturn.FAILURE
+        return trigger()
+
+    def trigger_configure(self) -> TransitionCallbackReturn:
+        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_CONFIGURE,
+                             super().trigger_configure)
+
+    def trigger_activate(self) -> TransitionCallbackReturn:
+        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_ACTIVATE,
+                             super().trigger_activate)
+
+    def trigger_deactivate(self) -> TransitionCallbackReturn:
+        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_DEACTIVATE,
+                             super().trigger_deactivate)
+
+    def trigger_cleanup(self) -> TransitionCallbackReturn:
+        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_CLEANUP,
+                             super().trigger_cleanup)
+
+    def _guard_change_state(self) -> None:
+        """Put the availability check in front of rclpy's ``~/change_state`` handler."""
+        service = getattr(self, '_service_change_state', None)
+        if service is None:  # enable_communication_interface=False
+            return
+        handle = service.callback
+
+        def change_state(request, response):
+            reason = self.transition_refusal(request.transition.id, request.transition.label)
+            if reason:
+                self.get_logger().warning(f'lifecycle request refused: {reason}')
+                response.success = False
+                return response
+            return handle(request, response)
+
+        service.callback = self.guarded('lifecycle change_state', change_state)
+
     def _make_timer(self, name: str, period: float, callback: Callable[[], None]) -> None:
         self._drop_timer(name)
-        self._loop_timers[name] = self.create_timer(period, callback)
+        self._loop_timers[name] = self.create_timer(period, self.guarded(f'{name} timer',
+                                                                         callback))
 
     def _make_viz_timer(self) -> None:
         rate = self.settings.visualization_rate
@@ -195,6 +265,38 @@ class WalkingPatternGenerator(LifecycleNode):
             self.destroy_timer(timer)
 
     # -- reports -------------------------------------------------------------------------------
+
+    def guarded(self, where: str, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """``callback`` that never raises: an exception is logged once with its traceback,
+        counted and reported in diagnostics (``callback_failed``), and the node goes on."""
+
+        def run(*args: Any) -> Any:
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: BLE001 - no callback ends the process
+                self.callback_failed(where, exc)
+                return None
+
+        run.__name__ = getattr(callback, '__name__', where)
+        return run
+
+    def callback_failed(self, where: str, exc: BaseException) -> None:
+        """Report an exception out of a callback (ours, or rclpy's own caught by ``spin``):
+        the first of its kind with the traceback, the next ones in one line (throttled);
+        all counted. Nothing is reported once the context is shut down (the process is
+        ending: a publisher of a dead context raises)."""
+        if not self.context.ok():
+            return
+        text = f'{type(exc).__name__}: {exc}'
+        key = (where, text)
+        count = self._failures[key] = self._failures.get(key, 0) + 1
+        if count == 1:
+            trace = ''.join(traceback.format_exception(exc))
+            self.get_logger().error(f'exception in {where} (the node goes on): {trace}')
+        else:
+            self.get_logger().error(f'exception in {where} again ({count} times): {text}',
+                                    throttle_duration_sec=1.0)
+        self.stats.callback_error(f'{where}: {text}')
 
     def _refused(self, what: str, reason: str) -> None:
         self.get_logger().error(f'{what} refused: {reason}')
@@ -224,20 +326,23 @@ class WalkingPatternGenerator(LifecycleNode):
 
     # -- parameters ----------------------------------------------------------------------------
 
-    def _report_descriptor_refusals(self, params: list[Parameter]) -> list[Parameter]:
-        """Log and count what rclpy's descriptor check is about to refuse (it refuses it
-        itself, with the same reason, right after this callback)."""
-        for p in params:
+    def _pre_set_parameters(self, params: list[Parameter]) -> list[Parameter]:
+        """Values as users type them (``ros2 param set ... alpha 3``: an integer for a
+        double) made the declared type; then log and count what rclpy's descriptor check is
+        about to refuse (it refuses it itself, with the same reason, right after this)."""
+        out = [parameters.coerced(p) for p in params]
+        for p in out:
             reason = range_error(p.name, p.value)
             if reason and not self._reverting:
                 self._refused_parameters(reason)
-        return params
+        return out
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         mine = [p for p in params if p.name in SPECS]
         if not mine or self._reverting:
             return SetParametersResult(successful=True)
-        reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine})
+        plans = self.loop.plans() if self.loop is not None else ()
+        reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine}, plans)
         if reason:
             self._refused_parameters(reason)
             return SetParametersResult(successful=False, reason=reason)
@@ -274,34 +379,41 @@ class WalkingPatternGenerator(LifecycleNode):
 
     # -- inputs --------------------------------------------------------------------------------
 
-    def _on_plan(self, msg: Path) -> None:
-        """Validate a plan now; the loop takes it at the next tick."""
+    def _on_plan(self, data: bytes) -> None:
+        """Keep the newest plan (serialized: taking it in is done once, after a tick, and a
+        flood costs one copy per message)."""
         self.received[io.FOOTSTEP_PLAN.name] += 1
+        if self._plan_inbox is not None:
+            self.stats.superseded += 1
+        self._plan_inbox = data
+
+    def _take_in_plan(self, now_ns: int) -> None:
+        """The newest plan received, validated and prepared now (off the control path: after
+        a tick's references are out, or before the first one); the loop swaps it in at the
+        next tick."""
+        data, self._plan_inbox = self._plan_inbox, None
+        if data is None:
+            return
         try:
-            plan = cv.stamped_plan(msg)
+            plan = cv.stamped_plan_cdr(data)
         except InputError as exc:
             self._refused(io.FOOTSTEP_PLAN.name, str(exc))
             return
-        self.loop.offer_plan(plan)
+        self.loop.offer_plan(plan, now_ns)
 
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
         try:
-            stamp, state = cv.state_from_msg(msg)
+            stamp, state, height = cv.state_from_msg(msg)
         except InputError as exc:
             self._refused(io.COM_STATE.name, str(exc))
             return
-        self.loop.offer_state(state, stamp, msg.header.frame_id)
+        self.loop.offer_state(state, stamp, msg.header.frame_id, height)
 
     # -- the loop ------------------------------------------------------------------------------
 
     def _on_control_timer(self) -> None:
-        try:
-            self.tick()
-        except Exception:  # noqa: BLE001 - the loop must survive a bug; it is reported
-            reason = 'internal error in the tick: ' + traceback.format_exc(limit=3)
-            self.get_logger().error(reason, throttle_duration_sec=1.0)
-            self.stats.error(reason.splitlines()[-1])
+        self.tick()
 
     def tick(self, now_ns: int | None = None) -> bool:
         """One control instant: the loop's tick, its references and record published.
@@ -313,9 +425,12 @@ class WalkingPatternGenerator(LifecycleNode):
         if not self.active or self.loop is None:
             return False
         now = self.get_clock().now().nanoseconds if now_ns is None else now_ns
+        if self.loop.controller is None:
+            self._take_in_plan(now)  # nothing walks yet: the first plan can start now
         out = self.loop.tick(now)
         self._follow_control_period()
         if out is None:
+            self._take_in_plan(now)
             return False
         timing = out.timing
         mark = time.perf_counter()
@@ -327,6 +442,10 @@ class WalkingPatternGenerator(LifecycleNode):
         self.stats.add(out.record)
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
         self.loop.prepare_next()  # the next window's rows and warm start, off the path
+        self._take_in_plan(now)  # a new plan, for the next tick
+        if self._diagnostics_due:
+            self._diagnostics_due = False
+            self.publish_diagnostics(reset=False)
         timing.cpu = time.thread_time() - cpu
         for observe in self.tick_observers:
             observe(out.record)
@@ -403,8 +522,10 @@ class WalkingPatternGenerator(LifecycleNode):
             status.message = 'inactive: holding'
         return status
 
-    def publish_diagnostics(self) -> None:
+    def publish_diagnostics(self, reset: bool = True) -> None:
+        """``/diagnostics`` now (the timer's, which starts a new statistics window; or, with
+        ``reset`` false, an immediate report of a safety event between two of them)."""
         pub = self._pubs.get(io.DIAGNOSTICS.name)
         if pub is not None:
             pub.publish(diagnostic_array(self.get_clock().now().to_msg(),
-                                         self.diagnostic_status()))
+                                         self.diagnostic_status(reset)))

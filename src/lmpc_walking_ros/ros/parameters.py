@@ -1,6 +1,15 @@
 """The node's ROS parameters: the table of ``loop/settings.py`` as ``ParameterDescriptor``s
 (types, ranges, descriptions, read-only, choices), declared with the shipped parameters file's
-values as defaults."""
+values as defaults, and the values users type made what the table expects.
+
+rclpy refuses an integer for a double parameter (``alpha: 10`` in a file, ``-p alpha:=3``,
+``ros2 param set ... alpha 3``) and raises on an out-of-range value at declare time, with a
+traceback. So the overrides (file, command line, ``parameter_overrides``) are coerced and
+checked against the table before anything is declared (:func:`declare`): an invalid one raises
+:class:`StartupParameterError` naming the parameter, the value and the allowed range (``main``
+logs it in one line and exits with code 2); at run time the node's pre-set callback coerces
+the same way (:func:`coerced`).
+"""
 
 from __future__ import annotations
 
@@ -13,13 +22,25 @@ from rcl_interfaces.msg import (
     ParameterType,
 )
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
-from ..loop.settings import SPECS, default_values
+from ..core.errors import InputError
+from ..loop.settings import SPECS, coerce, default_values, range_error
 from .share import params_file
 
 ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
              str: ParameterType.PARAMETER_STRING, bool: ParameterType.PARAMETER_BOOL,
              list: ParameterType.PARAMETER_DOUBLE_ARRAY}
+# parameters rclpy itself declares or reads: not ours, never reported as unknown
+ROS_OWN = ('use_sim_time', 'start_type_description_service')
+
+
+class StartupParameterError(InputError):
+    """Parameters given at start-up that the node cannot take (one reason per parameter)."""
+
+    def __init__(self, reasons: list[str]) -> None:
+        super().__init__('; '.join(reasons))
+        self.reasons = reasons
 
 
 def descriptor(name: str) -> ParameterDescriptor:
@@ -35,11 +56,49 @@ def descriptor(name: str) -> ParameterDescriptor:
     return d
 
 
-def declare(node: Node, defaults: dict[str, Any] | None = None) -> None:
-    """Declare every parameter of the table on ``node`` (overrides apply); defaults: the
-    shipped ``config/hrp2.yaml`` (from the ament share directory in a colcon install)."""
+def coerced(param: Parameter) -> Parameter:
+    """``param`` with its value made the table's type where that is lossless (an integer for
+    a double, a list of numbers for a double array), else unchanged."""
+    if param.name not in SPECS or param.type_ == Parameter.Type.NOT_SET:
+        return param
+    value = coerce(param.name, param.value)
+    if value is param.value or (isinstance(value, list) and not value):
+        return param
+    new = Parameter(param.name, value=value)
+    return param if new.type_ == param.type_ and new.value == param.value else new
+
+
+def declare(node: Node, defaults: dict[str, Any] | None = None) -> list[str]:
+    """Declare every parameter of the table on ``node`` (overrides apply, coerced); defaults:
+    the shipped ``config/hrp2.yaml`` (from the ament share directory in a colcon install).
+
+    Returns the names of overrides that are not parameters of this node (ignored by rclpy;
+    the node warns of them).
+
+    Raises
+    ------
+    StartupParameterError
+        An override of the wrong type, out of its range (named with the range), before any
+        parameter is declared.
+    """
     defaults = defaults or default_values(params_file())
+    # rclpy 7.1.6 keeps the node's overrides (file, command line, parameter_overrides) in
+    # this dict and reads it in declare_parameters; it has no public accessor
+    overrides: dict[str, Parameter] = getattr(node, '_parameter_overrides', {})
+    reasons, unknown = [], []
+    for name, param in list(overrides.items()):
+        if name not in SPECS:
+            if name not in ROS_OWN and not name.startswith('qos_overrides.'):
+                unknown.append(name)
+            continue
+        param = overrides[name] = coerced(param)
+        reason = range_error(name, param.value, read_only=False)
+        if reason:
+            reasons.append(reason)
+    if reasons:
+        raise StartupParameterError(reasons)
     node.declare_parameters('', [(name, defaults[name], descriptor(name)) for name in SPECS])
+    return unknown
 
 
 def values(node: Node) -> dict[str, Any]:

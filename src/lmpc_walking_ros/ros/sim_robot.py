@@ -38,6 +38,7 @@ class SimulatedRobot(Node):
         # the simulator's time is seconds after t0_ns, like the generator's axis
         self.sim = LipSimulator(lip, state, 0.0, dt, pushes)
         self.frame_id = frame_id
+        self.height = lip.com_height  # the LIP's CoM stays at its height
         self.jerk = np.zeros(2)
         self.references = 0
         self.last_reference_ns: int | None = None
@@ -77,5 +78,5 @@ class SimulatedRobot(Node):
         self.steps += 1
 
     def publish_state(self) -> None:
-        self.pub.publish(cv.trajectory_cdr(self.now_ns, self.frame_id, 'com', 0.0,
+        self.pub.publish(cv.trajectory_cdr(self.now_ns, self.frame_id, 'com', self.height,
                                            [(0, self.sim.measure())]))
