@@ -248,6 +248,10 @@ def test_markers_of_a_span_keep_the_window():
     assert feet == [1, 2, 3]  # SS1 at 1.0 s ... DS2-3 on [2.4, 2.5)
     hulls = sorted(m.id for m in markers if m.ns == 'double_support')
     assert hulls == [2, 3]
+    long = _schedule(walking_plan(4997))  # 5000 footsteps: only the span's phases are built
+    markers = cv.support_markers(long, EPOCH, 'world', span=(1.0, 2.5)).markers
+    assert sorted(m.id for m in markers if m.ns == 'footprints') == [1, 2, 3]
+    assert len(long._built) <= 5
 
 
 def test_small_messages_cdr_deserialise_to_the_messages():

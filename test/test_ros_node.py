@@ -401,3 +401,34 @@ def test_plan_publisher_default_plan_reaches_the_node(harness):
     finally:
         h.executor.remove_node(planner)
         planner.destroy_node()
+
+
+def test_floods_keep_the_newest_and_take_in_one_plan_per_tick(harness):
+    """Plans and states arriving far faster than the loop: only the newest of each is taken
+    (older plans are dropped by the depth-1 queue or superseded unread in the node), at most
+    one plan is taken in per tick (after its references), and every tick still publishes."""
+    h = harness
+    plan = default_plan()
+    h.send_plan(plan)
+    h.tick(0)
+    state = initial_state(h.node.controller.schedule)
+    for k in range(1, 4):
+        for i in range(20):
+            msg = cv.path_from_plan(shifted(plan, 3, dx=0.001 * (i + 20 * k)), EPOCH, 'world')
+            msg.header.stamp = cv.time_msg(EPOCH + 100 * k + i)
+            h.plan_pub.publish(msg)
+            for j in range(5):
+                s = state.copy()
+                s[0, 0] += 1e-4 * j
+                h.state_pub.publish(trajectory_msg(EPOCH + k * h.period_ns - 5 + j, 'world',
+                                                   'com', 0.814, [(0, s)]))
+            h.spin(2)
+        h.spin(50)
+        assert finite_reference(h.tick(k))  # takes in the newest plan, for the next tick
+        swapped = 0.001 * (20 * k - 1) if k > 1 else 0.0  # the newest of the previous burst
+        assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + swapped)
+    assert h.node.stats.refused == 0
+    assert h.node.loop._measured[0] == EPOCH + 3 * h.period_ns - 1  # the newest state
+    assert [r['open_loop'] for r in h.records()[1:]] == [0.0, 0.0, 0.0]
+    h.tick(4)
+    assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.079)

@@ -214,3 +214,30 @@ def test_startup_values_are_checked_before_declaring():
                     Parameter(name, value=value)])
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_parameter_churn_without_a_jump(walking):
+    """A change every other tick (20 a second on the 5 ms loop's scale), valid and invalid,
+    rebuilding and not: the references stay continuous (open loop: each tick starts from the
+    previous point 0) and finite, the invalid ones are refused with their reasons."""
+    h = walking
+    changes = [('alpha', 9.0), ('alpha', -1.0), ('reference_preview_points', 5),
+               ('variable_horizon', 0), ('beta', 2.5), ('com_height', 9.0), ('alpha', 11),
+               ('max_step_length', 0.5), ('double_support_duration', 0.9),
+               ('state_timeout', 0.06)]
+    refused = 0
+    before = reference_state(h.got['com_reference'][-1])
+    for k in range(40, 100):
+        if k % 2 == 0:
+            name, value = changes[(k // 2) % len(changes)]
+            ok = h.node.set_parameters([Parameter(name, value=value)])[0].successful
+            refused += not ok
+        if k % 10 == 5:
+            h.node.loop.rebuild.wait(timeout=60)  # let some rebuilds land mid-walk
+        after = reference_state(h.tick(k))
+        assert np.all(np.isfinite(after))
+        assert np.linalg.norm(after[0] - before[0]) < 0.5 * h.period_ns * 1e-9  # < 0.5 m/s
+        before = after
+    assert refused == 12 and h.node.stats.refused == 12  # -1, 0, 9.0 and 0.9 (the plan), x3
+    assert h.node.get_parameter('alpha').value == 11.0
+    assert all(r['status'] == 0 for r in h.records())

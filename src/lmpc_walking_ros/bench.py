@@ -387,6 +387,76 @@ def intake_figures(lengths: tuple[int, ...] = (15, 35, 500, 5000), repeats: int 
     return out
 
 
+def loop_intake_figures(lengths: tuple[int, ...] = (15, 35, 500, 5000),
+                        repeats: int = 10) -> list:
+    """A new plan through the node's path, on the shipped 5 ms loop (medians over
+    ``repeats``, us): off the tick, the serialized Path read (``stamped_plan_cdr``) and the
+    loop's intake (``offer_plan``: validation, kinematic limits, the schedule with the phases
+    in reach); on it, the tick that swaps it in against the next tick on the same plan, both
+    less their solve (thread CPU time, so the figures hold on a loaded machine). Their
+    difference is the tick's cost of a new plan."""
+    from rclpy.serialization import serialize_message
+
+    from .loop.engine import build_engine
+    from .loop.inout import StampedPlan
+    from .loop.settings import Settings, default_values
+    from .loop.walking_loop import WalkingLoop
+    from .ros import conversions as cv
+
+    settings = Settings.from_values(default_values())
+    loop = WalkingLoop(build_engine(settings))
+    period = settings.control_period_ns
+    epoch = 10 * cv.NS
+    loop.offer_plan(StampedPlan.of(walking_plan(max(lengths) - 3), epoch), epoch)
+    k = 0
+    for k in range(round(3e9 / period)):  # walk into the plan (single support on step 3)
+        loop.tick(epoch + k * period)
+    out = []
+    try:
+        for n in lengths:
+            data = serialize_message(cv.path_from_plan(walking_plan(n - 3), epoch, 'world'))
+            figures: dict[str, list[float]] = {key: [] for key in (
+                'read', 'offer', 'take', 'plain', 'take_solve', 'plain_solve')}
+            for _ in range(repeats):
+                now = epoch + (k + 1) * period
+                a = time.thread_time()
+                plan = cv.stamped_plan_cdr(data)
+                b = time.thread_time()
+                assert loop.offer_plan(plan, now) is None
+                c = time.thread_time()
+                taking = loop.tick(now)
+                d = time.thread_time()
+                plain = loop.tick(now + period)
+                e = time.thread_time()
+                loop.prepare_next()
+                assert len(loop.controller.plan) == n and taking.step and plain.step
+                k += 2
+                figures['read'].append(b - a)
+                figures['offer'].append(c - b)
+                figures['take'].append(d - c - taking.timing.solve)
+                figures['plain'].append(e - d - plain.timing.solve)
+                figures['take_solve'].append(taking.timing.solve)
+                figures['plain_solve'].append(plain.timing.solve)
+            row = {key: float(np.median(v) * 1e6) for key, v in figures.items()}
+            row['new_plan_on_tick'] = row['take'] - row['plain']
+            out.append({'footsteps': n, **row})
+    finally:
+        loop.close()
+    return out
+
+
+def _loop_intake_table(rows: list) -> str:
+    lines = ['| footsteps | off the tick: read the Path [us] | offer_plan: validate, limits, '
+             'prepare [us] | tick taking it, less its solve [us] | next tick, less its solve '
+             "[us] | the tick's cost of a new plan [us] | solve: taking / next tick [us] |",
+             '|' + '---|' * 7]
+    for r in rows:
+        lines.append(f'| {r["footsteps"]} | {r["read"]:.0f} | {r["offer"]:.0f} '
+                     f'| {r["take"]:.0f} | {r["plain"]:.0f} | {r["new_plan_on_tick"]:.0f} '
+                     f'| {r["take_solve"]:.0f} / {r["plain_solve"]:.0f} |')
+    return '\n'.join(lines) + '\n'
+
+
 def _intake_table(rows: list) -> str:
     lines = ['| footsteps | off the tick: plan (array, validation) [us] | schedule [us] '
              '| prepare_plan (schedule + phases in reach) [us] | tick taking the plan: '
@@ -437,6 +507,10 @@ def main(argv: list[str] | None = None) -> int:
             summary['intake'] = intake_figures((15, 35, 500) if args.quick else
                                                (15, 35, 500, 5000))
             print(_intake_table(summary['intake']), end='')
+            summary['loop_intake'] = loop_intake_figures((15, 35, 500) if args.quick else
+                                                         (15, 35, 500, 5000))
+            print("\nThrough the walking loop (the node's path), thread CPU time:\n")
+            print(_loop_intake_table(summary['loop_intake']), end='')
         if args.json:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(summary, indent=2))

@@ -291,8 +291,11 @@ def support_markers(schedule: SupportSchedule, stamp: int, frame_id: str,
     clear.action = Marker.DELETEALL
     out = [clear]
     blue, grey = _color(0.2, 0.4, 0.8), _color(0.55, 0.55, 0.55, 0.8)
-    phases = [p for p in schedule.phases
-              if span is None or (p.end > span[0] and p.start < span[1])]
+    # the phases of the span only (phases_between: a search; each phase is built when first
+    # read, so going through every phase would build all of a long plan's polygons)
+    phases = (list(schedule.phases) if span is None else
+              [p for p in schedule.phases_between(*span)
+               if p.end > span[0] and p.start < span[1]])
     steps = sorted({i for p in phases for i in (
         (p.step,) if p.kind == 'single' else (p.step - 1, p.step))})
     for i in steps:
