@@ -30,6 +30,7 @@ setup(
             'walking_pattern_generator = lmpc_walking_ros.ros.main:main',
             'default_plan_publisher = lmpc_walking_ros.ros.plan_publisher:main',
             'lmpc-walking-bench-node = lmpc_walking_ros.bench_node:main',
+            'lmpc-walking-soak = lmpc_walking_ros.soak:main',
         ],
     },
 )

@@ -266,3 +266,70 @@ def test_callback_exceptions_are_reported_and_the_node_goes_on(monkeypatch):
         fut.cancel()
     finally:
         h.close()
+
+
+def test_cleanup_configure_with_the_old_latched_plan_does_not_diverge():
+    """The ros2cli tester's sequence: walking, then deactivate -> cleanup -> configure ->
+    activate while the old plan is still latched. It was taken again from the start and
+    com_reference diverged to 2e68 m; now the plan, under way, is refused with the reason
+    and nothing is published until a plan the robot can join comes."""
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        for k in range(100):  # 2 s
+            h.tick(k)
+        node = h.node
+        for step in (node.trigger_deactivate, node.trigger_cleanup, node.trigger_configure,
+                     node.trigger_activate):
+            assert step() == SUCCESS
+        n = len(h.got['com_reference'])
+        assert h.spin_until(lambda: node.received['footstep_plan'] == 2)  # the latched one
+        for k in range(250, 260):  # 5 s after the plan's start
+            node.tick(EPOCH + k * h.period_ns)
+        h.spin()
+        assert len(h.got['com_reference']) == n and node.controller is None
+        assert 'plan already under way: at t = 5.000 s' in node.stats.last_refusal
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.ERROR and 'no footstep plan' in status.message
+        h.send_plan(default_plan(), start_ns=EPOCH + 260 * h.period_ns)  # a new plan: walks
+        assert finite_reference(h.tick(260)) and node.controller is not None
+    finally:
+        h.close()
+
+
+def test_hold_is_told_at_once_and_nothing_is_published():
+    """A reference the robot cannot follow (a measured state pushed sideways at 0.5 m/s):
+    no com_reference or zmp_reference from that tick on; the record says holding every tick,
+    and /diagnostics is published at once with the reason (not only at its 1 Hz)."""
+    import numpy as np
+
+    from lmpc_walking_ros.bench_cdr import trajectory_msg
+
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        for k in range(60):  # 1.2 s: single support on footstep 1
+            h.tick(k)
+        state = initial_state(h.node.controller.schedule)
+        ref = h.got['com_reference'][-1].points[0]
+        state[0] = [ref.transforms[0].translation.x, ref.transforms[0].translation.y]
+        state[1] = [ref.velocities[0].linear.x, ref.velocities[0].linear.y + 0.5]
+        h.state_pub.publish(trajectory_msg(EPOCH + 60 * h.period_ns, 'world', 'com', 0.814,
+                                           [(0, state)]))
+        assert h.spin_until(lambda: h.node.received['com_state'] == 1)
+        refs, zmps, diags = (len(h.got[k]) for k in ('com_reference', 'zmp_reference',
+                                                     'diagnostics'))
+        for k in range(60, 65):
+            assert h.node.tick(EPOCH + k * h.period_ns)
+        assert h.spin_until(lambda: len(h.got['solver_record']) >= 65)
+        h.spin()
+        assert len(h.got['com_reference']) == refs and len(h.got['zmp_reference']) == zmps
+        recs = h.records()[-5:]
+        assert [r['safety'] for r in recs] == [1.0] * 5 and recs[0]['capture_margin'] < -1e-3
+        assert len(h.got['diagnostics']) == diags + 1  # at once
+        status = h.got['diagnostics'][-1].status[0]
+        assert status.level == DiagnosticStatus.ERROR and 'holding' in status.message
+        assert values_of(status)['safety'].startswith('holding since t = 1.200 s on SS1')
+        assert np.all(np.isfinite([v for r in h.records() for v in r.values()]))
+    finally:
+        h.close()

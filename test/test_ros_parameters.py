@@ -240,4 +240,4 @@ def test_parameter_churn_without_a_jump(walking):
         before = after
     assert refused == 12 and h.node.stats.refused == 12  # -1, 0, 9.0 and 0.9 (the plan), x3
     assert h.node.get_parameter('alpha').value == 11.0
-    assert all(r['status'] == 0 for r in h.records())
+    assert all(r['safety'] == 0 for r in h.records())

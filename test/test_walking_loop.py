@@ -122,9 +122,9 @@ def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     assert 'non-finite' in loop.offer_state(nan, EPOCH)
     assert 'shape' in loop.offer_state(np.zeros((2, 3)), EPOCH)
     assert 'frame' in loop.offer_state(np.zeros((3, 2)), EPOCH, 'odom')
-    assert loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD) is None
-    out = walk(loop, (2,))[0]  # the future state is refused at the tick: open loop
-    assert 'in the future' in refused(loop)[-1] and out.record.mode is LoopMode.NO_STATE
+    assert 'in the future' in loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD)
+    out = walk(loop, (2,))[0]  # no state was taken: open loop
+    assert out.record.mode is LoopMode.NO_STATE
     assert loop.controller.plan is in_use
     assert all(e.source in (Source.PLAN, Source.STATE) for e in loop.events
                if e.level is Level.REFUSED)
@@ -215,3 +215,15 @@ def test_a_tick_reports_its_timing_and_its_wire_record(loop):
     preview = loop.preview()
     assert preview.finite and len(preview.stamps_ns) == 75
     assert preview.stamps_ns[0] == EPOCH + 2 * PERIOD
+
+
+def test_an_old_state_is_brought_to_the_instant_through_the_jerks_applied(loop):
+    """A state three periods old (an estimator's latency) is integrated through each jerk
+    applied since, not the last one only: it lands where the loop's own walk is."""
+    loop.apply(loop.settings.replace(state_timeout=0.1))
+    outs = walk(loop, range(6), default_plan())
+    then = outs[2].references.states[0]  # the state at instant 3
+    assert loop.offer_state(then, EPOCH + 3 * PERIOD, 'world') is None
+    out = walk(loop, (6,))[0]
+    assert out.record.mode is LoopMode.CLOSED_LOOP
+    assert np.allclose(out.step.state, outs[5].references.states[0], atol=1e-12)

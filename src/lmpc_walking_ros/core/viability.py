@@ -81,8 +81,10 @@ class CaptureRegion:
     def __init__(self, schedule: SupportSchedule, omega: float) -> None:
         self.schedule = schedule
         self.omega = float(omega)
-        self._a = np.array([p.start for p in schedule.phases])
-        self._b = np.array([p.end for p in schedule.phases])
+        # the phases' bounds as arrays: building every phase (its polygon) would cost a long
+        # plan 0.2 ms per phase (2 s for 5000 footsteps); the checks build those they reach
+        self._a = schedule.starts
+        self._b = schedule.ends
 
     def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
         """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""

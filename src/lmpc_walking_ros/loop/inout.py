@@ -63,6 +63,7 @@ class Source(enum.Enum):
     STATE = 'state'
     PARAMETERS = 'parameters'
     LOOP = 'loop'
+    SAFETY = 'safety'  # the safe mode (safety.py): hold and resume
 
 
 class Level(enum.Enum):

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.controller import ControlMode
 from ..core.lip import Array
 from ..core.solvers import SolverStatus
 
@@ -84,6 +85,10 @@ class TickRecord:
     zmp: Array | None = None  # ZMP reference at the next control instant
     zmp_margin: float | None = None  # its distance inside the support polygon [m]
     timing: TickTiming = field(default_factory=TickTiming)
+    # ---- safety (issue 7) ----
+    safety: int = 0  # 0 walking, 1 holding (loop/safety.py: no reference published)
+    capture_margin: float | None = None  # [m] worst capture-point margin checked this tick
+    control_mode: int = NOT_SOLVED  # index of the core's ControlMode (hard, recovery, ...)
 
     @property
     def solve_time(self) -> float:
@@ -110,6 +115,15 @@ class Field:
 
 def _or(value: float | None, missing: float = -1.0) -> float:
     return missing if value is None else float(value)
+
+
+def mode_code(mode: ControlMode | None) -> int:
+    """The wire code of a control mode: its index in the core's ``ControlMode``."""
+    return NOT_SOLVED if mode is None else list(ControlMode).index(mode)
+
+
+def _modes() -> str:
+    return ', '.join(f'{i} {m.value}' for i, m in enumerate(ControlMode))
 
 
 def _codes() -> str:
@@ -151,6 +165,14 @@ FIELDS: tuple[Field, ...] = (
     Field('zmp_y', 'm', 'the same, y', lambda r: -1.0 if r.zmp is None else r.zmp[1]),
     Field('zmp_margin', 'm', 'its distance inside the support polygon at its time',
           lambda r: _or(r.zmp_margin)),
+    # ---- safety (issue 7) ----
+    Field('safety', '', '0 walking; 1 holding: the reference was not followable, none is '
+          'published (see "Safe mode")', lambda r: float(r.safety)),
+    Field('capture_margin', 'm', 'worst capture-point margin checked this tick, inside the '
+          'region the footsteps can still reach (>= -viability_tolerance when published); -1 '
+          'when nothing was checked', lambda r: _or(r.capture_margin)),
+    Field('control_mode', '', f'what gave the jerks: {_modes()}; {NOT_SOLVED}: not solved',
+          lambda r: float(r.control_mode)),
 )
 NAMES: tuple[str, ...] = tuple(f.name for f in FIELDS)
 

@@ -157,9 +157,11 @@ class Settings:
     max_com_distance: float = _setting(
         0.25, 'largest distance [m] of the CoM from the support polygon: a com_state further '
         'away is refused, a reference further away is not published (hold)', 0.01, 5.0)
-    viability_margin: float = _setting(
-        0.0, 'capture-point margin [m] every published reference (and its preview) keeps '
-        'inside the region the footsteps can still reach; negative: a tolerance', -0.1, 0.5)
+    viability_tolerance: float = _setting(
+        0.001, 'how far [m] the capture point of a published reference (and of its previewed '
+        "points) may lie outside the region the footsteps can still reach (the model's "
+        "rounding); negative: a margin required inside (the robot's tracking error)", -0.2,
+        0.2)
     retime_late_plans: bool = _setting(
         False, 'a plan that starts in the past while no plan is walked (the first one, or in '
         'hold) is shifted to start now instead of refused')

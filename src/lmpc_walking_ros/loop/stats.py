@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .record import LoopMode, TickRecord
+from ..core.controller import ControlMode
+from .record import NOT_SOLVED, LoopMode, TickRecord
 
 
 class Health(enum.IntEnum):
@@ -50,6 +51,9 @@ class TickStats:
     callback_errors: int = 0  # exceptions caught out of callbacks (the node went on)
     last_callback_error: str = ''
     superseded: int = 0  # plans replaced by a newer one before they were taken in
+    holds: int = 0  # times the loop entered its safe mode (safety.py)
+    hold_ticks: int = 0  # ticks that published no reference because the loop held
+    recovery_ticks: int = 0  # ticks whose jerks came from the recovery QP
 
     def add(self, rec: TickRecord) -> None:
         self.window.append(rec)
@@ -58,6 +62,8 @@ class TickStats:
         self.deadline_misses += rec.deadline_miss
         self.over_budget += rec.over_budget
         self.fallbacks += bool(rec.fallback)
+        self.hold_ticks += rec.safety == 1
+        self.recovery_ticks += rec.control_mode == 1
 
     def refuse(self, reason: str) -> None:
         """Count a refused input (plan, state or parameter change)."""
@@ -66,6 +72,11 @@ class TickStats:
         self.last_refusal = reason
 
     def error(self, reason: str) -> None:
+        self.errors_window.append(reason)
+
+    def hold(self, reason: str) -> None:
+        """Count an entry into the safe mode (ERROR in the report)."""
+        self.holds += 1
         self.errors_window.append(reason)
 
     def callback_error(self, reason: str) -> None:
@@ -86,10 +97,13 @@ class TickStats:
         if problem:
             level = Health.ERROR
             why.append(problem)
-        failed = [r.fallback for r in w if r.fallback]
+        failed = [r.fallback for r in w if r.fallback and not (
+            r.status is not None and r.status.stopped_early)]
         if failed:
             level = Health.ERROR
             why.append(f'solver failed on {len(failed)} ticks (last: {failed[-1]})')
+        capped = [r.fallback for r in w if r.fallback and r.status is not None
+                  and r.status.stopped_early]
         if self.errors_window:
             level = Health.ERROR
             why.extend(_counted(self.errors_window))
@@ -103,6 +117,8 @@ class TickStats:
         stopped = sum(r.status is not None and r.status.stopped_early for r in w)
         if stopped:
             warns.append(f'{stopped} solves stopped early')
+        if capped:
+            warns.append(f'{len(capped)} capped iterates replaced (last: {capped[-1]})')
         if self.refused_window:
             warns.append(f'{self.refused_window} refused inputs (last: {self.last_refusal})')
         if w and w[-1].mode is LoopMode.STATE_STALE:
@@ -169,7 +185,20 @@ class TickStats:
             'callback errors total': str(self.callback_errors),
             'last callback error': self.last_callback_error or 'none',
             'plans superseded total': str(self.superseded),
+            'holds total': str(self.holds),
+            'hold ticks total': str(self.hold_ticks),
+            'recovery ticks total': str(self.recovery_ticks),
+            'control mode': _MODES.get(last.control_mode, 'n/a') if last else 'n/a',
+            'capture margin min [mm]': _min_mm([r.capture_margin for r in w]),
         }
+
+
+_MODES = {i: m.value for i, m in enumerate(ControlMode)} | {NOT_SOLVED: 'not solved'}
+
+
+def _min_mm(values: list[float | None]) -> str:
+    known = [v for v in values if v is not None]
+    return f'{min(known) * 1e3:.1f}' if known else 'n/a'
 
 
 def _counted(texts: list[str]) -> list[str]:

@@ -14,6 +14,7 @@ start after a rebuild: ``rebuild.py``). What it refuses, warns or reports goes t
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -26,7 +27,7 @@ from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.kinematics import check_kinematics
 from ..core.lip import Array, integrate
 from .engine import Engine
-from .handover import handover_error
+from .handover import handover_error, on_ground
 from .inout import (
     Event,
     Level,
@@ -39,10 +40,12 @@ from .inout import (
     all_finite,
 )
 from .rebuild import Rebuild, RebuildError
-from .record import LoopMode, TickRecord, TickTiming
+from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
+from .safety import Hold, Monitor, Safety, hold_at, same_feet
 from .settings import Settings
 
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
+JERK_HISTORY = 400  # [control periods] of applied jerks kept (2 s at 5 ms: any state_timeout)
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,11 +105,17 @@ class WalkingLoop:
         self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
         self._plan_stamp: int | None = None
         self._pending: _Candidate | None = None  # the plan offered, prepared
-        self.hold = None  # the safe mode (safety.py) when not None
+        self.hold: Hold | None = None  # the safe mode (safety.py): no reference published
+        self.monitor = Monitor(engine.params.lip)
+        self._rejoin: tuple | None = None  # after a pause: the support it was on
+        self._margin: float | None = None  # capture-point margin checked at this tick
         self._measured: tuple[int, Array] | None = None  # (stamp [ns], state)
         self._model: Array | None = None  # own model: state at _model_t
         self._model_t: int | None = None  # [ns] on the axis
         self.jerk = np.zeros(2)  # the jerk applied since the last control instant
+        # the jerks applied from each recent control instant [ns on the axis], newest last: a
+        # state older than a period is brought to the instant through them
+        self._jerks: deque[tuple[int, Array]] = deque(maxlen=JERK_HISTORY)
         self._last_t: int | None = None  # last control instant ticked [ns on the axis]
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
@@ -138,7 +147,10 @@ class WalkingLoop:
                      f'rebuilding the QP for {", ".join(self.rebuild.names)} off the loop')
 
     def resume(self) -> None:
-        """After a pause (deactivate): the held model restarts at the next control instant."""
+        """After a pause (deactivate): the held model restarts at the next control instant,
+        where the loop re-joins the plan only if the robot can follow it (``safety.py``)."""
+        if self.controller is not None and self._last_t is not None:
+            self._rejoin = on_ground(self.controller.schedule, self._last_t * 1e-9)
         self._model_t = None
         self._last_t = None
 
@@ -195,7 +207,9 @@ class WalkingLoop:
             core_plan = plan.on_axis(epoch, engine.params.timing.double_support_duration)
             check_kinematics(core_plan.array, self.settings.kinematic_limits)
             t = (now_ns - epoch) * 1e-9 if now_ns is not None else core_plan[0].time
-            candidate = self._prepare(core_plan, engine, max(t, core_plan[0].time))
+            t = max(t, core_plan[0].time)
+            candidate = self._prepare(core_plan, engine, t)
+            self.monitor.prepare(candidate[0], t, engine.params.preview.preview_duration)
         except InputError as exc:
             return self._refuse(Source.PLAN, str(exc))
         self._pending = _Candidate(candidate[0], candidate[1], engine, epoch, stamp)
@@ -216,12 +230,14 @@ class WalkingLoop:
         return controller.prepare_plan(plan, t), controller
 
     def offer_state(self, state: Array, stamp_ns: int, frame_id: str = '',
-                    height: float | None = None) -> str | None:
+                    height: float | None = None, now_ns: int | None = None) -> str | None:
         """The newest CoM state (3, 2) estimated at ``stamp_ns`` (``height``: its CoM height
         z, checked against com_height when given); returns the reason it was refused, or
-        None. A state older than the one in force, one with the CoM at another height, or
-        further than ``max_com_distance`` from the support polygon at its stamp is refused
-        (the last good state stays in force); its age is judged at the tick."""
+        None. A state from the future (stamped more than two control periods after the last
+        control instant, or before the first one after ``now_ns``, the caller's clock), older
+        than the one in force, with the CoM at another height, or further than
+        ``max_com_distance`` from the support polygon at its stamp is refused (the last good
+        state stays in force); its age is judged at the tick."""
         reason = self._frame_error(frame_id)
         if reason:
             return self._refuse(Source.STATE, reason)
@@ -231,6 +247,10 @@ class WalkingLoop:
             return self._refuse(Source.STATE, str(exc))
         stamp = int(stamp_ns)
         cfg = self.settings
+        last = self.last_tick_ns if self.last_tick_ns is not None else (now_ns or None)
+        if last is not None and stamp > last + 2 * self.engine.control_period_ns:
+            return self._refuse(Source.STATE, f'stamped {(stamp - last) * 1e-9:.4f} s after '
+                                'the last control instant: in the future')
         if self._measured is not None and stamp < self._measured[0]:
             return self._refuse(Source.STATE, f'out of order: stamped '
                                 f'{(self._measured[0] - stamp) * 1e-9:.4f} s before the state '
@@ -260,7 +280,8 @@ class WalkingLoop:
         age_ns = (self._epoch() if epoch_ns is None else epoch_ns) + t_ns - stamp
         if age_ns < -self.engine.control_period_ns or age_ns > cfg.state_timeout * 1e9:
             return None
-        return integrate(state, self.jerk, age_ns * 1e-9) if age_ns else state.copy()
+        return self._bring(state, stamp - (self._epoch() if epoch_ns is None else epoch_ns),
+                           t_ns)
 
     def _epoch(self) -> int:
         if self.epoch_ns is not None:
@@ -281,7 +302,7 @@ class WalkingLoop:
             except InputError as exc:
                 self._refuse(Source.PLAN, str(exc))
                 return
-        reason = self._join_error(cand, t_ns)
+        reason, measured = self._join_error(cand, t_ns)
         if reason:
             self._refuse(Source.PLAN, reason)
             return
@@ -291,31 +312,118 @@ class WalkingLoop:
             self._model = None  # at rest on the new plan's initial stance
         else:
             self.controller.set_plan(cand.schedule)
+            if self.hold is not None and not measured:
+                self._model = None  # at rest on the new plan's initial stance
         self._plan_stamp = cand.stamp_ns or self._plan_stamp
         plan = cand.plan
         self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
                      f'{t:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
+        if self.hold is not None:
+            self._resume(t, 'a new plan the robot can join')
 
-    def _join_error(self, cand: _Candidate, t_ns: int) -> str | None:
-        """Why the robot cannot join the candidate plan at t_ns, or None."""
+    def _join_error(self, cand: _Candidate, t_ns: int) -> tuple[str | None, bool]:
+        """(why the robot cannot join the candidate plan at t_ns, or None; whether a
+        measured state was used).
+
+        The state judged is the measured one when fresh; without one, the loop's own model
+        (a plan taking over from the plan in use) or, when no plan is walked (the first one,
+        or in hold), the model at rest on the candidate's initial stance, which the plan must
+        still be on. A plan taking over from the one in use must also keep the footsteps on
+        the ground where they are (``handover.py``; not in hold: the new plan is the
+        supervisor's word on the feet). Then the state's capture point must lie in the
+        region the candidate's footsteps can still reach, and its CoM near their support.
+        """
         t = t_ns * 1e-9
         schedule = cand.schedule
         measured = self._fresh_state(t_ns, cand.epoch_ns)
-        if cand.controller is not None and measured is None:
-            # no state: the model starts at rest on the plan's initial stance, which the plan
-            # must still be on
+        walked = cand.controller is None and self.hold is None  # taking over from a plan
+        if walked:
+            reason = handover_error(self.controller.schedule, schedule, t,
+                                    self.settings.plan_position_tolerance,
+                                    self.settings.plan_yaw_tolerance)
+            if reason:
+                return reason, measured is not None
+        if measured is not None:
+            state, what = measured, 'the measured state'
+        elif walked:
+            state, what = self._model_state(t_ns), "the loop's model"
+        else:
             if schedule.index_at(t) != 0:
                 phase = schedule.phase_at(t)
                 return (f'plan already under way: at t = {t:.3f} s it is in {phase.label} '
                         f'(its initial stance ended at {schedule.phases[0].end:.3f} s); no '
                         'measured state to join it (publish com_state, send a plan that '
-                        'starts later, or set retime_late_plans)')
-            return None
-        if cand.controller is None:
-            return handover_error(self.controller.schedule, schedule, t,
-                                  self.settings.plan_position_tolerance,
-                                  self.settings.plan_yaw_tolerance)
-        return None
+                        'starts later, or set retime_late_plans)'), False
+            state, what = initial_state(schedule), 'at rest on its initial stance, the robot'
+        reason, _ = self.monitor.state_error(state, t, schedule, self.settings)
+        if reason:
+            return (f'the robot cannot follow the plan from t = {t:.3f} s: {what}: '
+                    f'{reason}'), measured is not None
+        return None, measured is not None
+
+    def _model_state(self, t_ns: int) -> Array:
+        """The loop's model at t_ns (without moving it)."""
+        if self._model is None:
+            return initial_state(self.controller.schedule)
+        gap = t_ns - (self._model_t if self._model_t is not None else t_ns)
+        return integrate(self._model, self.jerk, gap * 1e-9) if gap > 0 else self._model.copy()
+
+    # -- the safe mode (safety.py) -------------------------------------------------------------
+
+    @property
+    def safety(self) -> Safety:
+        return Safety.WALKING if self.hold is None else Safety.HOLDING
+
+    def _enter_hold(self, t: float, reason: str) -> None:
+        self.hold = hold_at(self.controller.schedule, t, reason)
+        self.jerk = np.zeros(2)  # nothing is applied from here
+        self._jerks.append((round(t * 1e9), self.jerk))
+        self._report(Level.ERROR, Source.SAFETY, f'holding from t = {t:.3f} s on '
+                     f'{self.hold.support}: {reason}. No reference is published until the '
+                     'robot can follow one: a measured state that can follow this plan on '
+                     'this support, a new plan it can join, or cleanup and configure')
+
+    def _resume(self, t: float, why: str) -> None:
+        held = t - self.hold.since
+        self.hold = None
+        self._report(Level.WARN, Source.SAFETY, f'resumed at t = {t:.3f} s after holding '
+                     f'{held:.3f} s: {why}')
+
+    def _may_resume(self, t_ns: int, state: Array, mode: LoopMode) -> bool:
+        """In hold, at a window start: whether a fresh measured state can follow the plan in
+        use on the support the hold began on (then the loop resumes)."""
+        if mode is not LoopMode.CLOSED_LOOP or t_ns % self.engine.window_period_ns:
+            return False
+        t = t_ns * 1e-9
+        schedule = self.controller.schedule
+        _, feet = on_ground(schedule, t)
+        cfg = self.settings
+        if not same_feet(self.hold.feet, feet, cfg.plan_position_tolerance,
+                         cfg.plan_yaw_tolerance):
+            return False
+        reason, self._margin = self.monitor.state_error(state, t, schedule, cfg)
+        if reason:
+            return False
+        self._resume(t, 'the measured state can follow the plan again')
+        return True
+
+    def _rejoin_check(self, t: float, state: Array, mode: LoopMode) -> None:
+        """After a pause: hold unless the robot can follow the plan from here."""
+        label, feet_then = self._rejoin
+        self._rejoin = None
+        schedule = self.controller.schedule
+        cfg = self.settings
+        reason = None
+        if mode is not LoopMode.CLOSED_LOOP:
+            now_label, feet = on_ground(schedule, t)
+            if not same_feet(tuple(feet_then), feet, cfg.plan_position_tolerance,
+                             cfg.plan_yaw_tolerance):
+                reason = (f'the plan went on while the node was inactive ({label} then, '
+                          f'{now_label} now) and no measured state says where the robot is')
+        if reason is None:
+            reason, _ = self.monitor.state_error(state, t, schedule, cfg)
+        if reason:
+            self._enter_hold(t, f'cannot rejoin the plan after the pause: {reason}')
 
     # -- the rebuild ---------------------------------------------------------------------------
 
@@ -335,6 +443,7 @@ class WalkingLoop:
                          f'rebuild for {", ".join(names)} failed: {exc}', revert=names)
             return
         self.engine = engine
+        self.monitor = Monitor(engine.params.lip)  # com_height may have changed omega
         if controller is not None:
             self.controller = controller
         self._report(Level.INFO, Source.PARAMETERS,
@@ -356,9 +465,9 @@ class WalkingLoop:
             elif age_ns <= cfg.state_timeout * 1e9:
                 self._stale_reported = False
                 age = age_ns * 1e-9
-                # the estimate is of time stamp: bring it to the control instant with the jerk
+                # the estimate is of time stamp: bring it to the control instant with the jerks
                 # commanded in between
-                return (integrate(state, self.jerk, age) if age_ns else state.copy(), age,
+                return (self._bring(state, stamp - self.epoch_ns, t_ns), age,
                         LoopMode.CLOSED_LOOP)
             else:
                 if not self._stale_reported:
@@ -370,12 +479,30 @@ class WalkingLoop:
         mode = LoopMode.NO_STATE if cfg.state_feedback else LoopMode.FEEDBACK_OFF
         return self._model_at(t_ns), None, mode
 
+    def _bring(self, state: Array, since_ns: int, t_ns: int) -> Array:
+        """``state`` at ``since_ns`` brought to ``t_ns`` (both on the axis) through the jerks
+        applied in between (the newest one before the oldest kept, if older)."""
+        if since_ns >= t_ns:
+            return state.copy()
+        out, t = state, since_ns
+        jerks = self._jerks
+        i = len(jerks)
+        while i > 0 and jerks[i - 1][0] > t:  # the first jerk in force at t
+            i -= 1
+        jerk = jerks[i - 1][1] if i > 0 else (jerks[0][1] if jerks else self.jerk)
+        for start, nxt in list(jerks)[i:]:
+            if start >= t_ns:
+                break
+            out = integrate(out, jerk, (start - t) * 1e-9)
+            t, jerk = start, nxt
+        return integrate(out, jerk, (t_ns - t) * 1e-9) if t_ns > t else out.copy()
+
     def _model_at(self, t_ns: int) -> Array:
         if self._model is None:
             self._model = initial_state(self.controller.schedule)
             self._model_t = t_ns
-        if self._model_t is None:
-            self._model_t = t_ns
+        if self._model_t is None or self.hold is not None:
+            self._model_t = t_ns  # (holding: nothing is applied, the model stays as it was)
         gap = t_ns - self._model_t
         if gap > MAX_MODEL_GAP * self.engine.control_period_ns or gap < 0:
             # a clock jump (or a long stall): do not extrapolate the jerk over it
@@ -411,6 +538,17 @@ class WalkingLoop:
         state, age, mode = self._state_at(t_ns)
         timing.state_read = time.perf_counter() - mark
         t = t_ns * 1e-9
+        self._margin = None
+        if self._rejoin is not None and self.hold is None:
+            self._rejoin_check(t, state, mode)
+        if self.hold is not None and not self._may_resume(t_ns, state, mode):
+            self._last_t = t_ns  # holding: nothing solved, nothing published
+            facts = (t, mode, age, None, '', None, np.zeros(2), None,
+                     self.controller.schedule, timing, Safety.HOLDING, self._margin)
+            timing.loop = time.perf_counter() - started - timing.state_read
+            return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=None,
+                              step=None, timing=timing,
+                              make_record=lambda: self._record(*facts))
         mark = time.perf_counter()
         step, reason = self._solve(t, state)
         step_time = time.perf_counter() - mark
@@ -423,11 +561,12 @@ class WalkingLoop:
         else:
             refs = self._references(t_ns, state, step)
         self._last_t = t_ns
-        if refs is None:
+        if refs is None and self.hold is None:
             self._report(Level.ERROR, Source.LOOP,
                          f'non-finite references at t = {t:.3f} s were not published')
-        facts = (t, mode, age, step, reason, previous, self.jerk, self._last_refs,
-                 self.controller.schedule, timing)
+        facts = (t, mode, age, step, reason, previous, self.jerk if refs else np.zeros(2),
+                 self._last_refs if refs else None, self.controller.schedule, timing,
+                 self.safety, self._margin)
         timing.loop = time.perf_counter() - started - timing.state_read - step_time
         return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=refs,
                           step=step, timing=timing, make_record=lambda: self._record(*facts))
@@ -435,7 +574,8 @@ class WalkingLoop:
     def _record(self, t: float, mode: LoopMode, age: float | None, step: ControlStep | None,
                 reason: str, previous: ControlStep | None, jerk: Array,
                 last_refs: tuple[int, Array] | None, schedule: SupportSchedule,
-                timing: TickTiming) -> TickRecord:
+                timing: TickTiming, safety: Safety = Safety.WALKING,
+                margin: float | None = None) -> TickRecord:
         """The record of a tick (built when it is first read, after the references are out:
         its bookkeeping, the active-set delta and the ZMP margin, is off the control path)."""
         sol = step.solution if step is not None else None
@@ -449,7 +589,8 @@ class WalkingLoop:
             over_budget=bool(sol and sol.solve_time > self.engine.settings.solve_budget),
             fallback=reason, sequence=step.sequence if step else 'n/a',
             rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
-            jerk=jerk.copy(), timing=timing)
+            jerk=jerk.copy(), timing=timing, safety=safety.code, capture_margin=margin,
+            control_mode=mode_code(step.mode) if step is not None else NOT_SOLVED)
         if last_refs is not None:
             t_ref, zmp = last_refs
             rec.zmp = zmp
@@ -487,6 +628,14 @@ class WalkingLoop:
             return None
         offs = np.concatenate(([period], offsets[keep]))
         states = np.concatenate((ref[None], previews))
+        # what is published must be followable: the state now, point 0, the previews
+        t = t_ns * 1e-9
+        reason, self._margin = self.monitor.check(
+            np.concatenate(([t], t + offs * 1e-9)), np.concatenate((state[None], states)),
+            self.controller.schedule, self.settings)
+        if reason:
+            self._enter_hold(t, reason)
+            return None
         refs = self._out(t_ns, step.jerk, offs, states)
         if refs is not None:
             self.last_step = step
@@ -499,9 +648,15 @@ class WalkingLoop:
             ref = state.copy()
             ref[1:] = 0.0
             return self._out(t_ns, np.zeros(2), np.array([period]), ref[None])
-        # the last good window's trajectory: its jerk now, its state a period later
+        # the last good window's trajectory: its jerk now, its state a period later, if the
+        # robot can still follow it from there
         t = t_ns * 1e-9
         states, jerks = self.last_step.state_at([t, t + period * 1e-9])
+        reason, self._margin = self.monitor.state_error(
+            states[1], t + period * 1e-9, self.controller.schedule, self.settings)
+        if reason:
+            self._enter_hold(t, f"the last good window's trajectory: {reason}")
+            return None
         return self._out(t_ns, jerks[0], np.array([period]), states[1:])
 
     def _out(self, t_ns: int, jerk: Array, offsets: NDArray[np.int64],
@@ -515,6 +670,7 @@ class WalkingLoop:
             return None
         first = int(offsets[0])
         self.jerk = np.asarray(jerk, dtype=float).copy()
+        self._jerks.append((t_ns, self.jerk))
         self._model = ref.copy()
         self._model_t = t_ns + first
         self._last_refs = (t_ns + first, zmp)

@@ -35,7 +35,7 @@ from .diagnostics import diagnostic_array, diagnostic_status
 
 NODE_NAME = 'walking_pattern_generator'
 SOURCES = {Source.PLAN: io.FOOTSTEP_PLAN.name, Source.STATE: io.COM_STATE.name,
-           Source.PARAMETERS: 'parameters', Source.LOOP: 'loop'}
+           Source.PARAMETERS: 'parameters', Source.LOOP: 'loop', Source.SAFETY: 'safety'}
 
 
 class WalkingPatternGenerator(LifecycleNode):
@@ -309,7 +309,14 @@ class WalkingPatternGenerator(LifecycleNode):
     def _on_event(self, event: Event) -> None:
         """Log and count what the loop reports."""
         log, what = self.get_logger(), SOURCES[event.source]
-        if event.level is Level.REFUSED:
+        if event.source is Source.SAFETY:  # hold or resume: logged, and told at once
+            if event.level is Level.ERROR:  # (rclpy wants one severity per call site)
+                log.error(event.text)
+                self.stats.hold(event.text)
+            else:
+                log.warning(event.text)
+            self._diagnostics_due = True
+        elif event.level is Level.REFUSED:
             self._refused(what, event.text)
         elif event.revert:  # a failed rebuild: the parameters go back to the engine's
             log.error(f'{event.text}; keeping the previous QP and reverting')
@@ -408,7 +415,8 @@ class WalkingPatternGenerator(LifecycleNode):
         except InputError as exc:
             self._refused(io.COM_STATE.name, str(exc))
             return
-        self.loop.offer_state(state, stamp, msg.header.frame_id, height)
+        self.loop.offer_state(state, stamp, msg.header.frame_id, height,
+                              self.get_clock().now().nanoseconds)
 
     # -- the loop ------------------------------------------------------------------------------
 
@@ -470,15 +478,24 @@ class WalkingPatternGenerator(LifecycleNode):
             cv.zmp_cdr(refs.zmp, refs.zmp_stamp_ns, cfg.world_frame))
 
     def _log_fallback(self, out: TickOutput) -> None:
-        reason, t = out.record.fallback, out.record.t
-        if not reason:
-            return
-        if out.step is None:
-            self.get_logger().error(f'solve at t = {t:.3f} s failed: {reason}; following the '
-                                    'last good preview', throttle_duration_sec=1.0)
-        else:  # the core replaced the solver's jerks by a feasible plan
-            self.get_logger().error(f'solve at t = {t:.3f} s: {reason}',
-                                    throttle_duration_sec=1.0)
+        """Log what a tick's solve did not do, at the level ``config/hrp2.yaml`` promises: a
+        solve stopped by its budget (over it, or its iterate replaced) is a WARN; a failed
+        solve (infeasible, numerical error, an exception: the recovery QP or a fallback
+        used) an ERROR. Throttled to one line a second each."""
+        rec = out.record
+        log, t = self.get_logger(), rec.t
+        if out.step is None and rec.fallback:
+            log.error(f'solve at t = {t:.3f} s failed: {rec.fallback}; following the last '
+                      'good preview', throttle_duration_sec=1.0)
+        elif rec.fallback and not (rec.status and rec.status.stopped_early):
+            log.error(f'solve at t = {t:.3f} s: {rec.fallback}', throttle_duration_sec=1.0)
+        elif rec.fallback:
+            log.warning(f'solve at t = {t:.3f} s stopped at its cap: {rec.fallback}',
+                        throttle_duration_sec=1.0)
+        elif rec.over_budget:
+            log.warning(f'solve at t = {t:.3f} s over its time budget ({rec.solve_time * 1e3:.2f}'
+                        f' ms of {self.loop.engine.settings.solve_budget * 1e3:g} ms); its '
+                        'feasible iterate was used', throttle_duration_sec=1.0)
 
     # -- visualisation and diagnostics ---------------------------------------------------------
 
@@ -513,8 +530,14 @@ class WalkingPatternGenerator(LifecycleNode):
         else:
             context['plan'] = 'none'
         context['rebuild'] = 'pending' if self.rebuild_pending() else 'none'
+        hold = loop.hold if loop else None
+        context['safety'] = ('walking' if hold is None else
+                             f'holding since t = {hold.since:.3f} s on {hold.support}')
         if self.active and ctrl is None:
             context['problem'] = 'no footstep plan: not publishing'
+        elif self.active and hold is not None:
+            context['problem'] = (f'holding since t = {hold.since:.3f} s, no reference '
+                                  f'published: {hold.reason}')
         name = self.get_fully_qualified_name()
         status = diagnostic_status(self.stats.report(context, reset),
                                    f'{name}: walking pattern generator', name)
