@@ -466,6 +466,15 @@ def _path(rows: np.ndarray, frame: str, stamp: int, epoch_ns: int):
                              frame, stamp)
 
 
+def _node_in_process(ctx):
+    """The node in this process (``--in-process``), configured and active."""
+    from .ros.node import WalkingPatternGenerator
+    node = WalkingPatternGenerator(context=ctx)
+    if not node.start():
+        raise RuntimeError('the node did not start')
+    return node
+
+
 def run(args: argparse.Namespace) -> dict:
     """Start the node, drive it for ``args.duration`` s, stop it; the figures."""
     env = dict(os.environ)
@@ -480,48 +489,63 @@ def run(args: argparse.Namespace) -> dict:
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    script = Path(sys.executable).parent / NODE
-    cmd = [str(script), '--ros-args', '--params-file', str(args.params_file or
-                                                            default_params_file())]
-    log = open(out / 'node.log', 'w', encoding='utf-8')
-    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
     busy = None
     if args.busy:
         busy = multiprocessing.Process(target=_busy, daemon=True)
         busy.start()
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
+    log = open(out / 'node.log', 'w', encoding='utf-8')
+    if args.in_process:  # the smoke test's way: one process, one context (no discovery)
+        proc, node = None, _node_in_process(ctx)
+    else:
+        script = Path(sys.executable).parent / NODE
+        cmd = [str(script), '--ros-args', '--params-file',
+               str(args.params_file or default_params_file())]
+        proc, node = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env), None
+    pid = proc.pid if proc is not None else os.getpid()
+
+    def running() -> bool:
+        return proc.poll() is None if proc is not None else ctx.ok()
+
     started = time.monotonic()
     rss = {}
+    rc = 0
     try:
         driver = Driver(args, ctx)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(driver.node)
-        while proc.poll() is None and not driver.fig.diagnostics:  # the node is up
+        if node is not None:
+            executor.add_node(node)
+        while running() and not driver.fig.diagnostics:  # the node is up
             executor.spin_once(timeout_sec=0.05)
         driver.start()
         end = started + args.duration
-        while time.monotonic() < end and proc.poll() is None:
+        while time.monotonic() < end and running():
             executor.spin_once(timeout_sec=0.05)
             if 'start' not in rss and time.monotonic() - started > args.warmup:
-                rss['start'] = rss_kb(proc.pid)
-        rss['end'] = rss_kb(proc.pid) if proc.poll() is None else 0
-        alive = proc.poll() is None
+                rss['start'] = rss_kb(pid)
+        rss['end'] = rss_kb(pid) if running() else 0
+        alive = running()
         fig = driver.fig
         events = driver.events
         executor.shutdown()
         driver.node.destroy_node()
+        if node is not None:
+            log.write(f'callback errors: {node.stats.callback_errors}\n')
+            node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
         if busy is not None:
             busy.terminate()
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        try:
-            rc = proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            rc = proc.wait()
+        if proc is not None:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+            try:
+                rc = proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                rc = proc.wait()
         log.close()
     text = (out / 'node.log').read_text(encoding='utf-8', errors='replace')
     d = fig.diagnostics
@@ -602,6 +626,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--domain', type=int, default=42,
                         help='ROS_DOMAIN_ID when the environment sets none')
     parser.add_argument('--params-file', type=Path, default=None)
+    parser.add_argument('--in-process', action='store_true',
+                        help='the node in this process (the smoke test: no discovery needed)')
     parser.add_argument('--out', type=Path, default=Path('out/soak'))
     parser.add_argument('--json', type=Path, default=None)
     args = parser.parse_args(argv)
