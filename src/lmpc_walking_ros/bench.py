@@ -407,6 +407,17 @@ def loop_intake_figures(lengths: tuple[int, ...] = (15, 35, 500, 5000),
     settings = Settings.from_values(default_values())
     loop = WalkingLoop(build_engine(settings))
     period = settings.control_period_ns
+    solver, real = loop.engine.solver, loop.engine.solver.solve
+    solve_cpu = [0.0]
+
+    def timed(*args, **kwargs):  # the solve's own thread CPU time, to leave it out
+        started = time.thread_time()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            solve_cpu[0] += time.thread_time() - started
+
+    solver.solve = timed
     epoch = 10 * cv.NS
     loop.offer_plan(StampedPlan.of(walking_plan(max(lengths) - 3), epoch), epoch)
     k = 0
@@ -425,19 +436,21 @@ def loop_intake_figures(lengths: tuple[int, ...] = (15, 35, 500, 5000),
                 b = time.thread_time()
                 assert loop.offer_plan(plan, now) is None
                 c = time.thread_time()
+                solve_cpu[0] = 0.0
                 taking = loop.tick(now)
-                d = time.thread_time()
+                d, take_solve = time.thread_time(), solve_cpu[0]
+                solve_cpu[0] = 0.0
                 plain = loop.tick(now + period)
-                e = time.thread_time()
+                e, plain_solve = time.thread_time(), solve_cpu[0]
                 loop.prepare_next()
                 assert len(loop.controller.plan) == n and taking.step and plain.step
                 k += 2
                 figures['read'].append(b - a)
                 figures['offer'].append(c - b)
-                figures['take'].append(d - c - taking.timing.solve)
-                figures['plain'].append(e - d - plain.timing.solve)
-                figures['take_solve'].append(taking.timing.solve)
-                figures['plain_solve'].append(plain.timing.solve)
+                figures['take'].append(d - c - take_solve)
+                figures['plain'].append(e - d - plain_solve)
+                figures['take_solve'].append(take_solve)
+                figures['plain_solve'].append(plain_solve)
             row = {key: float(np.median(v) * 1e6) for key, v in figures.items()}
             row['new_plan_on_tick'] = row['take'] - row['plain']
             out.append({'footsteps': n, **row})

@@ -181,6 +181,7 @@ class RecedingHorizonController:
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
         self._rows: tuple | None = None  # (t0, sequence, schedule, rows) of the last window
+        self._prepared_rows: tuple | None = None  # the same, for a schedule set_plan will take
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -213,13 +214,23 @@ class RecedingHorizonController:
         takes the schedule then only swaps it in)."""
         schedule = self.schedule_of(plan)
         schedule.prepare(t, t + self.params.preview.preview_duration + 2 * self.scheme.period)
+        # the rows of the window holding t, which the tick taking the schedule at t reads
+        t0 = self._clock_start(t)
+        seq = self.scheme.sequence_at(t0, schedule)
+        rows = window_constraints(schedule, t0, seq.prediction.times)
+        rows.index, rows.E_interleaved  # noqa: B018 (built now, read by that tick)
+        self._prepared_rows = (t0, seq, schedule, rows)
         return schedule
 
     def set_plan(self, plan: FootstepPlan | SupportSchedule) -> None:
         """Use a new plan from the next window on: a plan, or its schedule built beforehand
         (off the control path; building one costs only arrays of the plan's length, its
-        phases are made as the preview reaches them)."""
+        phases are made as the preview reaches them; ``prepare_plan`` also makes the rows of
+        the window it is taken in)."""
         self.schedule = self.schedule_of(plan)
+        prepared, self._prepared_rows = self._prepared_rows, None
+        if prepared is not None and prepared[2] is self.schedule:
+            self._rows = prepared
         if self.warm_starter:
             self.warm_starter.reset()
 
@@ -261,13 +272,16 @@ class RecedingHorizonController:
             self.warm_starter.prepare(t0, seq, rows)
         self.prepare_time = time.perf_counter() - started
 
+    def _clock_start(self, t: float) -> float:
+        """The start of the window holding time t (the float ``_clock`` gives)."""
+        return math.floor(t / self.scheme.period + 1e-6) * self.scheme.period
+
     def _clock(self, t: float) -> tuple[float, int]:
         """(window start, sub-interval index) of a tick at t."""
-        T1, tau = self.scheme.period, self.control_period
-        k = math.floor(t / T1 + 1e-6)
-        t0 = k * T1
+        tau = self.control_period
+        t0 = self._clock_start(t)
         j = round((t - t0) / tau)
-        if abs(t - t0 - j * tau) > 1e-6 * T1 or j >= self.sub_intervals:
+        if abs(t - t0 - j * tau) > 1e-6 * self.scheme.period or j >= self.sub_intervals:
             raise InputError(f'time {t} s is not on the control grid of period {tau} s')
         return t0, j
 

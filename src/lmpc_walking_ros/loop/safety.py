@@ -46,6 +46,8 @@ from ..core.viability import CaptureRegion, capture_point, distance_to_polygon
 from .handover import on_ground
 from .settings import Settings
 
+SPAN = 0.2  # [s] the span of phases a check reads (the node's previews: 0.12 s shipped)
+
 
 class Safety(enum.Enum):
     """What the loop does with its references (the record's ``safety`` field: the index)."""
@@ -91,13 +93,12 @@ class Monitor:
                                                                            self.omega))
         return entry[1]
 
-    def prepare(self, schedule: SupportSchedule, t: float, span: float) -> None:
-        """Make the region's support values for the span [t, t + span] now (off the tick)."""
-        region = self.region(schedule)
-        region.margins(np.array([t, t + span]), np.zeros((2, 2)))
+    def prepare(self, schedule: SupportSchedule, t: float) -> None:
+        """Make the region's support values for a check at t now (off the tick)."""
+        self.check(np.array([t]), np.zeros((1, 3, 2)), schedule, None)
 
     def check(self, times: Array, states: Array, schedule: SupportSchedule,
-              settings: Settings) -> tuple[str | None, float]:
+              settings: Settings | None) -> tuple[str | None, float]:
         """(why the states (k, 3, 2) at ``times`` (k,) cannot be followed on ``schedule``, or
         None; the worst capture-point margin [m]). State 0 is the one at the control instant:
         its CoM must also be within ``max_com_distance`` of the support polygon. The states
@@ -105,7 +106,12 @@ class Monitor:
         if not np.all(np.isfinite(states)):
             return 'a state is not finite', -math.inf
         xi = capture_point(states, self.omega)
-        m = self.region(schedule).margins(times, xi)
+        # every check of an instant reads the phases of [t, t + SPAN] (a region caches its
+        # support values by span: the ones prepared with a new plan, off the tick, are used)
+        end = max(float(times[-1]), float(times[0]) + SPAN)
+        m = self.region(schedule).margins(np.append(times, end), np.vstack((xi, xi[:1])))[:-1]
+        if settings is None:  # (prepare)
+            return None, 0.0
         k = int(np.argmin(m))
         worst = float(m[k])
         reasons = []

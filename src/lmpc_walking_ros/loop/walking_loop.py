@@ -207,9 +207,12 @@ class WalkingLoop:
             core_plan = plan.on_axis(epoch, engine.params.timing.double_support_duration)
             check_kinematics(core_plan.array, self.settings.kinematic_limits)
             t = (now_ns - epoch) * 1e-9 if now_ns is not None else core_plan[0].time
-            t = max(t, core_plan[0].time)
+            # the next control instant, where the tick taking it will be
+            t = max(t // engine.control_period * engine.control_period + engine.control_period,
+                    core_plan[0].time)
             candidate = self._prepare(core_plan, engine, t)
-            self.monitor.prepare(candidate[0], t, engine.params.preview.preview_duration)
+            # the capture region's supports for what the next tick checks
+            self.monitor.prepare(candidate[0], t)
         except InputError as exc:
             return self._refuse(Source.PLAN, str(exc))
         self._pending = _Candidate(candidate[0], candidate[1], engine, epoch, stamp)
