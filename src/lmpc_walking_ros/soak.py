@@ -4,7 +4,8 @@ driven from this process as a robot and its operators would:
 
 - a simulated robot closes the loop: the LIP (``core.simulation.LipSimulator``, 1 ms steps)
   tracks each ``com_reference`` (the jerk that takes its acceleration to the reference's at
-  point 0) and publishes ``com_state`` at the reference's instant; when no reference has
+  point 0, saturated at 500 m/s^3) and publishes ``com_state`` at the reference's instant; the
+  references' own ZMP is checked against its polygons too; when no reference has
   come for 0.1 s (the node inactive or holding), the robot's own balance controller is
   assumed to catch it at rest where it is, and it goes on publishing its state;
 - the plan is an endless straight walk, renewed every ``--renew`` seconds (the footsteps from
@@ -52,6 +53,7 @@ NODE = 'walking_pattern_generator'
 STEP_PERIOD = 0.8  # [s] T_s + T_d of the shipped parameters
 STRIDE, WIDTH = 0.2, 0.19  # [m] the walk's step length and stance width
 AHEAD = 8.0  # [s] a plan reaches this far ahead
+JERK_LIMIT = 500.0  # [m/s^3] the robot's tracking saturates there (the nominal walk: < 6)
 
 
 def _busy() -> None:  # pragma: no cover - runs in the load process
@@ -84,6 +86,10 @@ class Figures:
     worst_capture_margin: float = math.inf
     worst_zmp_margin: float = math.inf
     worst_zmp_at: str = ''
+    worst_reference_zmp_margin: float = math.inf
+    worst_reference_at: str = ''
+    largest_reference_acceleration: float = 0.0
+    jerk_limited: int = 0  # references the robot's saturated tracking could not follow exactly
     bad_plans_sent: int = 0
     bad_states_sent: int = 0
     plans_sent: int = 0
@@ -291,7 +297,10 @@ class Driver:
             self.advance_to(t)
             self.held = False
         self.advance_to(t)
-        self.jerk = (ref[2] - self.sim.state[2]) / (offset * 1e-9)
+        jerk = (ref[2] - self.sim.state[2]) / (offset * 1e-9)
+        if np.abs(jerk).max() > JERK_LIMIT:  # a robot's tracking saturates
+            self.fig.jerk_limited += 1
+        self.jerk = np.clip(jerk, -JERK_LIMIT, JERK_LIMIT)
         self.last_ref = time.monotonic()
         # the reference's capture point at its time, in the region of the robot's footsteps
         h = pts[0].transforms[0].translation.z
@@ -306,6 +315,14 @@ class Driver:
         if m < -self.args.viability_tolerance:
             self.fig.viability_violations += 1
             self.events.append((t, f'published capture point {-m * 1e3:.1f} mm outside'))
+        z = ref[0] - (h / self.lip.gravity) * ref[2]  # the reference's own ZMP
+        zm = float(self.schedule.phase_at(tr).polygon.margin(z))
+        if zm < self.fig.worst_reference_zmp_margin:
+            self.fig.worst_reference_zmp_margin = zm
+            self.fig.worst_reference_at = (f'{tr:.3f} s, acceleration {ref[2].round(2)}, '
+                                           f'plant acceleration {self.sim.state[2].round(2)}')
+        self.fig.largest_reference_acceleration = max(
+            self.fig.largest_reference_acceleration, float(np.abs(ref[2]).max()))
         self.publish_state(stamp)
         self.maybe_push(t)
 
@@ -560,6 +577,10 @@ def run(args: argparse.Namespace) -> dict:
         'viability_violations_published': fig.viability_violations,
         'worst_capture_margin_mm': fig.worst_capture_margin * 1e3,
         'worst_zmp_margin_mm': fig.worst_zmp_margin * 1e3, 'worst_zmp_at': fig.worst_zmp_at,
+        'worst_reference_zmp_margin_mm': fig.worst_reference_zmp_margin * 1e3,
+        'worst_reference_at': fig.worst_reference_at,
+        'largest_reference_acceleration': fig.largest_reference_acceleration,
+        'robot_jerk_limited': fig.jerk_limited,
         'hold_ticks': fig.hold_ticks, 'recovery_ticks': fig.recovery_ticks,
         'fallback_ticks': fig.fallback_ticks, 'capped_ticks': fig.capped_ticks,
         'supervisor_resets': fig.supervisor_resets,
@@ -590,7 +611,10 @@ def summary(r: dict) -> str:
         ('non-finite outputs', str(r['non_finite_outputs'])),
         ('viability violations published', f'{r["viability_violations_published"]} (worst '
          f'capture-point margin {r["worst_capture_margin_mm"]:.1f} mm)'),
-        ('worst ZMP margin of the robot', f'{r["worst_zmp_margin_mm"]:.2f} mm'),
+        ('worst ZMP margin of the robot', f'{r["worst_zmp_margin_mm"]:.2f} mm (of the published '
+         f'references: {r["worst_reference_zmp_margin_mm"]:.2f} mm; largest reference '
+         f'acceleration {r["largest_reference_acceleration"]:.2f} m/s^2; robot jerk saturated '
+         f'on {r["robot_jerk_limited"]} references)'),
         ('holding / recovery / fallback / capped ticks', f'{r["hold_ticks"]} / '
          f'{r["recovery_ticks"]} / {r["fallback_ticks"]} / {r["capped_ticks"]}; supervisor '
          f'resets {r["supervisor_resets"]}'),
