@@ -19,7 +19,9 @@ driven from this process as a robot and its operators would:
 - when the node holds (its record's ``safety`` field) for 0.3 s, a supervisor takes over as
   an operator would: the robot is caught at rest in double support on its feet, and a plan
   re-timed from that stance is sent (the node resumes when the robot's state can follow it);
-- ``--busy`` keeps the other core busy (a busy-loop process).
+- ``--busy`` keeps the other core busy (a busy-loop process); ``--flood S`` sends, for S
+  seconds after the warm-up, the plan at 1 kHz (valid continuations) and states in a wrong
+  frame at 5 kHz (refused), and reports the node's tick rate meanwhile.
 
 It reports the ticks (from the records), deadline misses, refused inputs (the node's count
 beside the bad messages sent), recovery-mode and holding ticks, callback errors, non-finite
@@ -28,7 +30,8 @@ here against the region of the footsteps the robot stands on: must be 0), the si
 robot's worst ZMP margin while walking (its own polygons), and the node's resident memory
 after the first ``--warmup`` seconds and at the end.
 
-    lmpc-walking-soak [--duration 600] [--busy] [--push-max 0.1] [--seed 0] [--json PATH]
+    lmpc-walking-soak [--duration 600] [--busy] [--flood 10] [--push-max 0.1] [--seed 0]
+                      [--json PATH]
 """
 
 from __future__ import annotations
@@ -90,6 +93,10 @@ class Figures:
     worst_reference_at: str = ''
     largest_reference_acceleration: float = 0.0
     jerk_limited: int = 0  # references the robot's saturated tracking could not follow exactly
+    flood_seconds: float = 0.0
+    flood_ticks: int = 0  # the node's ticks in its reports during the flood
+    flood_reports: int = 0  # its reports (one a second) during the flood
+    flood_deadline_misses: int = 0
     bad_plans_sent: int = 0
     bad_states_sent: int = 0
     plans_sent: int = 0
@@ -162,6 +169,8 @@ class Driver:
         self.events: list[tuple[float, str]] = []
         self.started = False
         self.previous = None  # (the region before a supervisor's reset, until when)
+        self.last_plan = None  # the last valid plan sent (the flood repeats it)
+        self.flooding = None  # a multiprocessing.Event set while the flood runs
 
     def start(self) -> None:
         """The node is up: the robot stands on the first stance, the walk starts in 0.5 s."""
@@ -224,6 +233,7 @@ class Driver:
             self.fig.bad_plans_sent += 1
         else:
             self.plan_stamp = stamp
+            self.last_plan = msg
         self.plan_pub.publish(msg)
         self.fig.plans_sent += 1
         self.events.append((now, f'plan renewed ({len(msg.poses)} footsteps'
@@ -386,6 +396,8 @@ class Driver:
         r = cv.record_from_msg(msg)
         f = self.fig
         f.ticks += 1
+        if self.flooding is not None and self.flooding.is_set():
+            f.flood_deadline_misses += r.get('deadline_miss', 0.0) == 1.0
         f.deadline_misses += r.get('deadline_miss', 0.0) == 1.0
         f.fallback_ticks += r.get('fallback', 0.0) == 1.0
         f.capped_ticks += r.get('status', 0.0) in (1.0, 2.0)
@@ -402,7 +414,12 @@ class Driver:
     def on_diagnostics(self, msg) -> None:
         for status in msg.status:
             if status.name.startswith(f'/{NODE}'):
-                self.fig.diagnostics = {kv.key: kv.value for kv in status.values}
+                values = {kv.key: kv.value for kv in status.values}
+                if self.flooding is not None and self.flooding.is_set() and values.get(
+                        'ticks', 'n/a').isdigit():  # the node's own count, per report
+                    self.fig.flood_ticks += int(values['ticks'])
+                    self.fig.flood_reports += 1
+                self.fig.diagnostics = values
                 self.fig.diagnostics['level'] = int.from_bytes(status.level, 'little') if \
                     isinstance(status.level, bytes) else int(status.level)
                 self.fig.diagnostics['message'] = status.message
@@ -475,6 +492,40 @@ class Driver:
         self.renew(bad=False)
 
 
+def flood(plan: bytes, seconds: float, active, plan_rate: float = 1000.0,
+          state_rate: float = 5000.0) -> None:  # pragma: no cover - runs in its own process
+    """From a process of its own: publish, for ``seconds``, a valid plan (``plan``, serialized:
+    a continuation the node takes in, one per tick) at ``plan_rate`` and states in a wrong
+    frame (refused) at ``state_rate``; ``active`` is set while it does."""
+    import rclpy
+
+    from .ros import conversions as cv
+    from .ros import interface as io
+    rclpy.init()
+    node = rclpy.create_node('soak_flood')
+    plans = node.create_publisher(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name,
+                                  io.FOOTSTEP_PLAN.qos)
+    states = node.create_publisher(io.COM_STATE.type, io.COM_STATE.name, io.COM_STATE.qos)
+    state = cv.trajectory_cdr(node.get_clock().now().nanoseconds, 'flood', 'com', 0.814,
+                              [(0, np.zeros((3, 2)))])
+    time.sleep(2.0)  # discovery
+    per = max(1, round(state_rate / plan_rate))
+    active.set()
+    start, n = time.monotonic(), 0
+    while time.monotonic() - start < seconds:
+        plans.publish(plan)
+        for _ in range(per):
+            states.publish(state)
+        n += 1
+        lag = start + n / plan_rate - time.monotonic()
+        if lag > 0:
+            time.sleep(lag)
+    active.clear()
+    print(f'flood: {n} plans, {n * per} states in {time.monotonic() - start:.1f} s')
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
 def _path(rows: np.ndarray, frame: str, stamp: int, epoch_ns: int):
     """The Path of rows [x, y, yaw, t] whose times are seconds after ``epoch_ns``."""
     from .core.footsteps import Footstep, FootstepPlan
@@ -538,8 +589,20 @@ def run(args: argparse.Namespace) -> dict:
             executor.spin_once(timeout_sec=0.05)
         driver.start()
         end = started + args.duration
+        flood_at = started + args.warmup if args.flood else math.inf
+        flooder = None
         while time.monotonic() < end and running():
             executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() >= flood_at and driver.last_plan is not None:
+                from rclpy.serialization import serialize_message
+                flood_at = math.inf
+                driver.flooding = multiprocessing.Event()
+                flooder = multiprocessing.Process(target=flood, args=(
+                    serialize_message(driver.last_plan), args.flood, driver.flooding))
+                flooder.start()
+        if flooder is not None:
+            flooder.join(timeout=30)
+            driver.fig.flood_seconds = args.flood
             if 'start' not in rss and time.monotonic() - started > args.warmup:
                 rss['start'] = rss_kb(pid)
         rss['end'] = rss_kb(pid) if running() else 0
@@ -572,6 +635,8 @@ def run(args: argparse.Namespace) -> dict:
                    f'{platform.python_version()}',
         'node_alive_at_end': alive, 'node_exit_code': rc,
         'ticks': fig.ticks, 'expected_ticks': round(args.duration * 200),
+        'ticks_node': d.get('ticks total', 'n/a'),
+        'deadline_misses_node': d.get('deadline misses total', 'n/a'),
         'deadline_misses': fig.deadline_misses,
         'references': fig.references, 'non_finite_outputs': fig.non_finite_outputs,
         'viability_violations_published': fig.viability_violations,
@@ -581,6 +646,9 @@ def run(args: argparse.Namespace) -> dict:
         'worst_reference_at': fig.worst_reference_at,
         'largest_reference_acceleration': fig.largest_reference_acceleration,
         'robot_jerk_limited': fig.jerk_limited,
+        'flood': {'seconds': fig.flood_seconds, 'ticks': fig.flood_ticks,
+                  'tick_rate_hz': fig.flood_ticks / fig.flood_reports if fig.flood_reports
+                  else 0.0, 'deadline_misses': fig.flood_deadline_misses},
         'hold_ticks': fig.hold_ticks, 'recovery_ticks': fig.recovery_ticks,
         'fallback_ticks': fig.fallback_ticks, 'capped_ticks': fig.capped_ticks,
         'supervisor_resets': fig.supervisor_resets,
@@ -606,8 +674,9 @@ def summary(r: dict) -> str:
                 f'{r["seed"]}; {r["machine"]}'),
         ('node', f'alive at the end: {r["node_alive_at_end"]}, exit code {r["node_exit_code"]}'
                  f', tracebacks in its log: {r["tracebacks_in_log"]}'),
-        ('ticks', f'{r["ticks"]} of {r["expected_ticks"]} control instants; deadline misses '
-                  f'{r["deadline_misses"]}'),
+        ('ticks', f'{r["ticks_node"]} by the node\'s count ({r["ticks"]} records received '
+                  f'here) of {r["expected_ticks"]} control instants; deadline misses '
+                  f'{r["deadline_misses_node"]}'),
         ('non-finite outputs', str(r['non_finite_outputs'])),
         ('viability violations published', f'{r["viability_violations_published"]} (worst '
          f'capture-point margin {r["worst_capture_margin_mm"]:.1f} mm)'),
@@ -625,6 +694,10 @@ def summary(r: dict) -> str:
                        f'invalid), {r["parameter_refused"]} refused'),
         ('pushes', f'{r["pushes"]}, largest {r["largest_push_m_s"]:.3f} m/s'),
         ('lifecycle', f'{r["lifecycle_cycles"]} deactivate/activate'),
+        ('flood', (f'{r["flood"]["seconds"]:g} s of plans at 1 kHz and bad states at 5 kHz: '
+                   f'the node ticked at {r["flood"]["tick_rate_hz"]:.1f} Hz (its own reports), '
+                   f'{r["flood"]["deadline_misses"]} deadline misses')
+         if r['flood']['seconds'] else 'none'),
         ('callback errors', str(r['callback_errors_node'])),
         ('resident memory', f'{r["rss_start_mb"]:.1f} MB after warm-up, '
                             f'{r["rss_end_mb"]:.1f} MB at the end'),
@@ -646,6 +719,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="[m] a published capture point this far outside counts (the "
                              "node's own check allows 1 mm)")
     parser.add_argument('--busy', action='store_true', help='keep the other core busy')
+    parser.add_argument('--flood', type=float, default=0.0,
+                        help='[s] of plans at 1 kHz and bad states at 5 kHz, after the warm-up')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--domain', type=int, default=42,
                         help='ROS_DOMAIN_ID when the environment sets none')

@@ -299,7 +299,12 @@ class WalkingPatternGenerator(LifecycleNode):
         self.stats.callback_error(f'{where}: {text}')
 
     def _refused(self, what: str, reason: str) -> None:
-        self.get_logger().error(f'{what} refused: {reason}')
+        """Log and count a refused input; states (the fast stream: a flood of bad ones would
+        flood the log) at most once a second, all counted."""
+        if what == io.COM_STATE.name:
+            self.get_logger().error(f'{what} refused: {reason}', throttle_duration_sec=1.0)
+        else:
+            self.get_logger().error(f'{what} refused: {reason}')
         self.stats.refuse(f'{what}: {reason}')
 
     def _refused_parameters(self, reason: str) -> None:
