@@ -31,6 +31,15 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>proxsuite</exec_depend>
+  <!-- the demos' MCAP bags (ros/bag.py) -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the launch files (share/lmpc_walking_ros/launch); rviz2 (simulation.launch.py
+       rviz:=true) is optional and not declared -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <!-- quadprog: the recovery QP (core/recovery.py) and the `solver: quadprog` backend; the
+       optional daqp backend has no rosdep key: pip install daqp==0.11.0 (docs/interface.md,
+       Packaging) -->
   <exec_depend>quadprog-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -268,8 +268,8 @@ def test_bad_plans_refused_node_keeps_publishing(harness, bad):
         p3.position.x += 5.0
     elif bad == 'wide_step':
         p3.position.y += 0.5 * np.sign(p3.position.y - msg.poses[2].pose.position.y)
-    elif bad == 'turned_step':
-        p3.orientation = cv.quaternion_of_yaw(1.0)
+    elif bad == 'turned_step':  # the last footstep (no footstep after it to be beside)
+        msg.poses[-1].pose.orientation = cv.quaternion_of_yaw(1.0)
     elif bad == 'moves_support':  # footsteps 0 and 1 carry the robot at t = 0.06 s
         msg.poses[0].pose.position.y += 0.05
     h.send_plan(msg=msg)

@@ -707,7 +707,8 @@ def summary(r: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='lmpc-walking-soak', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--duration', type=float, default=600.0, help='[s] (default 600)')
     parser.add_argument('--warmup', type=float, default=10.0,
                         help='[s] memory is first read after this')

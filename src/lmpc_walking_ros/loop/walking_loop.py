@@ -6,9 +6,11 @@ It owns the time axis: the core works in float seconds after an epoch, the touch
 footstep 0 of the first plan offered; control instants are the multiples of the control
 period on that axis, in integer nanoseconds (exact). It owns the plan in use and the one
 offered next (taken at a tick, if the support agrees: ``handover.py``), the measured state or
-its own open-loop model, the solve and its fallback, and the engine (swapped at a window
-start after a rebuild: ``rebuild.py``). What it refuses, warns or reports goes to the
-``on_event`` sink as an :class:`~.inout.Event`; what it takes and gives is in ``inout.py``.
+its own open-loop model, the solve and its fallback, the feet's references on the plan in use
+(``core/feet.py``, retargeted without a jump when the plan, T_d or ``step_height`` change),
+and the engine (swapped at a window start after a rebuild: ``rebuild.py``). What it refuses,
+warns or reports goes to the ``on_event`` sink as an :class:`~.inout.Event`; what it takes and
+gives is in ``inout.py``.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from numpy.typing import NDArray
 
 from ..core.controller import ControlStep, RecedingHorizonController, check_state
 from ..core.errors import InputError, LmpcError
+from ..core.feet import FootTrajectories
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.kinematics import check_kinematics
 from ..core.lip import Array, integrate
@@ -120,6 +123,7 @@ class WalkingLoop:
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
+        self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -133,6 +137,10 @@ class WalkingLoop:
 
     def apply(self, settings: Settings) -> None:
         """Settings that apply at once (the engine's own change only through a rebuild)."""
+        height = settings.step_height
+        if self.feet is not None and height != self.feet.step_height:
+            t = self._last_t if self._last_t is not None else 0
+            self.feet.retarget(self.feet.schedule, t * 1e-9, height)  # no jump
         self.settings = settings
 
     def request_rebuild(self, settings: Settings, names: Iterable[str]) -> None:
@@ -313,8 +321,10 @@ class WalkingLoop:
             self.controller = cand.controller
             self.epoch_ns = cand.epoch_ns
             self._model = None  # at rest on the new plan's initial stance
+            self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height)
         else:
             self.controller.set_plan(cand.schedule)
+            self.feet.retarget(self.controller.schedule, t)
             if self.hold is not None and not measured:
                 self._model = None  # at rest on the new plan's initial stance
         self._plan_stamp = cand.stamp_ns or self._plan_stamp
@@ -449,6 +459,7 @@ class WalkingLoop:
         self.monitor = Monitor(engine.params.lip)  # com_height may have changed omega
         if controller is not None:
             self.controller = controller
+            self.feet.retarget(controller.schedule, t_ns * 1e-9)  # T_d may have changed
         self._report(Level.INFO, Source.PARAMETERS,
                      f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
                      f'{t_ns * 1e-9:.3f} s')
@@ -677,8 +688,17 @@ class WalkingLoop:
         self._model = ref.copy()
         self._model_t = t_ns + first
         self._last_refs = (t_ns + first, zmp)
+        feet = support = None
+        if self.settings.publish_feet:  # the feet at the same instants (core/feet.py)
+            times = (t_ns + offsets) * 1e-9
+            feet = self.feet.samples(times)
+            support = self.feet.support(float(times[0]))
+            if not all_finite(feet):  # (a validated plan gives finite feet: a bug, reported)
+                self._report(Level.ERROR, Source.LOOP, f'non-finite foot references at t = '
+                             f'{t_ns * 1e-9:.3f} s were not published')
+                feet = support = None
         return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
-                          jerk=self.jerk, zmp=zmp)
+                          jerk=self.jerk, zmp=zmp, feet=feet, support=support)
 
     # -- visualisation -------------------------------------------------------------------------
 

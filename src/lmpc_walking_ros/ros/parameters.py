@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..core.errors import InputError
-from ..loop.settings import SPECS, coerce, default_values, range_error
+from ..loop.settings import SPECS, Spec, coerce, default_values, range_error
 from .share import params_file
 
 ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
@@ -43,8 +43,9 @@ class StartupParameterError(InputError):
         self.reasons = reasons
 
 
-def descriptor(name: str) -> ParameterDescriptor:
-    spec = SPECS[name]
+def descriptor(name: str, spec: Spec | None = None) -> ParameterDescriptor:
+    """The descriptor of ``name`` from its spec (default: the generator's table)."""
+    spec = spec or SPECS[name]
     d = ParameterDescriptor(name=name, type=ROS_TYPES[spec.type], description=spec.description,
                             read_only=spec.read_only, additional_constraints=spec.choices)
     if spec.low is not None and spec.type is float:
