@@ -4,8 +4,9 @@ driven from this process as a robot and its operators would:
 
 - a simulated robot closes the loop: the LIP (``core.simulation.LipSimulator``, 1 ms steps)
   tracks each ``com_reference`` (the jerk that takes its acceleration to the reference's at
-  point 0, saturated at 500 m/s^3) and publishes ``com_state`` at the reference's instant; the
-  references' own ZMP is checked against its polygons too; when no reference has
+  point 0, saturated at 500 m/s^3) and publishes ``com_state`` at the reference's instant; its
+  ZMP is checked against its own polygons while it tracks references that come on time (within
+  2.5 periods, unsaturated), the references' own ZMP always; when no reference has
   come for 0.1 s (the node inactive or holding), the robot's own balance controller is
   assumed to catch it at rest where it is, and it goes on publishing its state;
 - the plan is an endless straight walk, renewed every ``--renew`` seconds (the footsteps from
@@ -93,6 +94,7 @@ class Figures:
     worst_reference_at: str = ''
     largest_reference_acceleration: float = 0.0
     jerk_limited: int = 0  # references the robot's saturated tracking could not follow exactly
+    references_on_time: int = 0  # within 2.5 periods of the previous one, tracked unsaturated
     flood_seconds: float = 0.0
     flood_ticks: int = 0  # the node's ticks in its reports during the flood
     flood_reports: int = 0  # its reports (one a second) during the flood
@@ -185,6 +187,8 @@ class Driver:
         self.sim = LipSimulator(self.lip, state, t0=now)
         self.jerk = np.zeros(2)
         self.last_ref = None  # monotonic time [s] of the last reference
+        self.last_ref_t = None  # its instant on the driver's axis
+        self.on_time = False  # the last reference came within 2.5 periods, unsaturated
         self.held = True  # no reference yet: the robot stands
         self.holding_since = None
         self.plan_stamp = 0
@@ -306,11 +310,18 @@ class Driver:
         if self.held:  # references again: the robot follows them from where it stands
             self.advance_to(t)
             self.held = False
-        self.advance_to(t)
+            self.on_time = False
+        # its ZMP is judged while it tracks references that come on time (not while it rides
+        # out a late tick on a held jerk, or its saturated tracking catches up)
+        self.advance_to(t, tracking=self.on_time)
         jerk = (ref[2] - self.sim.state[2]) / (offset * 1e-9)
-        if np.abs(jerk).max() > JERK_LIMIT:  # a robot's tracking saturates
-            self.fig.jerk_limited += 1
+        saturated = bool(np.abs(jerk).max() > JERK_LIMIT)
+        self.fig.jerk_limited += saturated
         self.jerk = np.clip(jerk, -JERK_LIMIT, JERK_LIMIT)
+        gap = t - self.last_ref_t if self.last_ref_t is not None else math.inf
+        self.on_time = not saturated and gap <= 2.5 * offset * 1e-9
+        self.fig.references_on_time += self.on_time
+        self.last_ref_t = t
         self.last_ref = time.monotonic()
         # the reference's capture point at its time, in the region of the robot's footsteps
         h = pts[0].transforms[0].translation.z
@@ -600,11 +611,11 @@ def run(args: argparse.Namespace) -> dict:
                 flooder = multiprocessing.Process(target=flood, args=(
                     serialize_message(driver.last_plan), args.flood, driver.flooding))
                 flooder.start()
+            if 'start' not in rss and time.monotonic() - started > args.warmup:
+                rss['start'] = rss_kb(pid)
         if flooder is not None:
             flooder.join(timeout=30)
             driver.fig.flood_seconds = args.flood
-            if 'start' not in rss and time.monotonic() - started > args.warmup:
-                rss['start'] = rss_kb(pid)
         rss['end'] = rss_kb(pid) if running() else 0
         alive = running()
         fig = driver.fig
@@ -646,6 +657,7 @@ def run(args: argparse.Namespace) -> dict:
         'worst_reference_at': fig.worst_reference_at,
         'largest_reference_acceleration': fig.largest_reference_acceleration,
         'robot_jerk_limited': fig.jerk_limited,
+        'references_on_time': fig.references_on_time,
         'flood': {'seconds': fig.flood_seconds, 'ticks': fig.flood_ticks,
                   'tick_rate_hz': fig.flood_ticks / fig.flood_reports if fig.flood_reports
                   else 0.0, 'deadline_misses': fig.flood_deadline_misses},
@@ -680,10 +692,11 @@ def summary(r: dict) -> str:
         ('non-finite outputs', str(r['non_finite_outputs'])),
         ('viability violations published', f'{r["viability_violations_published"]} (worst '
          f'capture-point margin {r["worst_capture_margin_mm"]:.1f} mm)'),
-        ('worst ZMP margin of the robot', f'{r["worst_zmp_margin_mm"]:.2f} mm (of the published '
-         f'references: {r["worst_reference_zmp_margin_mm"]:.2f} mm; largest reference '
-         f'acceleration {r["largest_reference_acceleration"]:.2f} m/s^2; robot jerk saturated '
-         f'on {r["robot_jerk_limited"]} references)'),
+        ('worst ZMP margin of the robot', f'{r["worst_zmp_margin_mm"]:.2f} mm while it tracked '
+         f'references on time ({r["references_on_time"]} of {r["references"]}); of the '
+         f'published references themselves: {r["worst_reference_zmp_margin_mm"]:.2f} mm; '
+         f'largest reference acceleration {r["largest_reference_acceleration"]:.2f} m/s^2; '
+         f'robot jerk saturated on {r["robot_jerk_limited"]} references'),
         ('holding / recovery / fallback / capped ticks', f'{r["hold_ticks"]} / '
          f'{r["recovery_ticks"]} / {r["fallback_ticks"]} / {r["capped_ticks"]}; supervisor '
          f'resets {r["supervisor_resets"]}'),
