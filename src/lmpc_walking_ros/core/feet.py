@@ -187,10 +187,13 @@ class FootTrajectories:
         Apex of the swing above the ground [m].
     """
 
-    def __init__(self, schedule: SupportSchedule, step_height: float) -> None:
+    def __init__(self, schedule: SupportSchedule, step_height: float,
+                 table: SwingTable | None = None) -> None:
         self.schedule = schedule
         self.step_height = float(step_height)
-        self._table = SwingTable.of(schedule, self.step_height)
+        # ``table``: SwingTable.of(schedule, step_height) made beforehand (off the tick: it
+        # costs arrays of the plan's length)
+        self._table = table if table is not None else SwingTable.of(schedule, self.step_height)
         # the correction of each foot: held until t_a, faded out over [t_a, t_a + 1 / rate]
         self._t_a = np.zeros(2)
         self._rate = np.zeros(2)  # 0: held for good
@@ -217,17 +220,18 @@ class FootTrajectories:
         return support_state(self.schedule, t)
 
     def retarget(self, schedule: SupportSchedule, t: float,
-                 step_height: float | None = None) -> None:
+                 step_height: float | None = None, table: SwingTable | None = None) -> None:
         """Use ``schedule`` (and ``step_height``) from time t on, without a jump: the feet are
         where, and move as, they were at t, and reach the new plan's footsteps at their
-        touch-downs."""
+        touch-downs. ``table``: the new schedule's ``SwingTable`` for that height, made
+        beforehand (off the tick)."""
         at = np.array([t])
         before = self.samples(at)[0]
         was_swinging = _swinging(self.schedule, t)
         self.schedule = schedule
         if step_height is not None:
             self.step_height = float(step_height)
-        self._table = SwingTable.of(schedule, self.step_height)
+        self._table = table if table is not None else SwingTable.of(schedule, self.step_height)
         c = before - self._table.at(at)[0]  # (3, 2, 4)
         c[0, :, 3] = wrap(c[0, :, 3])
         swinging = _swinging(schedule, t)

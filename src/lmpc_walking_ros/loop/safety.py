@@ -120,7 +120,8 @@ class Monitor:
             reasons.append(f'the capture point of {what} is {-worst * 1e3:.1f} mm outside the '
                            'region the footsteps can still reach (viability_tolerance '
                            f'{settings.viability_tolerance * 1e3:g} mm)')
-        far = self._com_distance(states[0, 0], float(times[0]), schedule)
+        far = self._com_distance(states[0, 0], float(times[0]), schedule,
+                                 settings.max_com_distance)
         if far is not None and not far <= settings.max_com_distance:
             reasons.append(f'the CoM is {far:.3f} m from the support polygon '
                            f'{schedule.phase_at(float(times[0])).label} (max_com_distance '
@@ -128,11 +129,17 @@ class Monitor:
         return ('; '.join(reasons) or None), worst
 
     @staticmethod
-    def _com_distance(com: Array, t: float, schedule: SupportSchedule) -> float | None:
-        """The CoM's distance to the support polygon at t (None: inside; the Euclidean
-        distance is computed only outside)."""
+    def _com_distance(com: Array, t: float, schedule: SupportSchedule,
+                      limit: float) -> float | None:
+        """The CoM's distance to the support polygon at t, or None when it is surely within
+        ``limit``: the largest edge violation v bounds the distance d (v <= d <= sqrt(2) v,
+        every corner of a sole or of a hull of soles being at least a right angle), so the
+        Euclidean distance is computed only when that does not decide."""
         polygon = schedule.phase_at(t).polygon
-        if float(polygon.margin(com)) >= 0.0:
+        v = -float(polygon.margin(com))
+        if not math.isfinite(v):
+            return math.inf
+        if v * math.sqrt(2.0) <= limit:
             return None
         return float(distance_to_polygon(polygon, com))
 

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..core.controller import ControlStep, RecedingHorizonController, check_state
 from ..core.errors import InputError, LmpcError
-from ..core.feet import FootTrajectories
+from ..core.feet import FootTrajectories, SwingTable
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.kinematics import check_kinematics
 from ..core.lip import Array, integrate
@@ -60,6 +60,8 @@ class _Candidate:
     engine: Engine  # it was prepared for
     epoch_ns: int  # the time axis it is on
     stamp_ns: int
+    feet: SwingTable | None = None  # the feet's table of its schedule (core/feet.py)
+    step_height: float = 0.0  # the table's
 
     @property
     def plan(self) -> FootstepPlan:
@@ -223,7 +225,9 @@ class WalkingLoop:
             self.monitor.prepare(candidate[0], t)
         except InputError as exc:
             return self._refuse(Source.PLAN, str(exc))
-        self._pending = _Candidate(candidate[0], candidate[1], engine, epoch, stamp)
+        h = self.settings.step_height
+        self._pending = _Candidate(candidate[0], candidate[1], engine, epoch, stamp,
+                                   SwingTable.of(candidate[0], h), h)
         return None
 
     @property
@@ -321,10 +325,11 @@ class WalkingLoop:
             self.controller = cand.controller
             self.epoch_ns = cand.epoch_ns
             self._model = None  # at rest on the new plan's initial stance
-            self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height)
+            self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height,
+                                         self._feet_table(cand))
         else:
             self.controller.set_plan(cand.schedule)
-            self.feet.retarget(self.controller.schedule, t)
+            self.feet.retarget(self.controller.schedule, t, table=self._feet_table(cand))
             if self.hold is not None and not measured:
                 self._model = None  # at rest on the new plan's initial stance
         self._plan_stamp = cand.stamp_ns or self._plan_stamp
@@ -333,6 +338,12 @@ class WalkingLoop:
                      f'{t:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
         if self.hold is not None:
             self._resume(t, 'a new plan the robot can join')
+
+    def _feet_table(self, cand: _Candidate) -> SwingTable | None:
+        """The candidate's feet table, if made for its schedule and the step height now."""
+        ok = (cand.feet is not None and cand.step_height == self.settings.step_height
+              and (self.controller is None or self.controller.schedule is cand.schedule))
+        return cand.feet if ok else None
 
     def _join_error(self, cand: _Candidate, t_ns: int) -> tuple[str | None, bool]:
         """(why the robot cannot join the candidate plan at t_ns, or None; whether a
