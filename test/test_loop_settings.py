@@ -4,6 +4,7 @@ derived) and the record's tables (status codes from the core's enum, modes)."""
 from __future__ import annotations
 
 import dataclasses
+from array import array
 
 import pytest
 
@@ -46,6 +47,12 @@ def test_time_budget_zero_means_the_control_period():
 def test_values_are_checked_by_type():
     s = Settings()
     assert s.replace(alpha=3).walking.weights.alpha == 3.0  # an int for a float
+    # double arrays as rclpy hands them over (array('d'), a tuple, ints among them): taken
+    for value in (array('d', [0.02, 0.04, 0.06]), (0.02, 0.04, 0.06), [0.02, 0.04, 0.06]):
+        assert settings.range_error('variable_intervals', value) is None
+        assert s.replace(variable_intervals=value).values()['variable_intervals'] == [
+            0.02, 0.04, 0.06]
+    assert settings.coerce('variable_intervals', array('d', [1.0, 2])) == [1.0, 2.0]
     for name, value, why in (('sub_intervals', True, 'expects an int'),
                              ('alpha', 'ten', 'expects a float'),
                              ('variable_intervals', [0.02, 'x'], 'expects a list'),

@@ -223,6 +223,14 @@ def test_invalid_transitions_are_answered_not_fatal():
         assert finite_reference(h.tick(1))
         assert h.node.trigger_configure() == TransitionCallbackReturn.FAILURE  # no exception
         assert h.node.trigger_activate() == TransitionCallbackReturn.FAILURE
+        # refused requests: logged (ERROR), counted and shown like any refused input
+        assert h.node.stats.refused == 7
+        assert h.node.stats.last_refusal == ("lifecycle request: transition 'activate' is not "
+                                             "available from state 'active' (available: "
+                                             "deactivate, shutdown)")
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.WARN and values_of(status)[
+            'refused inputs total'] == '7'
         assert call(h, change, ChangeState.Request(
             transition=Transition(label='deactivate'))).success
         assert h.node.trigger_deactivate() == TransitionCallbackReturn.FAILURE

@@ -71,3 +71,21 @@ def test_signals_end_the_process_cleanly_every_time(tmp_path):
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
+
+
+def test_a_signal_during_start_up_ends_with_code_0():
+    """The context shut down (what rclpy's SIGTERM handler does) while autostart configures:
+    rclpy's lifecycle then fails to publish the transition ("publisher's context is
+    invalid"), which ended the process with a traceback and code 1 in 3 of 8 trials."""
+    import rclpy
+
+    from lmpc_walking_ros.ros.main import run
+    from lmpc_walking_ros.ros.node import WalkingPatternGenerator
+
+    def start(node):
+        rclpy.shutdown()  # the signal, between two steps of the start-up
+        node.start()
+
+    assert run(lambda: WalkingPatternGenerator(cli_args=['--ros-args', *FAST]), [],
+               start=start) == 0
+    assert not rclpy.ok()

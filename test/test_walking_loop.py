@@ -227,3 +227,20 @@ def test_an_old_state_is_brought_to_the_instant_through_the_jerks_applied(loop):
     out = walk(loop, (6,))[0]
     assert out.record.mode is LoopMode.CLOSED_LOOP
     assert np.allclose(out.step.state, outs[5].references.states[0], atol=1e-12)
+
+
+def test_a_rebuild_before_the_first_plan_is_taken_at_once(loop):
+    """With no plan, a finished rebuild is swapped in at the next tick (nothing walks, any
+    instant starts a window): the first plan is then prepared on the engine in force, and
+    a later change's report names only its own parameters."""
+    old = loop.engine
+    loop.request_rebuild(loop.settings.replace(beta=7.0), ['beta'])
+    loop.rebuild.wait(60)
+    assert loop.tick(EPOCH + 7) is None
+    assert loop.engine is not old and not loop.rebuild.pending
+    assert loop.engine.params.weights.beta == 7.0
+    loop.request_rebuild(loop.settings.replace(alpha=3.0), ['alpha'])
+    assert loop.events[-1].text == 'rebuilding the QP for alpha off the loop'
+    loop.rebuild.wait(60)
+    out = walk(loop, (0,), default_plan())[0]
+    assert loop.engine.params.weights.alpha == 3.0 and out.references is not None

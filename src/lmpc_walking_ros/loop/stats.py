@@ -66,7 +66,7 @@ class TickStats:
         self.recovery_ticks += rec.control_mode == 1
 
     def refuse(self, reason: str) -> None:
-        """Count a refused input (plan, state or parameter change)."""
+        """Count a refused input (plan, state, parameter change or lifecycle request)."""
         self.refused += 1
         self.refused_window += 1
         self.last_refusal = reason

@@ -546,6 +546,7 @@ class WalkingLoop:
         yet, or the instant was ticked already)."""
         started = time.perf_counter()
         if self.epoch_ns is None and self._pending is None:
+            self._swap_engine(0)  # nothing walks: a finished rebuild is taken at once
             return None
         period = self.engine.control_period_ns
         t_ns = (now_ns - self._epoch()) // period * period

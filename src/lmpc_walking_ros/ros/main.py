@@ -5,8 +5,9 @@ them (``run``), and ``main``, the ``walking_pattern_generator`` console script.
         --ros-args --params-file config/hrp2.yaml
 
 Only SIGINT, SIGTERM (rclpy's handlers shut the context down), a shutdown of the context or
-the lifecycle's ``shutdown`` transition end the process, with code 0; an exception out of any
-callback is reported and the spin goes on (``spin``). Parameters that cannot be taken at
+the lifecycle's ``shutdown`` transition end the process, with code 0, whenever they come (a
+signal during start-up included); an exception out of any callback is reported and the spin
+goes on (``spin``). Parameters that cannot be taken at
 start-up end it before it starts, with one line per parameter and code 2.
 """
 
@@ -100,6 +101,11 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None,
         code = EXIT_BAD_PARAMETERS
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # the context went down meanwhile (a signal during start-up: rclpy's lifecycle
+        # publishes each transition, "publisher's context is invalid"): ending anyway, code 0
     finally:
         if node is not None:
             try:

@@ -13,7 +13,6 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-import lifecycle_msgs.msg
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
@@ -46,8 +45,8 @@ class WalkingPatternGenerator(LifecycleNode):
         super().__init__(node_name, **kwargs)
         unknown = parameters.declare(self)  # StartupParameterError: main exits (code 2)
         for name in unknown:
-            self.get_logger().warning(f'parameter {name!r} given at start-up is not a '
-                                      'parameter of this node: ignored')
+            self.get_logger().error(f'parameter {name!r} given at start-up is not a '
+                                    'parameter of this node: ignored')
         self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
@@ -208,29 +207,25 @@ class WalkingPatternGenerator(LifecycleNode):
         return (f'transition {what} is not available from state {self.lifecycle_state!r} '
                 f'(available: {", ".join(sorted({t[1] for t in available})) or "none"})')
 
-    def _checked(self, transition_id: int, trigger: Callable[[], TransitionCallbackReturn]
+    def _checked(self, label: str, trigger: Callable[[], TransitionCallbackReturn]
                  ) -> TransitionCallbackReturn:
-        reason = self.transition_refusal(transition_id)
+        reason = self.transition_refusal(label=label)
         if reason:
-            self.get_logger().warning(f'lifecycle request refused: {reason}')
+            self._refused('lifecycle request', reason)
             return TransitionCallbackReturn.FAILURE
         return trigger()
 
     def trigger_configure(self) -> TransitionCallbackReturn:
-        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_CONFIGURE,
-                             super().trigger_configure)
+        return self._checked('configure', super().trigger_configure)
 
     def trigger_activate(self) -> TransitionCallbackReturn:
-        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_ACTIVATE,
-                             super().trigger_activate)
+        return self._checked('activate', super().trigger_activate)
 
     def trigger_deactivate(self) -> TransitionCallbackReturn:
-        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_DEACTIVATE,
-                             super().trigger_deactivate)
+        return self._checked('deactivate', super().trigger_deactivate)
 
     def trigger_cleanup(self) -> TransitionCallbackReturn:
-        return self._checked(lifecycle_msgs.msg.Transition.TRANSITION_CLEANUP,
-                             super().trigger_cleanup)
+        return self._checked('cleanup', super().trigger_cleanup)
 
     def _guard_change_state(self) -> None:
         """Put the availability check in front of rclpy's ``~/change_state`` handler."""
@@ -242,7 +237,7 @@ class WalkingPatternGenerator(LifecycleNode):
         def change_state(request, response):
             reason = self.transition_refusal(request.transition.id, request.transition.label)
             if reason:
-                self.get_logger().warning(f'lifecycle request refused: {reason}')
+                self._refused('lifecycle request', reason)
                 response.success = False
                 return response
             return handle(request, response)
