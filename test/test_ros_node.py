@@ -432,3 +432,56 @@ def test_floods_keep_the_newest_and_take_in_one_plan_per_tick(harness):
     assert [r['open_loop'] for r in h.records()[1:]] == [0.0, 0.0, 0.0]
     h.tick(4)
     assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.079)
+
+
+def test_a_flood_of_an_older_plan_does_not_hide_a_newer_one(harness):
+    """The inbox keeps the newest plan by its stamp, not the last to arrive: a newer plan
+    followed by copies of the plan in use (the soak's flood repeats a plan at 1 kHz while its
+    planner renews) and by an older plan is taken; the plan in use sent again is dropped
+    unread (re-taking it resets the warm start: the flood brought the loop to 136 Hz)."""
+    h = harness
+    plan = default_plan()
+    old = cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10)
+    h.send_plan(msg=old)
+    h.tick(0)
+    in_use = h.node.controller.plan
+    newer = cv.path_from_plan(shifted(plan, 3, dx=0.002), EPOCH, 'world', stamp=EPOCH + 30)
+    older = cv.path_from_plan(shifted(plan, 3, dx=0.001), EPOCH, 'world', stamp=EPOCH + 20)
+    for _ in range(5):  # the plan in use again: nothing to take in
+        h.send_plan(msg=old)
+    assert finite_reference(h.tick(1)) and h.node.controller.plan is in_use
+    superseded = h.node.stats.superseded
+    for msg in (newer, old, old, older, old):
+        h.send_plan(msg=msg)
+    assert h.node.stats.superseded == superseded + 4
+    for k in (2, 3):
+        assert finite_reference(h.tick(k))
+    assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.002)
+    assert h.node.stats.refused == 0
+
+
+def test_a_plan_refused_again_for_the_same_reason_is_counted_not_logged_each_time(harness,
+                                                                               monkeypatch):
+    h = harness
+    plan = default_plan()
+    h.send_plan(msg=cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10))
+    h.tick(0)
+    logged = []
+    real = h.node.get_logger()
+
+    class Logger:  # what reaches the log, throttling included
+        def error(self, text, throttle_duration_sec=None):
+            logged.append((text, throttle_duration_sec))
+            real.error(text)
+
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+    monkeypatch.setattr(h.node, 'get_logger', lambda: Logger())
+    stale = cv.path_from_plan(shifted(plan, 3, dx=0.001), EPOCH, 'world', stamp=EPOCH + 5)
+    for k in range(1, 5):
+        h.send_plan(msg=stale)
+        assert finite_reference(h.tick(k))
+    assert h.node.stats.refused == 4  # taken in after each tick
+    assert [t for _, t in logged] == [None, 1.0, 1.0, 1.0]
+    assert 'stale: stamped' in logged[0][0]

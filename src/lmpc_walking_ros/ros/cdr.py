@@ -108,6 +108,15 @@ def _read_string(buf: bytes, offset: int) -> tuple[str, int]:
     return buf[start:start + n - 1].decode('utf-8', 'replace'), offset + 4 + n
 
 
+def header_stamp(buf: bytes) -> int:
+    """The stamp [ns] of a serialized message that starts with a ``std_msgs/Header`` (0 if
+    the bytes are too short or not little-endian CDR: no stamp to order it by)."""
+    if len(buf) < 12 or buf[:2] != HEADER[:2]:
+        return 0
+    sec, nsec = _TIME.unpack_from(buf, 4)
+    return sec * NS + nsec
+
+
 def read_path(buf: bytes) -> tuple[int, str, NDArray[np.int64], NDArray[np.float64]]:
     """A serialized ``nav_msgs/Path`` as (stamp [ns], frame_id, stamps [ns] (n,), poses (n, 7)
     [x, y, z, qx, qy, qz, qw]), read with numpy whatever its length.

@@ -25,6 +25,10 @@ def _qos(depth: int, reliable: bool = True, latched: bool = False) -> QoSProfile
 
 
 PLAN_QOS = _qos(1, latched=True)  # a generator started later still gets the plan
+# the generator's own subscription to footstep_plan: a queue, so that one publisher's flood
+# cannot overwrite another's newer plan in the reader's cache (depth 1 keeps the last
+# sample to arrive, whoever sent it); the node keeps the newest by stamp
+PLAN_INBOX_QOS = _qos(10, latched=True)
 STATE_QOS = _qos(1, reliable=False)  # only the newest state matters
 REFERENCE_QOS = _qos(1)
 RECORD_QOS = _qos(50)  # a recorder keeps every tick

@@ -27,9 +27,9 @@ from ..loop.record import TickRecord, wire_values
 from ..loop.settings import SPECS, Settings, cross_check, range_error
 from ..loop.stats import TickStats
 from ..loop.walking_loop import WalkingLoop
+from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
-from . import parameters
 from .diagnostics import diagnostic_array, diagnostic_status
 
 NODE_NAME = 'walking_pattern_generator'
@@ -53,6 +53,9 @@ class WalkingPatternGenerator(LifecycleNode):
         self._guard_change_state()
         self._failures: dict[tuple[str, str], int] = {}  # callback failures by where and what
         self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
+        self._inbox_stamp = 0  # its header stamp [ns] (0: unstamped)
+        self._plan_offered: bytes | None = None  # the plan last offered to the loop
+        self._plan_in_use: bytes | None = None  # the plan the loop walks, as received
         self._diagnostics_due = False  # a safety event: publish /diagnostics after the tick
         self.settings: Settings | None = None  # the parameters in force (from configure on)
         self.loop: WalkingLoop | None = None
@@ -116,11 +119,11 @@ class WalkingPatternGenerator(LifecycleNode):
         d = io.DIAGNOSTICS
         self._pubs[d.name] = self.create_publisher(d.type, d.name, d.qos,
                                                    event_callbacks=io.QUIET_PUBLISHER)
-        self._plan_inbox = None
+        self._plan_inbox = self._plan_offered = self._plan_in_use = None
         self._subs = [
             self.create_subscription(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name,
                                      self.guarded('footstep_plan subscription', self._on_plan),
-                                     io.FOOTSTEP_PLAN.qos, raw=True),
+                                     io.PLAN_INBOX_QOS, raw=True),
             self.create_subscription(io.COM_STATE.type, io.COM_STATE.name,
                                      self.guarded('com_state subscription', self._on_state),
                                      io.COM_STATE.qos),
@@ -297,12 +300,14 @@ class WalkingPatternGenerator(LifecycleNode):
 
     def _refused(self, what: str, reason: str) -> None:
         """Log and count a refused input; states (the fast stream: a flood of bad ones would
-        flood the log) at most once a second, all counted."""
-        if what == io.COM_STATE.name:
+        flood the log), and any input refused again for the same reason (a plan sent again
+        and again), at most once a second; all counted."""
+        text = f'{what}: {reason}'
+        if what == io.COM_STATE.name or text == self.stats.last_refusal:
             self.get_logger().error(f'{what} refused: {reason}', throttle_duration_sec=1.0)
         else:
             self.get_logger().error(f'{what} refused: {reason}')
-        self.stats.refuse(f'{what}: {reason}')
+        self.stats.refuse(text)
 
     def _refused_parameters(self, reason: str) -> None:
         self.get_logger().error(f'parameter change refused: {reason}')
@@ -389,12 +394,20 @@ class WalkingPatternGenerator(LifecycleNode):
     # -- inputs --------------------------------------------------------------------------------
 
     def _on_plan(self, data: bytes) -> None:
-        """Keep the newest plan (serialized: taking it in is done once, after a tick, and a
-        flood costs one copy per message)."""
+        """Keep the newest plan by its stamp (serialized: taking it in is done once, after a
+        tick, and a flood costs one copy per message). Dropped unread and counted: a plan
+        stamped before the one waiting (a flood of an older plan must not hide a newer one),
+        and the plan in use sent again (re-taking it would reset the solver's warm start)."""
         self.received[io.FOOTSTEP_PLAN.name] += 1
+        stamp = cdr.header_stamp(data)
+        if data == self._plan_in_use and self.loop is not None and self.loop.walking:
+            self.stats.superseded += 1
+            return
         if self._plan_inbox is not None:
             self.stats.superseded += 1
-        self._plan_inbox = data
+            if stamp and self._inbox_stamp and stamp < self._inbox_stamp:
+                return
+        self._plan_inbox, self._inbox_stamp = data, stamp
 
     def _take_in_plan(self, now_ns: int) -> None:
         """The newest plan received, validated and prepared now (off the control path: after
@@ -408,7 +421,8 @@ class WalkingPatternGenerator(LifecycleNode):
         except InputError as exc:
             self._refused(io.FOOTSTEP_PLAN.name, str(exc))
             return
-        self.loop.offer_plan(plan, now_ns)
+        if self.loop.offer_plan(plan, now_ns) is None:
+            self._plan_offered = data
 
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
@@ -437,7 +451,11 @@ class WalkingPatternGenerator(LifecycleNode):
         now = self.get_clock().now().nanoseconds if now_ns is None else now_ns
         if self.loop.controller is None:
             self._take_in_plan(now)  # nothing walks yet: the first plan can start now
+        walked = self.loop.controller.plan if self.loop.controller else None
         out = self.loop.tick(now)
+        if self.loop.controller is not None and self.loop.controller.plan is not walked:
+            self._plan_in_use = self._plan_offered  # the tick took the plan offered
+        self._plan_offered = None  # (taken or refused by the tick)
         self._follow_control_period()
         if out is None:
             self._take_in_plan(now)
