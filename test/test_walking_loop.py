@@ -244,3 +244,35 @@ def test_a_rebuild_before_the_first_plan_is_taken_at_once(loop):
     loop.rebuild.wait(60)
     out = walk(loop, (0,), default_plan())[0]
     assert loop.engine.params.weights.alpha == 3.0 and out.references is not None
+
+
+def test_a_failed_first_solve_publishes_rest_only_where_it_is_viable(loop, monkeypatch):
+    """No window solved yet and the solver raises: the fallback is the current position at
+    rest, whose capture point is the CoM; a CoM outside the stance moving back in is
+    viable as it is (the plan is taken) but not at rest there: the loop holds instead."""
+    def raising(qp, warm=None):
+        raise ZeroDivisionError('a bug in a backend')
+
+    monkeypatch.setattr(loop.engine.solver, 'solve', raising)
+    plan = default_plan()
+    state = np.zeros((3, 2))
+    omega = loop.engine.params.lip.omega
+    state[0] = [0.0, plan[0].y + 0.11]  # 6 cm outside the left sole, within max_com_distance
+    state[1] = [0.0, -0.15 * omega]  # its capture point inside the stance
+    assert loop.offer_plan(StampedPlan.of(plan, EPOCH), EPOCH) is None
+    assert loop.offer_state(state, EPOCH, now_ns=EPOCH) is None
+    out = loop.tick(EPOCH)
+    assert loop.controller is not None  # joined: the state can follow the plan
+    assert out.references is None and loop.hold is not None
+    assert 'no window solved yet; at rest where it is: the capture point' in loop.hold.reason
+    # at rest inside the stance, the same failure publishes the standing reference
+    loop.close()
+    lp = WalkingLoop(build_engine(Settings()), on_event=lambda e: None)
+    try:
+        monkeypatch.setattr(lp.engine.solver, 'solve', raising)
+        assert lp.offer_plan(StampedPlan.of(plan, EPOCH), EPOCH) is None
+        out = lp.tick(EPOCH)
+        assert out.references is not None and lp.hold is None
+        assert np.allclose(out.references.states[0, 1:], 0.0)
+    finally:
+        lp.close()

@@ -669,14 +669,20 @@ class WalkingLoop:
 
     def _fallback_references(self, t_ns: int, state: Array) -> References | None:
         period = self.engine.control_period_ns
+        t = t_ns * 1e-9
         if self.last_step is None:
-            # nothing solved yet: hold the current state, zero jerk
+            # nothing solved yet: the current position at rest, zero jerk, if it is viable
+            # (at rest, the capture point is the CoM)
             ref = state.copy()
             ref[1:] = 0.0
+            reason, self._margin = self.monitor.state_error(
+                ref, t + period * 1e-9, self.controller.schedule, self.settings)
+            if reason:
+                self._enter_hold(t, f'no window solved yet; at rest where it is: {reason}')
+                return None
             return self._out(t_ns, np.zeros(2), np.array([period]), ref[None])
         # the last good window's trajectory: its jerk now, its state a period later, if the
         # robot can still follow it from there
-        t = t_ns * 1e-9
         states, jerks = self.last_step.state_at([t, t + period * 1e-9])
         reason, self._margin = self.monitor.state_error(
             states[1], t + period * 1e-9, self.controller.schedule, self.settings)
