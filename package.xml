@@ -41,6 +41,7 @@
        optional daqp backend has no rosdep key: pip install daqp==0.11.0 (docs/interface.md,
        Packaging) -->
   <exec_depend>quadprog-pip</exec_depend>
+  <exec_depend>python3-threadpoolctl</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -22,6 +22,7 @@ KEYS = {
     'rosbags': 'python3-rosbags-pip', 'ament_index_python': 'ament_index_python',
     'builtin_interfaces': 'builtin_interfaces', 'rcl_interfaces': 'rcl_interfaces',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'quadprog': 'quadprog-pip', 'daqp': None,
+    'threadpoolctl': 'python3-threadpoolctl',
 }
 OPTIONAL = {'daqp'}  # a solver the registry lists only when it imports (pip only)
 

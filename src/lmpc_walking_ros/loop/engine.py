@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from ..core.controller import RecedingHorizonController
-from ..core.footsteps import FootstepPlan, initial_state
+from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
 from ..core.lip import Array
 from ..core.params import WalkingParams
 from ..core.plans import walking_plan
@@ -46,17 +46,24 @@ class Engine:
         """T_1 [ns]: windows start on its multiples (a swap waits for one)."""
         return round(self.scheme.period * 1e9)
 
-    def controller(self, plan: FootstepPlan) -> RecedingHorizonController:
-        """A controller on ``plan`` sharing this engine's scheme and solver (cheap)."""
+    def controller(self, plan: FootstepPlan | SupportSchedule) -> RecedingHorizonController:
+        """A controller on ``plan`` (or a support schedule built for these parameters' T_d and
+        feet) sharing this engine's scheme and solver (cheap)."""
         return RecedingHorizonController(self.params, plan, self.solver, self.scheme)
+
+
+# backends' own arguments in the loop: proxsuite starts from the shifted previous solution and
+# the guessed active set's multipliers (the design's warm start), not cold
+BACKEND_ARGUMENTS: dict[str, dict] = {'proxsuite': {'warm_start': True}}
 
 
 def make_backend(settings: Settings) -> QPSolver:
     """The QP backend with the settings' tolerance, iteration cap and time limit (each backend
-    takes what it has of them: ``core.solvers.SolverOptions``)."""
+    takes what it has of them: ``core.solvers.SolverOptions``), warm-started where the backend
+    can be (``BACKEND_ARGUMENTS``)."""
     return make_solver(settings.solver, SolverOptions(
         tolerance=settings.solver_tolerance, max_iterations=settings.solver_max_iterations,
-        time_limit=settings.solve_budget))
+        time_limit=settings.solve_budget), **BACKEND_ARGUMENTS.get(settings.solver, {}))
 
 
 def build_engine(settings: Settings, plan: FootstepPlan | None = None,

@@ -21,6 +21,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
+from ..loop import realtime
 from ..loop.engine import Engine, build_engine
 from ..loop.inout import Event, Level, References, Source, TickOutput
 from ..loop.record import TickRecord, wire_values
@@ -33,6 +34,11 @@ from . import interface as io
 from .diagnostics import diagnostic_array, diagnostic_status
 
 NODE_NAME = 'walking_pattern_generator'
+# the control timer is kept firing just after the control instants (its phase is otherwise
+# wherever activate happened to create it, up to a period late): a phase on the loop's grid
+# beyond ALIGN_TOLERANCE is moved to ALIGN_TARGET by one shortened period
+ALIGN_TOLERANCE = 0.05  # [control periods]
+ALIGN_TARGET = 0.01  # [control periods] after the instant
 SOURCES = {Source.PLAN: io.FOOTSTEP_PLAN.name, Source.STATE: io.COM_STATE.name,
            Source.PARAMETERS: 'parameters', Source.LOOP: 'loop', Source.SAFETY: 'safety'}
 
@@ -68,6 +74,11 @@ class WalkingPatternGenerator(LifecycleNode):
         self._loop_timers: dict[str, Any] = {}
         self._reverting = False
         self._timer_period_ns = 0
+        self._shifted = False  # the timer's period is shortened for one firing
+        # the real-time set-up (loop/realtime.py), applied by the control thread itself
+        self.collector = realtime.Collector()
+        self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
+        self.realtime_outcomes: list[realtime.Outcome] = []  # the last ones applied
         self._latest: References | None = None  # the last references out (reference_markers)
 
     # -- what the tests and tools read ---------------------------------------------------------
@@ -106,6 +117,10 @@ class WalkingPatternGenerator(LifecycleNode):
         except InputError as exc:
             self.get_logger().error(f'configure refused: {exc}')
             return TransitionCallbackReturn.FAILURE
+        # BLAS threads before the QPs are built (process-wide; activate applies the rest)
+        blas = realtime.limit_blas_threads(settings.blas_threads)
+        if not blas.ok:
+            self.get_logger().warning(blas.text)
         try:
             engine = build_engine(settings)
         except (LmpcError, NotImplementedError, KeyError, ValueError) as exc:
@@ -140,6 +155,9 @@ class WalkingPatternGenerator(LifecycleNode):
         self._timer_period_ns = self.loop.engine.control_period_ns
         self._make_viz_timer()
         self.loop.resume()
+        if self.settings.gc_control:  # process-wide: its full collection here, not on a tick
+            self.collector.start()
+        self._realtime_due = frozenset(realtime.NAMES)
         self.active = True
         self.get_logger().info('active')
         return super().on_activate(state)
@@ -148,6 +166,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self.active = False
         for name in ('control', 'visualization'):
             self._drop_timer(name)
+        self.collector.stop()  # no ticks to collect between: automatic collection again
         self.get_logger().info('inactive: holding')
         return super().on_deactivate(state)
 
@@ -180,10 +199,12 @@ class WalkingPatternGenerator(LifecycleNode):
         self.loop, self.settings, self.active = None, None, False
         self._latest = None
         self.stats = TickStats()
+        self.collector.stop()
 
     def destroy_node(self) -> None:
         if self.loop is not None:
             self.loop.close()
+        self.collector.stop()
         super().destroy_node()
 
     def start(self) -> bool:
@@ -379,6 +400,7 @@ class WalkingPatternGenerator(LifecycleNode):
                              self.publish_diagnostics)
         if 'visualization_rate' in mine:
             self._make_viz_timer()
+        self._realtime_due |= frozenset(mine) & frozenset(realtime.NAMES)
         rebuild = [n for n in mine if SPECS[n].rebuild]
         if rebuild:
             self.loop.request_rebuild(self.settings, rebuild)
@@ -437,10 +459,31 @@ class WalkingPatternGenerator(LifecycleNode):
     # -- the loop ------------------------------------------------------------------------------
 
     def _on_control_timer(self) -> None:
+        if self._realtime_due:
+            self.apply_realtime()
         self.tick()
 
+    def apply_realtime(self) -> list[realtime.Outcome]:
+        """Apply the real-time settings due (all after activate, the changed ones after a
+        parameter change) from the calling thread, the control thread: each applied (INFO) or
+        refused (WARN, and the node goes on without it)."""
+        due, self._realtime_due = self._realtime_due, frozenset()
+        if self.settings is None or not due:
+            return []
+        values = {n: getattr(self.settings, n) for n in realtime.NAMES}
+        outcomes = realtime.apply(values, self.collector, due)
+        log = self.get_logger()
+        for o in outcomes:  # (rclpy: one severity per call site)
+            if o.ok:
+                log.info(o.text)
+            else:
+                log.warning(o.text)
+        self.realtime_outcomes = outcomes
+        return outcomes
+
     def tick(self, now_ns: int | None = None) -> bool:
-        """One control instant: the loop's tick, its references and record published.
+        """One control instant: the loop's tick, its references published, then (off the
+        control path) the next window prepared, the garbage collected, the record published.
         Returns whether it ticked.
 
         ``now_ns`` (ROS time) defaults to the node's clock; tests pass it to drive ticks.
@@ -463,21 +506,51 @@ class WalkingPatternGenerator(LifecycleNode):
         timing = out.timing
         mark = time.perf_counter()
         self._publish_references(out)
-        timing.publish = time.perf_counter() - mark
-        timing.compute = time.perf_counter() - started
+        done = time.perf_counter()
+        timing.publish = done - mark
+        timing.compute = done - started
         timing.started = started
+        timing.lateness = (now - out.stamp_ns) * 1e-9
+        # off the control path: the references are out
+        self.loop.prepare_next()  # the next window's rows and warm start
+        mark = time.perf_counter()
+        timing.prepare = mark - done
+        timing.gc = self.collector.after_tick()
         self._log_fallback(out)
         self.stats.add(out.record)
+        timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
-        self.loop.prepare_next()  # the next window's rows and warm start, off the path
         self._take_in_plan(now)  # a new plan, for the next tick
         if self._diagnostics_due:
             self._diagnostics_due = False
             self.publish_diagnostics(reset=False)
         timing.cpu = time.thread_time() - cpu
+        if now_ns is None:  # the timer's tick: keep it on the grid
+            self._align_timer()
         for observe in self.tick_observers:
             observe(out.record)
         return True
+
+    def _align_timer(self) -> None:
+        """Keep the control timer firing just after the control instants. rcl schedules each
+        firing one period after the one before (never from the actual call), so the timer's
+        phase on the loop's grid is exact: the next firing's time modulo the period. Beyond
+        ALIGN_TOLERANCE, the next period is shortened to bring it to ALIGN_TARGET, and set
+        back at the firing after."""
+        timer = self._loop_timers.get('control')
+        epoch = self.loop.epoch_ns if self.loop else None
+        if timer is None or epoch is None:
+            return
+        period = self._timer_period_ns
+        if self._shifted:  # this firing's successor is already scheduled on the new phase
+            timer.timer_period_ns = period
+            self._shifted = False
+            return
+        next_call = self.get_clock().now().nanoseconds + timer.time_until_next_call()
+        phase = (next_call - epoch) % period
+        if phase > ALIGN_TOLERANCE * period:
+            timer.timer_period_ns = period - phase + round(ALIGN_TARGET * period)
+            self._shifted = True
 
     def _follow_control_period(self) -> None:
         """After a swap to another control period, the timer follows."""
@@ -485,6 +558,7 @@ class WalkingPatternGenerator(LifecycleNode):
         timer = self._loop_timers.get('control')
         if timer is not None and period != self._timer_period_ns:
             timer.timer_period_ns = self._timer_period_ns = period
+            self._shifted = False
 
     def _publish_references(self, out: TickOutput) -> None:
         refs = out.references
