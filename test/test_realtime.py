@@ -191,8 +191,11 @@ def test_the_control_timer_is_moved_onto_the_control_grid():
     h = Harness({'sampling_period': 0.02, 'sub_intervals': 4, 'control_period': 0.005},
                 sim_time=False)
     try:
-        h.send_plan()
-        h.tick(0)  # the plan taken (at a tick): the grid's epoch
+        # a plan starting now on the node's (wall) clock, taken at a tick of its timer: the
+        # grid's epoch
+        h.send_plan(start_ns=h.node.get_clock().now().nanoseconds + 50_000_000)
+        assert h.spin_until(lambda: h.node.epoch_ns is not None)
+        h.node._shifted = False  # (what the real timer's ticks did to the alignment)
         node, period = h.node, h.node._timer_period_ns
         assert period == 5_000_000
         timer = node._loop_timers['control'] = _Timer(node, 3_200_000)
