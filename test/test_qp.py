@@ -133,3 +133,21 @@ def test_a_terminal_cost_needs_its_target_and_the_lips_omega(params):
         seq.gradient(state, s_ref)
     with pytest.raises(InputError, match='omega'):
         SequenceQP(seq.prediction, seq.weights)
+
+
+def test_a_plan_prepared_off_the_tick_gives_the_window_of_one_set_directly(params,
+                                                                          turning_plan):
+    """prepare_plan builds the rows (and the terminal target) of the window the plan is taken
+    in, against the new plan's own capture region, not the plan in use's."""
+    from lmpc_walking_ros.core.plans import walking_plan
+
+    p = params.with_values(sampling_scheme='variable', sub_intervals=4, capture_weight=2.0)
+    state = np.array([[0.3, 0.1], [0.2, -0.1], [0.5, 0.3]])
+    direct = RecedingHorizonController(p, turning_plan, make_solver('quadprog'))
+    prepared = RecedingHorizonController(p, walking_plan(6), make_solver('quadprog'),
+                                         scheme=direct.scheme)
+    prepared.set_plan(prepared.prepare_plan(turning_plan, 3.0))
+    a, b = direct.window(3.0, state), prepared.window(3.0, state)
+    np.testing.assert_array_equal(a.capture_target, b.capture_target)
+    np.testing.assert_array_equal(a.g, b.g)
+    assert a.rows.keys == b.rows.keys

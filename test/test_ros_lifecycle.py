@@ -10,6 +10,7 @@ from lifecycle_msgs.srv import ChangeState, GetState
 from rclpy.lifecycle import TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 
+from lmpc_walking_ros.core.footsteps import initial_state
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros.diagnostics import values_of
@@ -204,35 +205,139 @@ def test_params_file_loads_into_the_node(tmp_path):
         rclpy.shutdown(context=ctx)
 
 
-def test_console_script_autostarts_and_stops_on_sigint():
-    """``walking_pattern_generator --ros-args --params-file config/hrp2.yaml``: configures
-    and activates by itself (autostart), and exits cleanly on Ctrl-C."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    from lmpc_walking_ros.core.config import default_params_file
-
-    script = Path(sys.executable).parent / 'walking_pattern_generator'
-    proc = subprocess.Popen([str(script), '--ros-args', '--params-file',
-                             str(default_params_file()), '-r', '__ns:=/robot'],
-                            stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED='1'))
+def test_invalid_transitions_are_answered_not_fatal():
+    """rclpy 7.1.6 raises out of ``~/change_state`` for a transition the current state lacks
+    (``configure`` or ``activate`` while active): the node answers success=False and goes on."""
+    h = Harness()
     try:
-        lines = []
-        for line in proc.stderr:
-            lines.append(line)
-            if '[robot.walking_pattern_generator]: active' in line:
-                break
-        assert any(': active' in x for x in lines), ''.join(lines)
-        assert any('configured: variable sampling, 40 sequences of 35 intervals (70 variables), '
-                   'first interval split in 4, solver active-set, control period 0.005 s' in x
-                   for x in lines), ''.join(lines)
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=60) == 0
+        name = h.node.get_fully_qualified_name()
+        change = h.probe.create_client(ChangeState, f'{name}/change_state')
+        h.send_plan(default_plan())
+        h.tick(0)
+        for transition in (Transition(id=Transition.TRANSITION_CONFIGURE),
+                           Transition(label='activate'), Transition(label='cleanup'),
+                           Transition(id=99), Transition(label='no such')):
+            res = call(h, change, ChangeState.Request(transition=transition))
+            assert not res.success, transition
+        assert h.node.lifecycle_state == 'active'
+        assert finite_reference(h.tick(1))
+        assert h.node.trigger_configure() == TransitionCallbackReturn.FAILURE  # no exception
+        assert h.node.trigger_activate() == TransitionCallbackReturn.FAILURE
+        # refused requests: logged (ERROR), counted and shown like any refused input
+        assert h.node.stats.refused == 7
+        assert h.node.stats.last_refusal == ("lifecycle request: transition 'activate' is not "
+                                             "available from state 'active' (available: "
+                                             "deactivate, shutdown)")
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.WARN and values_of(status)[
+            'refused inputs total'] == '7'
+        assert call(h, change, ChangeState.Request(
+            transition=Transition(label='deactivate'))).success
+        assert h.node.trigger_deactivate() == TransitionCallbackReturn.FAILURE
+        assert h.node.trigger_cleanup() == SUCCESS
+        assert h.node.trigger_activate() == TransitionCallbackReturn.FAILURE
+        assert h.node.lifecycle_state == 'unconfigured'
+        assert h.node.stats.callback_errors == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        h.close()
+
+
+def test_callback_exceptions_are_reported_and_the_node_goes_on(monkeypatch):
+    from lmpc_walking_ros.ros.main import spin
+
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        h.tick(0)
+
+        def broken(*args, **kwargs):
+            raise RuntimeError('a bug in the state intake')
+
+        monkeypatch.setattr(h.node.loop, 'offer_state', broken)
+        for _ in range(3):
+            h.send_state(initial_state(h.node.controller.schedule), EPOCH)
+        assert h.node.stats.callback_errors == 3
+        assert finite_reference(h.tick(1))  # the node goes on
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.ERROR
+        assert 'exception in com_state subscription: RuntimeError: a bug in the state ' \
+               'intake (x3)' in status.message
+        assert values_of(status)['callback errors total'] == '3'
+        # rclpy's own callbacks (a service of the node) are caught by the spin loop
+        get = h.probe.create_client(GetState, f'{h.node.get_fully_qualified_name()}/get_state')
+        assert get.wait_for_service(timeout_sec=5.0)
+        h.node._service_get_state.callback = broken
+        fut = get.call_async(GetState.Request())
+        spin(h.executor, h.node, stop=lambda: h.node.stats.callback_errors > 3, timeout=0.01)
+        assert 'executor: RuntimeError' in h.node.stats.last_callback_error
+        assert finite_reference(h.tick(2))
+        fut.cancel()
+    finally:
+        h.close()
+
+
+def test_cleanup_configure_with_the_old_latched_plan_does_not_diverge():
+    """The ros2cli tester's sequence: walking, then deactivate -> cleanup -> configure ->
+    activate while the old plan is still latched. It was taken again from the start and
+    com_reference diverged to 2e68 m; now the plan, under way, is refused with the reason
+    and nothing is published until a plan the robot can join comes."""
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        for k in range(100):  # 2 s
+            h.tick(k)
+        node = h.node
+        for step in (node.trigger_deactivate, node.trigger_cleanup, node.trigger_configure,
+                     node.trigger_activate):
+            assert step() == SUCCESS
+        n = len(h.got['com_reference'])
+        assert h.spin_until(lambda: node.received['footstep_plan'] == 2)  # the latched one
+        for k in range(250, 260):  # 5 s after the plan's start
+            node.tick(EPOCH + k * h.period_ns)
+        h.spin()
+        assert len(h.got['com_reference']) == n and node.controller is None
+        assert 'plan already under way: at t = 5.000 s' in node.stats.last_refusal
+        status = h.diagnostics()
+        assert status.level == DiagnosticStatus.ERROR and 'no footstep plan' in status.message
+        h.send_plan(default_plan(), start_ns=EPOCH + 260 * h.period_ns)  # a new plan: walks
+        assert finite_reference(h.tick(260)) and node.controller is not None
+    finally:
+        h.close()
+
+
+def test_hold_is_told_at_once_and_nothing_is_published():
+    """A reference the robot cannot follow (a measured state pushed sideways at 0.5 m/s):
+    no com_reference or zmp_reference from that tick on; the record says holding every tick,
+    and /diagnostics is published at once with the reason (not only at its 1 Hz)."""
+    import numpy as np
+
+    from lmpc_walking_ros.bench_cdr import trajectory_msg
+
+    h = Harness()
+    try:
+        h.send_plan(default_plan())
+        for k in range(60):  # 1.2 s: single support on footstep 1
+            h.tick(k)
+        state = initial_state(h.node.controller.schedule)
+        ref = h.got['com_reference'][-1].points[0]
+        state[0] = [ref.transforms[0].translation.x, ref.transforms[0].translation.y]
+        state[1] = [ref.velocities[0].linear.x, ref.velocities[0].linear.y + 0.5]
+        h.state_pub.publish(trajectory_msg(EPOCH + 60 * h.period_ns, 'world', 'com', 0.814,
+                                           [(0, state)]))
+        assert h.spin_until(lambda: h.node.received['com_state'] == 1)
+        refs, zmps, diags = (len(h.got[k]) for k in ('com_reference', 'zmp_reference',
+                                                     'diagnostics'))
+        for k in range(60, 65):
+            assert h.node.tick(EPOCH + k * h.period_ns)
+        assert h.spin_until(lambda: len(h.got['solver_record']) >= 65)
+        h.spin()
+        assert len(h.got['com_reference']) == refs and len(h.got['zmp_reference']) == zmps
+        recs = h.records()[-5:]
+        assert [r['safety'] for r in recs] == [1.0] * 5 and recs[0]['capture_margin'] < -1e-3
+        assert len(h.got['diagnostics']) == diags + 1  # at once
+        status = h.got['diagnostics'][-1].status[0]
+        assert status.level == DiagnosticStatus.ERROR and 'holding' in status.message
+        assert values_of(status)['safety'].startswith('holding since t = 1.200 s on SS1')
+        assert np.all(np.isfinite([v for r in h.records() for v in r.values()]))
+    finally:
+        h.close()

@@ -48,8 +48,9 @@ def refused(lp: WalkingLoop) -> list[str]:
 def test_plan_taken_at_the_next_tick_on_its_own_time_axis(loop):
     assert loop.tick(EPOCH) is None  # no plan yet: nothing to tick
     assert loop.offer_plan(StampedPlan.of(default_plan(), EPOCH, stamp_ns=EPOCH)) is None
-    assert loop.controller is None and loop.epoch_ns == EPOCH  # taken at the next tick
+    assert loop.controller is None and loop.epoch_ns is None  # taken at the next tick
     out = loop.tick(EPOCH + 3 * PERIOD + 7)  # a late timer runs the instant it is in
+    assert loop.epoch_ns == EPOCH  # the plan's footstep 0 touchdown: t = 0
     assert out.t_ns == 3 * PERIOD and out.stamp_ns == EPOCH + 3 * PERIOD
     assert len(loop.controller.plan) == len(default_plan())
     assert loop.tick(EPOCH + 3 * PERIOD + 9) is None  # that instant again: skipped
@@ -106,13 +107,14 @@ def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     walk(loop, (1,))
     assert loop.controller.plan is not in_use and not refused(loop)
     in_use = loop.controller.plan
-    bad_time = list(ok.footsteps)
-    bad_time[3] = bad_time[3]._replace(touchdown_ns=bad_time[2].touchdown_ns)
+    bad_time = ok.touchdowns_ns.copy()
+    bad_time[3] = bad_time[2]
     for bad, why in (
             (dataclasses.replace(ok, frame_id='odom'), "frame 'odom', expected 'world'"),
-            (dataclasses.replace(ok, footsteps=()), 'empty plan'),
+            (dataclasses.replace(ok, poses=ok.poses[:0], touchdowns_ns=bad_time[:0]),
+             'empty plan'),
             (dataclasses.replace(ok, stamp_ns=EPOCH), 'stale'),
-            (dataclasses.replace(ok, footsteps=tuple(bad_time)), 'leave no single support')):
+            (dataclasses.replace(ok, touchdowns_ns=bad_time), 'leave no single support')):
         assert why in loop.offer_plan(bad)
     assert len(refused(loop)) == 4
     nan = initial_state(loop.controller.schedule)
@@ -120,9 +122,9 @@ def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     assert 'non-finite' in loop.offer_state(nan, EPOCH)
     assert 'shape' in loop.offer_state(np.zeros((2, 3)), EPOCH)
     assert 'frame' in loop.offer_state(np.zeros((3, 2)), EPOCH, 'odom')
-    assert loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD) is None
-    out = walk(loop, (2,))[0]  # the future state is refused at the tick: open loop
-    assert 'in the future' in refused(loop)[-1] and out.record.mode is LoopMode.NO_STATE
+    assert 'in the future' in loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD)
+    out = walk(loop, (2,))[0]  # no state was taken: open loop
+    assert out.record.mode is LoopMode.NO_STATE
     assert loop.controller.plan is in_use
     assert all(e.source in (Source.PLAN, Source.STATE) for e in loop.events
                if e.level is Level.REFUSED)
@@ -215,6 +217,65 @@ def test_a_tick_reports_its_timing_and_its_wire_record(loop):
     assert preview.stamps_ns[0] == EPOCH + 2 * PERIOD
 
 
+def test_an_old_state_is_brought_to_the_instant_through_the_jerks_applied(loop):
+    """A state three periods old (an estimator's latency) is integrated through each jerk
+    applied since, not the last one only: it lands where the loop's own walk is."""
+    loop.apply(loop.settings.replace(state_timeout=0.1))
+    outs = walk(loop, range(6), default_plan())
+    then = outs[2].references.states[0]  # the state at instant 3
+    assert loop.offer_state(then, EPOCH + 3 * PERIOD, 'world') is None
+    out = walk(loop, (6,))[0]
+    assert out.record.mode is LoopMode.CLOSED_LOOP
+    assert np.allclose(out.step.state, outs[5].references.states[0], atol=1e-12)
+
+
+def test_a_rebuild_before_the_first_plan_is_taken_at_once(loop):
+    """With no plan, a finished rebuild is swapped in at the next tick (nothing walks, any
+    instant starts a window): the first plan is then prepared on the engine in force, and
+    a later change's report names only its own parameters."""
+    old = loop.engine
+    loop.request_rebuild(loop.settings.replace(beta=7.0), ['beta'])
+    loop.rebuild.wait(60)
+    assert loop.tick(EPOCH + 7) is None
+    assert loop.engine is not old and not loop.rebuild.pending
+    assert loop.engine.params.weights.beta == 7.0
+    loop.request_rebuild(loop.settings.replace(alpha=3.0), ['alpha'])
+    assert loop.events[-1].text == 'rebuilding the QP for alpha off the loop'
+    loop.rebuild.wait(60)
+    out = walk(loop, (0,), default_plan())[0]
+    assert loop.engine.params.weights.alpha == 3.0 and out.references is not None
+
+
+def test_a_failed_first_solve_publishes_rest_only_where_it_is_viable(loop, monkeypatch):
+    """No window solved yet and the solver raises: the fallback is the current position at
+    rest, whose capture point is the CoM; a CoM outside the stance moving back in is
+    viable as it is (the plan is taken) but not at rest there: the loop holds instead."""
+    def raising(qp, warm=None):
+        raise ZeroDivisionError('a bug in a backend')
+
+    monkeypatch.setattr(loop.engine.solver, 'solve', raising)
+    plan = default_plan()
+    state = np.zeros((3, 2))
+    omega = loop.engine.params.lip.omega
+    state[0] = [0.0, plan[0].y + 0.11]  # 6 cm outside the left sole, within max_com_distance
+    state[1] = [0.0, -0.15 * omega]  # its capture point inside the stance
+    assert loop.offer_plan(StampedPlan.of(plan, EPOCH), EPOCH) is None
+    assert loop.offer_state(state, EPOCH, now_ns=EPOCH) is None
+    out = loop.tick(EPOCH)
+    assert loop.controller is not None  # joined: the state can follow the plan
+    assert out.references is None and loop.hold is not None
+    assert 'no window solved yet; at rest where it is: the capture point' in loop.hold.reason
+    # at rest inside the stance, the same failure publishes the standing reference
+    loop.close()
+    lp = WalkingLoop(build_engine(Settings()), on_event=lambda e: None)
+    try:
+        monkeypatch.setattr(lp.engine.solver, 'solve', raising)
+        assert lp.offer_plan(StampedPlan.of(plan, EPOCH), EPOCH) is None
+        out = lp.tick(EPOCH)
+        assert out.references is not None and lp.hold is None
+        assert np.allclose(out.references.states[0, 1:], 0.0)
+    finally:
+        lp.close()
 def test_a_swap_keeps_the_schedule_and_the_warm_start_and_builds_with_short_switches(
         loop, monkeypatch):
     """A rebuild that keeps T_d and the feet takes the schedule in use and the warm start

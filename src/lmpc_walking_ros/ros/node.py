@@ -14,7 +14,6 @@ from collections.abc import Callable
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
@@ -29,9 +28,9 @@ from ..loop.record import TickRecord, wire_values
 from ..loop.settings import SPECS, Settings, cross_check, range_error
 from ..loop.stats import TickStats
 from ..loop.walking_loop import WalkingLoop
+from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
-from . import parameters
 from .diagnostics import diagnostic_array, diagnostic_status
 
 NODE_NAME = 'walking_pattern_generator'
@@ -41,7 +40,7 @@ NODE_NAME = 'walking_pattern_generator'
 ALIGN_TOLERANCE = 0.05  # [control periods]
 ALIGN_TARGET = 0.01  # [control periods] after the instant
 SOURCES = {Source.PLAN: io.FOOTSTEP_PLAN.name, Source.STATE: io.COM_STATE.name,
-           Source.PARAMETERS: 'parameters', Source.LOOP: 'loop'}
+           Source.PARAMETERS: 'parameters', Source.LOOP: 'loop', Source.SAFETY: 'safety'}
 
 
 class WalkingPatternGenerator(LifecycleNode):
@@ -50,10 +49,20 @@ class WalkingPatternGenerator(LifecycleNode):
 
     def __init__(self, node_name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        parameters.declare(self)
-        self.add_pre_set_parameters_callback(self._report_descriptor_refusals)
+        unknown = parameters.declare(self)  # StartupParameterError: main exits (code 2)
+        for name in unknown:
+            self.get_logger().error(f'parameter {name!r} given at start-up is not a '
+                                    'parameter of this node: ignored')
+        self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
+        self._guard_change_state()
+        self._failures: dict[tuple[str, str], int] = {}  # callback failures by where and what
+        self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
+        self._inbox_stamp = 0  # its header stamp [ns] (0: unstamped)
+        self._plan_offered: bytes | None = None  # the plan last offered to the loop
+        self._plan_in_use: bytes | None = None  # the plan the loop walks, as received
+        self._diagnostics_due = False  # a safety event: publish /diagnostics after the tick
         self.settings: Settings | None = None  # the parameters in force (from configure on)
         self.loop: WalkingLoop | None = None
         self.stats = TickStats()
@@ -125,10 +134,13 @@ class WalkingPatternGenerator(LifecycleNode):
         d = io.DIAGNOSTICS
         self._pubs[d.name] = self.create_publisher(d.type, d.name, d.qos,
                                                    event_callbacks=io.QUIET_PUBLISHER)
+        self._plan_inbox = self._plan_offered = self._plan_in_use = None
         self._subs = [
             self.create_subscription(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name,
-                                     self._on_plan, io.FOOTSTEP_PLAN.qos),
-            self.create_subscription(io.COM_STATE.type, io.COM_STATE.name, self._on_state,
+                                     self.guarded('footstep_plan subscription', self._on_plan),
+                                     io.PLAN_INBOX_QOS, raw=True),
+            self.create_subscription(io.COM_STATE.type, io.COM_STATE.name,
+                                     self.guarded('com_state subscription', self._on_state),
                                      io.COM_STATE.qos),
         ]
         self._make_timer('diagnostics', 1.0 / settings.diagnostics_rate,
@@ -201,9 +213,65 @@ class WalkingPatternGenerator(LifecycleNode):
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
 
+    # rclpy 7.1.6 lets the RCLError of a transition the state machine does not have from the
+    # current state (``configure`` while active, ...) escape from ``~/change_state`` and from
+    # ``trigger_*`` and end the process (ros2/rclpy issue 1209, fixed upstream later): every
+    # transition is checked against the available ones first, and refused as an answer
+    @property
+    def lifecycle_state(self) -> str:
+        """The label of the current lifecycle state ('unconfigured', 'active', ...)."""
+        return self._state_machine.current_state[1]
+
+    def transition_refusal(self, transition_id: int = 0, label: str = '') -> str | None:
+        """Why the transition (by label, else by id) is not available now, or None."""
+        available = self._state_machine.available_transitions  # (id, label, start, ...)
+        if any((t[1] == label) if label else (t[0] == transition_id) for t in available):
+            return None
+        what = repr(label) if label else f'id {transition_id}'
+        return (f'transition {what} is not available from state {self.lifecycle_state!r} '
+                f'(available: {", ".join(sorted({t[1] for t in available})) or "none"})')
+
+    def _checked(self, label: str, trigger: Callable[[], TransitionCallbackReturn]
+                 ) -> TransitionCallbackReturn:
+        reason = self.transition_refusal(label=label)
+        if reason:
+            self._refused('lifecycle request', reason)
+            return TransitionCallbackReturn.FAILURE
+        return trigger()
+
+    def trigger_configure(self) -> TransitionCallbackReturn:
+        return self._checked('configure', super().trigger_configure)
+
+    def trigger_activate(self) -> TransitionCallbackReturn:
+        return self._checked('activate', super().trigger_activate)
+
+    def trigger_deactivate(self) -> TransitionCallbackReturn:
+        return self._checked('deactivate', super().trigger_deactivate)
+
+    def trigger_cleanup(self) -> TransitionCallbackReturn:
+        return self._checked('cleanup', super().trigger_cleanup)
+
+    def _guard_change_state(self) -> None:
+        """Put the availability check in front of rclpy's ``~/change_state`` handler."""
+        service = getattr(self, '_service_change_state', None)
+        if service is None:  # enable_communication_interface=False
+            return
+        handle = service.callback
+
+        def change_state(request, response):
+            reason = self.transition_refusal(request.transition.id, request.transition.label)
+            if reason:
+                self._refused('lifecycle request', reason)
+                response.success = False
+                return response
+            return handle(request, response)
+
+        service.callback = self.guarded('lifecycle change_state', change_state)
+
     def _make_timer(self, name: str, period: float, callback: Callable[[], None]) -> None:
         self._drop_timer(name)
-        self._loop_timers[name] = self.create_timer(period, callback)
+        self._loop_timers[name] = self.create_timer(period, self.guarded(f'{name} timer',
+                                                                         callback))
 
     def _make_viz_timer(self) -> None:
         rate = self.settings.visualization_rate
@@ -219,9 +287,48 @@ class WalkingPatternGenerator(LifecycleNode):
 
     # -- reports -------------------------------------------------------------------------------
 
+    def guarded(self, where: str, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """``callback`` that never raises: an exception is logged once with its traceback,
+        counted and reported in diagnostics (``callback_failed``), and the node goes on."""
+
+        def run(*args: Any) -> Any:
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: BLE001 - no callback ends the process
+                self.callback_failed(where, exc)
+                return None
+
+        run.__name__ = getattr(callback, '__name__', where)
+        return run
+
+    def callback_failed(self, where: str, exc: BaseException) -> None:
+        """Report an exception out of a callback (ours, or rclpy's own caught by ``spin``):
+        the first of its kind with the traceback, the next ones in one line (throttled);
+        all counted. Nothing is reported once the context is shut down (the process is
+        ending: a publisher of a dead context raises)."""
+        if not self.context.ok():
+            return
+        text = f'{type(exc).__name__}: {exc}'
+        key = (where, text)
+        count = self._failures[key] = self._failures.get(key, 0) + 1
+        if count == 1:
+            trace = ''.join(traceback.format_exception(exc))
+            self.get_logger().error(f'exception in {where} (the node goes on): {trace}')
+        else:
+            self.get_logger().error(f'exception in {where} again ({count} times): {text}',
+                                    throttle_duration_sec=1.0)
+        self.stats.callback_error(f'{where}: {text}')
+
     def _refused(self, what: str, reason: str) -> None:
-        self.get_logger().error(f'{what} refused: {reason}')
-        self.stats.refuse(f'{what}: {reason}')
+        """Log and count a refused input; states (the fast stream: a flood of bad ones would
+        flood the log), and any input refused again for the same reason (a plan sent again
+        and again), at most once a second; all counted."""
+        text = f'{what}: {reason}'
+        if what == io.COM_STATE.name or text == self.stats.last_refusal:
+            self.get_logger().error(f'{what} refused: {reason}', throttle_duration_sec=1.0)
+        else:
+            self.get_logger().error(f'{what} refused: {reason}')
+        self.stats.refuse(text)
 
     def _refused_parameters(self, reason: str) -> None:
         self.get_logger().error(f'parameter change refused: {reason}')
@@ -230,7 +337,14 @@ class WalkingPatternGenerator(LifecycleNode):
     def _on_event(self, event: Event) -> None:
         """Log and count what the loop reports."""
         log, what = self.get_logger(), SOURCES[event.source]
-        if event.level is Level.REFUSED:
+        if event.source is Source.SAFETY:  # hold or resume: logged, and told at once
+            if event.level is Level.ERROR:  # (rclpy wants one severity per call site)
+                log.error(event.text)
+                self.stats.hold(event.text)
+            else:
+                log.warning(event.text)
+            self._diagnostics_due = True
+        elif event.level is Level.REFUSED:
             self._refused(what, event.text)
         elif event.revert:  # a failed rebuild: the parameters go back to the engine's
             log.error(f'{event.text}; keeping the previous QP and reverting')
@@ -247,20 +361,23 @@ class WalkingPatternGenerator(LifecycleNode):
 
     # -- parameters ----------------------------------------------------------------------------
 
-    def _report_descriptor_refusals(self, params: list[Parameter]) -> list[Parameter]:
-        """Log and count what rclpy's descriptor check is about to refuse (it refuses it
-        itself, with the same reason, right after this callback)."""
-        for p in params:
+    def _pre_set_parameters(self, params: list[Parameter]) -> list[Parameter]:
+        """Values as users type them (``ros2 param set ... alpha 3``: an integer for a
+        double) made the declared type; then log and count what rclpy's descriptor check is
+        about to refuse (it refuses it itself, with the same reason, right after this)."""
+        out = [parameters.coerced(p) for p in params]
+        for p in out:
             reason = range_error(p.name, p.value)
             if reason and not self._reverting:
                 self._refused_parameters(reason)
-        return params
+        return out
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         mine = [p for p in params if p.name in SPECS]
         if not mine or self._reverting:
             return SetParametersResult(successful=True)
-        reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine})
+        plans = self.loop.plans() if self.loop is not None else ()
+        reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine}, plans)
         if reason:
             self._refused_parameters(reason)
             return SetParametersResult(successful=False, reason=reason)
@@ -298,36 +415,53 @@ class WalkingPatternGenerator(LifecycleNode):
 
     # -- inputs --------------------------------------------------------------------------------
 
-    def _on_plan(self, msg: Path) -> None:
-        """Validate a plan now; the loop takes it at the next tick."""
+    def _on_plan(self, data: bytes) -> None:
+        """Keep the newest plan by its stamp (serialized: taking it in is done once, after a
+        tick, and a flood costs one copy per message). Dropped unread and counted: a plan
+        stamped before the one waiting (a flood of an older plan must not hide a newer one),
+        and the plan in use sent again (re-taking it would reset the solver's warm start)."""
         self.received[io.FOOTSTEP_PLAN.name] += 1
+        stamp = cdr.header_stamp(data)
+        if data == self._plan_in_use and self.loop is not None and self.loop.walking:
+            self.stats.superseded += 1
+            return
+        if self._plan_inbox is not None:
+            self.stats.superseded += 1
+            if stamp and self._inbox_stamp and stamp < self._inbox_stamp:
+                return
+        self._plan_inbox, self._inbox_stamp = data, stamp
+
+    def _take_in_plan(self, now_ns: int) -> None:
+        """The newest plan received, validated and prepared now (off the control path: after
+        a tick's references are out, or before the first one); the loop swaps it in at the
+        next tick."""
+        data, self._plan_inbox = self._plan_inbox, None
+        if data is None:
+            return
         try:
-            plan = cv.stamped_plan(msg)
+            plan = cv.stamped_plan_cdr(data)
         except InputError as exc:
             self._refused(io.FOOTSTEP_PLAN.name, str(exc))
             return
-        self.loop.offer_plan(plan)
+        if self.loop.offer_plan(plan, now_ns) is None:
+            self._plan_offered = data
 
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
         try:
-            stamp, state = cv.state_from_msg(msg)
+            stamp, state, height = cv.state_from_msg(msg)
         except InputError as exc:
             self._refused(io.COM_STATE.name, str(exc))
             return
-        self.loop.offer_state(state, stamp, msg.header.frame_id)
+        self.loop.offer_state(state, stamp, msg.header.frame_id, height,
+                              self.get_clock().now().nanoseconds)
 
     # -- the loop ------------------------------------------------------------------------------
 
     def _on_control_timer(self) -> None:
-        try:
-            if self._realtime_due:
-                self.apply_realtime()
-            self.tick()
-        except Exception:  # noqa: BLE001 - the loop must survive a bug; it is reported
-            reason = 'internal error in the tick: ' + traceback.format_exc(limit=3)
-            self.get_logger().error(reason, throttle_duration_sec=1.0)
-            self.stats.error(reason.splitlines()[-1])
+        if self._realtime_due:
+            self.apply_realtime()
+        self.tick()
 
     def apply_realtime(self) -> list[realtime.Outcome]:
         """Apply the real-time settings due (all after activate, the changed ones after a
@@ -358,9 +492,16 @@ class WalkingPatternGenerator(LifecycleNode):
         if not self.active or self.loop is None:
             return False
         now = self.get_clock().now().nanoseconds if now_ns is None else now_ns
+        if self.loop.controller is None:
+            self._take_in_plan(now)  # nothing walks yet: the first plan can start now
+        walked = self.loop.controller.plan if self.loop.controller else None
         out = self.loop.tick(now)
+        if self.loop.controller is not None and self.loop.controller.plan is not walked:
+            self._plan_in_use = self._plan_offered  # the tick took the plan offered
+        self._plan_offered = None  # (taken or refused by the tick)
         self._follow_control_period()
         if out is None:
+            self._take_in_plan(now)
             return False
         timing = out.timing
         mark = time.perf_counter()
@@ -379,6 +520,10 @@ class WalkingPatternGenerator(LifecycleNode):
         self.stats.add(out.record)
         timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
+        self._take_in_plan(now)  # a new plan, for the next tick
+        if self._diagnostics_due:
+            self._diagnostics_due = False
+            self.publish_diagnostics(reset=False)
         timing.cpu = time.thread_time() - cpu
         if now_ns is None:  # the timer's tick: keep it on the grid
             self._align_timer()
@@ -434,15 +579,24 @@ class WalkingPatternGenerator(LifecycleNode):
         self._latest = refs
 
     def _log_fallback(self, out: TickOutput) -> None:
-        reason, t = out.record.fallback, out.record.t
-        if not reason:
-            return
-        if out.step is None:
-            self.get_logger().error(f'solve at t = {t:.3f} s failed: {reason}; following the '
-                                    'last good preview', throttle_duration_sec=1.0)
-        else:  # the core replaced the solver's jerks by a feasible plan
-            self.get_logger().error(f'solve at t = {t:.3f} s: {reason}',
-                                    throttle_duration_sec=1.0)
+        """Log what a tick's solve did not do, at the level ``config/hrp2.yaml`` promises: a
+        solve stopped by its budget (over it, or its iterate replaced) is a WARN; a failed
+        solve (infeasible, numerical error, an exception: the recovery QP or a fallback
+        used) an ERROR. Throttled to one line a second each."""
+        rec = out.record
+        log, t = self.get_logger(), rec.t
+        if out.step is None and rec.fallback:
+            log.error(f'solve at t = {t:.3f} s failed: {rec.fallback}; following the last '
+                      'good preview', throttle_duration_sec=1.0)
+        elif rec.fallback and not (rec.status and rec.status.stopped_early):
+            log.error(f'solve at t = {t:.3f} s: {rec.fallback}', throttle_duration_sec=1.0)
+        elif rec.fallback:
+            log.warning(f'solve at t = {t:.3f} s stopped at its cap: {rec.fallback}',
+                        throttle_duration_sec=1.0)
+        elif rec.over_budget:
+            log.warning(f'solve at t = {t:.3f} s over its time budget ({rec.solve_time * 1e3:.2f}'
+                        f' ms of {self.loop.engine.settings.solve_budget * 1e3:g} ms); its '
+                        'feasible iterate was used', throttle_duration_sec=1.0)
 
     # -- visualisation and diagnostics ---------------------------------------------------------
 
@@ -483,8 +637,14 @@ class WalkingPatternGenerator(LifecycleNode):
         else:
             context['plan'] = 'none'
         context['rebuild'] = 'pending' if self.rebuild_pending() else 'none'
+        hold = loop.hold if loop else None
+        context['safety'] = ('walking' if hold is None else
+                             f'holding since t = {hold.since:.3f} s on {hold.support}')
         if self.active and ctrl is None:
             context['problem'] = 'no footstep plan: not publishing'
+        elif self.active and hold is not None:
+            context['problem'] = (f'holding since t = {hold.since:.3f} s, no reference '
+                                  f'published: {hold.reason}')
         name = self.get_fully_qualified_name()
         status = diagnostic_status(self.stats.report(context, reset),
                                    f'{name}: walking pattern generator', name)
@@ -492,8 +652,10 @@ class WalkingPatternGenerator(LifecycleNode):
             status.message = 'inactive: holding'
         return status
 
-    def publish_diagnostics(self) -> None:
+    def publish_diagnostics(self, reset: bool = True) -> None:
+        """``/diagnostics`` now (the timer's, which starts a new statistics window; or, with
+        ``reset`` false, an immediate report of a safety event between two of them)."""
         pub = self._pubs.get(io.DIAGNOSTICS.name)
         if pub is not None:
             pub.publish(diagnostic_array(self.get_clock().now().to_msg(),
-                                         self.diagnostic_status()))
+                                         self.diagnostic_status(reset)))
