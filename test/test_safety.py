@@ -280,3 +280,21 @@ def test_long_and_frequent_plans_stay_followable(engine):
         assert not texts(lp, Level.REFUSED) or lp.safety is Safety.WALKING
     finally:
         lp.close()
+
+
+def test_the_checks_support_values_are_made_after_the_tick_before(engine):
+    """``prepare_next`` makes the support values of the span the next tick's viability check
+    reads: across the phase changes of a walk, no check on a tick computes them itself."""
+    lp = make_loop(engine)
+    try:
+        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
+        walk(lp, 0.0, 0.1)
+        region = lp.monitor.region(lp.controller.schedule)
+        period = lp.engine.control_period_ns
+        for k in range(round(0.1e9) // period, round(4.0e9) // period):  # phase changes
+            misses = region._supports.cache_info().misses
+            assert lp.tick(EPOCH + k * period).references is not None
+            assert region._supports.cache_info().misses == misses, k * period * 1e-9
+            lp.prepare_next()
+    finally:
+        lp.close()

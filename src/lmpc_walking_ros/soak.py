@@ -674,7 +674,7 @@ def run(args: argparse.Namespace) -> dict:
         'callback_errors_node': d.get('callback errors total', 'n/a'),
         'pushes': fig.pushes, 'largest_push_m_s': fig.largest_push,
         'lifecycle_cycles': fig.lifecycle_cycles,
-        'rss_start_mb': rss.get('start', 0) / 1024, 'rss_end_mb': rss.get('end', 0) / 1024,
+        'rss_start_mib': rss.get('start', 0) / 1024, 'rss_end_mib': rss.get('end', 0) / 1024,
         'tracebacks_in_log': text.count('Traceback'),
         'events': [f'{t:.3f} {e}' for t, e in events],
     }
@@ -712,8 +712,8 @@ def summary(r: dict) -> str:
                    f'{r["flood"]["deadline_misses"]} deadline misses')
          if r['flood']['seconds'] else 'none'),
         ('callback errors', str(r['callback_errors_node'])),
-        ('resident memory', f'{r["rss_start_mb"]:.1f} MB after warm-up, '
-                            f'{r["rss_end_mb"]:.1f} MB at the end'),
+        ('resident memory', f'{r["rss_start_mib"]:.1f} MiB after warm-up, '
+                            f'{r["rss_end_mib"]:.1f} MiB at the end'),
     ]
     return '\n'.join(['| figure | value |', '|---|---|'] +
                      [f'| {a} | {b} |' for a, b in rows]) + '\n'

@@ -105,6 +105,12 @@ class CaptureRegion:
         h.setflags(write=False)
         return u, h
 
+    def prepare(self, t_min: float, t_max: float) -> None:
+        """Make the support values a check over [t_min, t_max] reads (cached): a span of
+        phases not met before costs about 0.1 ms of numpy, which a caller can spend off its
+        control path."""
+        self._supports(*self._span(t_min, t_max))
+
     def weights(self, t: Array, i0: int, i1: int) -> Array:
         """w_i(t) (k, i1 - i0) of phases i0..i1-1; the weight of the phases after i1 - 1 is
         added to the last one, so each row sums to 1."""

@@ -76,6 +76,7 @@ class Monitor:
 
     def __init__(self, lip: LipParams) -> None:
         self.lip = lip
+        self._length = SPAN  # [s] the longest span of times a check has read
         self._regions: dict[int, tuple[SupportSchedule, CaptureRegion]] = {}
 
     @property
@@ -97,6 +98,11 @@ class Monitor:
         """Make the region's support values for a check at t now (off the tick)."""
         self.check(np.array([t]), np.zeros((1, 3, 2)), schedule, None)
 
+    def warm(self, schedule: SupportSchedule, t: float) -> None:
+        """After a tick, make the support values the check at t (the next tick) reads: at a
+        phase change the check would otherwise pay for the new span's on the tick (its p99)."""
+        self.region(schedule).prepare(t, t + self._length)
+
     def check(self, times: Array, states: Array, schedule: SupportSchedule,
               settings: Settings | None) -> tuple[str | None, float]:
         """(why the states (k, 3, 2) at ``times`` (k,) cannot be followed on ``schedule``, or
@@ -106,9 +112,12 @@ class Monitor:
         if not np.all(np.isfinite(states)):
             return 'a state is not finite', -math.inf
         xi = capture_point(states, self.omega)
-        # every check of an instant reads the phases of [t, t + SPAN] (a region caches its
-        # support values by span: the ones prepared with a new plan, off the tick, are used)
-        end = max(float(times[-1]), float(times[0]) + SPAN)
+        # every check of an instant t reads the phases of [t, t + L], L the longest span of
+        # times a check has read (at least SPAN): a region caches its support values by span,
+        # so the ones made off the tick (``prepare`` with a new plan, ``warm`` after the tick
+        # before) are the ones the check uses
+        self._length = max(self._length, float(times[-1]) - float(times[0]))
+        end = float(times[0]) + self._length
         m = self.region(schedule).margins(np.append(times, end), np.vstack((xi, xi[:1])))[:-1]
         if settings is None:  # (prepare)
             return None, 0.0

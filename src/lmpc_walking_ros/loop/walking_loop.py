@@ -650,9 +650,13 @@ class WalkingLoop:
 
     def prepare_next(self) -> None:
         """After the references are out: the next window's rows and warm start (off the
-        path of its first tick)."""
+        path of its first tick), and the support values the next tick's viability check
+        reads."""
         if self.controller is not None:
             self.controller.prepare_next()
+            if self._last_t is not None:
+                self.monitor.warm(self.controller.schedule,
+                                  (self._last_t + self.engine.control_period_ns) * 1e-9)
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
         """(step, '') when the solver's jerks are used; (step, why) when the core replaced
