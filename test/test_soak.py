@@ -20,3 +20,4 @@ def test_soak_runs_and_reports(tmp_path):
     assert r['non_finite_outputs'] == 0 and r['viability_violations_published'] == 0
     assert r['bad_states_sent'] > 0 and r['plans_sent'] >= 3
     assert r['rss_end_mib'] > 0 and math.isfinite(r['worst_zmp_margin_mm'])
+    assert r['rss_samples_mib'] and r['rss_half_mib'] > 0

@@ -28,8 +28,10 @@ It reports the ticks (from the records), deadline misses, refused inputs (the no
 beside the bad messages sent), recovery-mode and holding ticks, callback errors, non-finite
 outputs (must be 0), viability violations published (each reference's capture point checked
 here against the region of the footsteps the robot stands on: must be 0), the simulated
-robot's worst ZMP margin while walking (its own polygons), and the node's resident memory
-after the first ``--warmup`` seconds and at the end.
+robot's worst ZMP margin while walking (its own polygons), and the node's resident memory,
+read every 10 s from the first ``--warmup`` seconds on: after the warm-up, half-way, at the
+end, and its growth over the second half (a leak grows there; the steps of a high-water mark,
+the first rebuilds and lifecycle cycles, come early).
 
     lmpc-walking-soak [--duration 600] [--busy] [--flood 10] [--push-max 0.1] [--seed 0]
                       [--json PATH]
@@ -63,6 +65,9 @@ JERK_LIMIT = 500.0  # [m/s^3] the robot's tracking saturates there (the nominal 
 def _busy() -> None:  # pragma: no cover - runs in the load process
     while True:
         pass
+
+
+RSS_EVERY = 10.0  # [s] between two readings of the node's resident memory
 
 
 def rss_kb(pid: int) -> int:
@@ -589,6 +594,8 @@ def run(args: argparse.Namespace) -> dict:
 
     started = time.monotonic()
     rss = {}
+    samples: list[tuple[float, int]] = []  # (s since the start, VmRSS [kB])
+    next_rss = started + args.warmup
     rc = 0
     try:
         driver = Driver(args, ctx)
@@ -611,12 +618,17 @@ def run(args: argparse.Namespace) -> dict:
                 flooder = multiprocessing.Process(target=flood, args=(
                     serialize_message(driver.last_plan), args.flood, driver.flooding))
                 flooder.start()
-            if 'start' not in rss and time.monotonic() - started > args.warmup:
-                rss['start'] = rss_kb(pid)
+            if time.monotonic() >= next_rss:  # every 10 s from the warm-up on
+                samples.append((time.monotonic() - started, rss_kb(pid)))
+                next_rss += RSS_EVERY
         if flooder is not None:
             flooder.join(timeout=30)
             driver.fig.flood_seconds = args.flood
         rss['end'] = rss_kb(pid) if running() else 0
+        if samples:
+            rss['start'] = samples[0][1]
+            rss['half'] = min(samples, key=lambda s: abs(s[0] - (args.warmup + end - started)
+                                                         / 2.0))
         alive = running()
         fig = driver.fig
         events = driver.events
@@ -675,6 +687,9 @@ def run(args: argparse.Namespace) -> dict:
         'pushes': fig.pushes, 'largest_push_m_s': fig.largest_push,
         'lifecycle_cycles': fig.lifecycle_cycles,
         'rss_start_mib': rss.get('start', 0) / 1024, 'rss_end_mib': rss.get('end', 0) / 1024,
+        'rss_half_s': rss['half'][0] if 'half' in rss else 0.0,
+        'rss_half_mib': rss['half'][1] / 1024 if 'half' in rss else 0.0,
+        'rss_samples_mib': [(round(t, 1), kb / 1024) for t, kb in samples],
         'tracebacks_in_log': text.count('Traceback'),
         'events': [f'{t:.3f} {e}' for t, e in events],
     }
@@ -713,7 +728,9 @@ def summary(r: dict) -> str:
          if r['flood']['seconds'] else 'none'),
         ('callback errors', str(r['callback_errors_node'])),
         ('resident memory', f'{r["rss_start_mib"]:.1f} MiB after warm-up, '
-                            f'{r["rss_end_mib"]:.1f} MiB at the end'),
+                            f'{r["rss_half_mib"]:.1f} MiB at {r["rss_half_s"]:.0f} s, '
+                            f'{r["rss_end_mib"]:.1f} MiB at the end (the second half: '
+                            f'{r["rss_end_mib"] - r["rss_half_mib"]:+.1f} MiB)'),
     ]
     return '\n'.join(['| figure | value |', '|---|---|'] +
                      [f'| {a} | {b} |' for a, b in rows]) + '\n'
