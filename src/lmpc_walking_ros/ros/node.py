@@ -9,7 +9,6 @@ publishes what it returns, and reports (log, ``/diagnostics``). ``main.py`` runs
 from __future__ import annotations
 
 import time
-import traceback
 from collections.abc import Callable
 from typing import Any
 
@@ -23,7 +22,7 @@ from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
 from ..loop import realtime
 from ..loop.engine import Engine, build_engine
-from ..loop.inout import Event, Level, References, Source, TickOutput
+from ..loop.inout import Event, References, TickOutput
 from ..loop.record import TickRecord, wire_values
 from ..loop.settings import SPECS, Settings, cross_check, range_error
 from ..loop.stats import TickStats
@@ -32,6 +31,7 @@ from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
 from .diagnostics import diagnostic_array, diagnostic_status
+from .reports import Reports
 
 NODE_NAME = 'walking_pattern_generator'
 # the control timer is kept firing just after the control instants (its phase is otherwise
@@ -39,8 +39,6 @@ NODE_NAME = 'walking_pattern_generator'
 # beyond ALIGN_TOLERANCE is moved to ALIGN_TARGET by one shortened period
 ALIGN_TOLERANCE = 0.05  # [control periods]
 ALIGN_TARGET = 0.01  # [control periods] after the instant
-SOURCES = {Source.PLAN: io.FOOTSTEP_PLAN.name, Source.STATE: io.COM_STATE.name,
-           Source.PARAMETERS: 'parameters', Source.LOOP: 'loop', Source.SAFETY: 'safety'}
 
 
 class WalkingPatternGenerator(LifecycleNode):
@@ -53,16 +51,16 @@ class WalkingPatternGenerator(LifecycleNode):
         for name in unknown:
             self.get_logger().error(f'parameter {name!r} given at start-up is not a '
                                     'parameter of this node: ignored')
+        self.reports = Reports(self)
+        self.guarded, self.callback_failed = self.reports.guarded, self.reports.callback_failed
         self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._guard_change_state()
-        self._failures: dict[tuple[str, str], int] = {}  # callback failures by where and what
         self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
         self._inbox_stamp = 0  # its header stamp [ns] (0: unstamped)
         self._plan_offered: bytes | None = None  # the plan last offered to the loop
         self._plan_in_use: bytes | None = None  # the plan the loop walks, as received
-        self._diagnostics_due = False  # a safety event: publish /diagnostics after the tick
         self.settings: Settings | None = None  # the parameters in force (from configure on)
         self.loop: WalkingLoop | None = None
         self.stats = TickStats()
@@ -235,7 +233,7 @@ class WalkingPatternGenerator(LifecycleNode):
                  ) -> TransitionCallbackReturn:
         reason = self.transition_refusal(label=label)
         if reason:
-            self._refused('lifecycle request', reason)
+            self.reports.refused('lifecycle request', reason)
             return TransitionCallbackReturn.FAILURE
         return trigger()
 
@@ -261,7 +259,7 @@ class WalkingPatternGenerator(LifecycleNode):
         def change_state(request, response):
             reason = self.transition_refusal(request.transition.id, request.transition.label)
             if reason:
-                self._refused('lifecycle request', reason)
+                self.reports.refused('lifecycle request', reason)
                 response.success = False
                 return response
             return handle(request, response)
@@ -287,77 +285,10 @@ class WalkingPatternGenerator(LifecycleNode):
 
     # -- reports -------------------------------------------------------------------------------
 
-    def guarded(self, where: str, callback: Callable[..., Any]) -> Callable[..., Any]:
-        """``callback`` that never raises: an exception is logged once with its traceback,
-        counted and reported in diagnostics (``callback_failed``), and the node goes on."""
-
-        def run(*args: Any) -> Any:
-            try:
-                return callback(*args)
-            except Exception as exc:  # noqa: BLE001 - no callback ends the process
-                self.callback_failed(where, exc)
-                return None
-
-        run.__name__ = getattr(callback, '__name__', where)
-        return run
-
-    def callback_failed(self, where: str, exc: BaseException) -> None:
-        """Report an exception out of a callback (ours, or rclpy's own caught by ``spin``):
-        the first of its kind with the traceback, the next ones in one line (throttled);
-        all counted. Nothing is reported once the context is shut down (the process is
-        ending: a publisher of a dead context raises)."""
-        if not self.context.ok():
-            return
-        text = f'{type(exc).__name__}: {exc}'
-        key = (where, text)
-        count = self._failures[key] = self._failures.get(key, 0) + 1
-        if count == 1:
-            trace = ''.join(traceback.format_exception(exc))
-            self.get_logger().error(f'exception in {where} (the node goes on): {trace}')
-        else:
-            self.get_logger().error(f'exception in {where} again ({count} times): {text}',
-                                    throttle_duration_sec=1.0)
-        self.stats.callback_error(f'{where}: {text}')
-
-    def _refused(self, what: str, reason: str) -> None:
-        """Log and count a refused input; states (the fast stream: a flood of bad ones would
-        flood the log), and any input refused again for the same reason (a plan sent again
-        and again), at most once a second; all counted."""
-        text = f'{what}: {reason}'
-        if what == io.COM_STATE.name or text == self.stats.last_refusal:
-            self.get_logger().error(f'{what} refused: {reason}', throttle_duration_sec=1.0)
-        else:
-            self.get_logger().error(f'{what} refused: {reason}')
-        self.stats.refuse(text)
-
-    def _refused_parameters(self, reason: str) -> None:
-        self.get_logger().error(f'parameter change refused: {reason}')
-        self.stats.refuse(f'parameters: {reason}')
-
     def _on_event(self, event: Event) -> None:
-        """Log and count what the loop reports."""
-        log, what = self.get_logger(), SOURCES[event.source]
-        if event.source is Source.SAFETY:  # hold or resume: logged, and told at once
-            if event.level is Level.ERROR:  # (rclpy wants one severity per call site)
-                log.error(event.text)
-                self.stats.hold(event.text)
-            else:
-                log.warning(event.text)
-            self._diagnostics_due = True
-        elif event.level is Level.REFUSED:
-            self._refused(what, event.text)
-        elif event.revert:  # a failed rebuild: the parameters go back to the engine's
-            log.error(f'{event.text}; keeping the previous QP and reverting')
-            self.stats.refuse(f'{what}: {event.text}')
-            self.stats.error(event.text)
+        """Log and count what the loop reports; a failed rebuild's parameters go back."""
+        if self.reports.event(event):
             self._revert(event.revert)
-        elif event.level is Level.ERROR:
-            log.error(event.text, throttle_duration_sec=1.0)
-            self.stats.error(event.text)
-        elif event.level is Level.WARN:
-            log.warning(event.text)
-        else:
-            log.info(event.text)
 
     # -- parameters ----------------------------------------------------------------------------
 
@@ -369,7 +300,7 @@ class WalkingPatternGenerator(LifecycleNode):
         for p in out:
             reason = range_error(p.name, p.value)
             if reason and not self._reverting:
-                self._refused_parameters(reason)
+                self.reports.refused_parameters(reason)
         return out
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
@@ -379,7 +310,7 @@ class WalkingPatternGenerator(LifecycleNode):
         plans = self.loop.plans() if self.loop is not None else ()
         reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine}, plans)
         if reason:
-            self._refused_parameters(reason)
+            self.reports.refused_parameters(reason)
             return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
@@ -441,7 +372,7 @@ class WalkingPatternGenerator(LifecycleNode):
         try:
             plan = cv.stamped_plan_cdr(data)
         except InputError as exc:
-            self._refused(io.FOOTSTEP_PLAN.name, str(exc))
+            self.reports.refused(io.FOOTSTEP_PLAN.name, str(exc))
             return
         if self.loop.offer_plan(plan, now_ns) is None:
             self._plan_offered = data
@@ -451,7 +382,7 @@ class WalkingPatternGenerator(LifecycleNode):
         try:
             stamp, state, height = cv.state_from_msg(msg)
         except InputError as exc:
-            self._refused(io.COM_STATE.name, str(exc))
+            self.reports.refused(io.COM_STATE.name, str(exc))
             return
         self.loop.offer_state(state, stamp, msg.header.frame_id, height,
                               self.get_clock().now().nanoseconds)
@@ -516,13 +447,13 @@ class WalkingPatternGenerator(LifecycleNode):
         mark = time.perf_counter()
         timing.prepare = mark - done
         timing.gc = self.collector.after_tick()
-        self._log_fallback(out)
+        self.reports.fallback(out, self.loop.engine.settings.solve_budget)
         self.stats.add(out.record)
         timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
         self._take_in_plan(now)  # a new plan, for the next tick
-        if self._diagnostics_due:
-            self._diagnostics_due = False
+        if self.reports.diagnostics_due:
+            self.reports.diagnostics_due = False
             self.publish_diagnostics(reset=False)
         timing.cpu = time.thread_time() - cpu
         if now_ns is None:  # the timer's tick: keep it on the grid
@@ -577,26 +508,6 @@ class WalkingPatternGenerator(LifecycleNode):
             self._pubs[io.SUPPORT_STATE.name].publish(
                 cv.support_cdr(refs.support.kind, refs.support.time_left))
         self._latest = refs
-
-    def _log_fallback(self, out: TickOutput) -> None:
-        """Log what a tick's solve did not do, at the level ``config/hrp2.yaml`` promises: a
-        solve stopped by its budget (over it, or its iterate replaced) is a WARN; a failed
-        solve (infeasible, numerical error, an exception: the recovery QP or a fallback
-        used) an ERROR. Throttled to one line a second each."""
-        rec = out.record
-        log, t = self.get_logger(), rec.t
-        if out.step is None and rec.fallback:
-            log.error(f'solve at t = {t:.3f} s failed: {rec.fallback}; following the last '
-                      'good preview', throttle_duration_sec=1.0)
-        elif rec.fallback and not (rec.status and rec.status.stopped_early):
-            log.error(f'solve at t = {t:.3f} s: {rec.fallback}', throttle_duration_sec=1.0)
-        elif rec.fallback:
-            log.warning(f'solve at t = {t:.3f} s stopped at its cap: {rec.fallback}',
-                        throttle_duration_sec=1.0)
-        elif rec.over_budget:
-            log.warning(f'solve at t = {t:.3f} s over its time budget ({rec.solve_time * 1e3:.2f}'
-                        f' ms of {self.loop.engine.settings.solve_budget * 1e3:g} ms); its '
-                        'feasible iterate was used', throttle_duration_sec=1.0)
 
     # -- visualisation and diagnostics ---------------------------------------------------------
 
