@@ -14,7 +14,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -32,6 +32,7 @@ from . import conversions as cv
 from . import interface as io
 from .diagnostics import diagnostic_array, diagnostic_status
 from .reports import Reports
+from .transitions import GuardedLifecycleNode
 
 NODE_NAME = 'walking_pattern_generator'
 # the control timer is kept firing just after the control instants (its phase is otherwise
@@ -41,7 +42,7 @@ ALIGN_TOLERANCE = 0.05  # [control periods]
 ALIGN_TARGET = 0.01  # [control periods] after the instant
 
 
-class WalkingPatternGenerator(LifecycleNode):
+class WalkingPatternGenerator(GuardedLifecycleNode):
     """Managed node: configure builds the QPs, activate starts the loop, deactivate holds,
     cleanup releases. ``autostart`` (read-only) configures and activates from ``main``."""
 
@@ -56,7 +57,8 @@ class WalkingPatternGenerator(LifecycleNode):
         self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
-        self._guard_change_state()
+        self.guard_transitions(lambda reason: self.reports.refused('lifecycle request', reason),
+                               self.guarded)
         self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
         self._inbox_stamp = 0  # its header stamp [ns] (0: unstamped)
         self._plan_offered: bytes | None = None  # the plan last offered to the loop
@@ -210,61 +212,6 @@ class WalkingPatternGenerator(LifecycleNode):
         if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
-
-    # rclpy 7.1.6 lets the RCLError of a transition the state machine does not have from the
-    # current state (``configure`` while active, ...) escape from ``~/change_state`` and from
-    # ``trigger_*`` and end the process (ros2/rclpy issue 1209, fixed upstream later): every
-    # transition is checked against the available ones first, and refused as an answer
-    @property
-    def lifecycle_state(self) -> str:
-        """The label of the current lifecycle state ('unconfigured', 'active', ...)."""
-        return self._state_machine.current_state[1]
-
-    def transition_refusal(self, transition_id: int = 0, label: str = '') -> str | None:
-        """Why the transition (by label, else by id) is not available now, or None."""
-        available = self._state_machine.available_transitions  # (id, label, start, ...)
-        if any((t[1] == label) if label else (t[0] == transition_id) for t in available):
-            return None
-        what = repr(label) if label else f'id {transition_id}'
-        return (f'transition {what} is not available from state {self.lifecycle_state!r} '
-                f'(available: {", ".join(sorted({t[1] for t in available})) or "none"})')
-
-    def _checked(self, label: str, trigger: Callable[[], TransitionCallbackReturn]
-                 ) -> TransitionCallbackReturn:
-        reason = self.transition_refusal(label=label)
-        if reason:
-            self.reports.refused('lifecycle request', reason)
-            return TransitionCallbackReturn.FAILURE
-        return trigger()
-
-    def trigger_configure(self) -> TransitionCallbackReturn:
-        return self._checked('configure', super().trigger_configure)
-
-    def trigger_activate(self) -> TransitionCallbackReturn:
-        return self._checked('activate', super().trigger_activate)
-
-    def trigger_deactivate(self) -> TransitionCallbackReturn:
-        return self._checked('deactivate', super().trigger_deactivate)
-
-    def trigger_cleanup(self) -> TransitionCallbackReturn:
-        return self._checked('cleanup', super().trigger_cleanup)
-
-    def _guard_change_state(self) -> None:
-        """Put the availability check in front of rclpy's ``~/change_state`` handler."""
-        service = getattr(self, '_service_change_state', None)
-        if service is None:  # enable_communication_interface=False
-            return
-        handle = service.callback
-
-        def change_state(request, response):
-            reason = self.transition_refusal(request.transition.id, request.transition.label)
-            if reason:
-                self.reports.refused('lifecycle request', reason)
-                response.success = False
-                return response
-            return handle(request, response)
-
-        service.callback = self.guarded('lifecycle change_state', change_state)
 
     def _make_timer(self, name: str, period: float, callback: Callable[[], None]) -> None:
         self._drop_timer(name)
