@@ -13,9 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
-from rclpy.parameter import Parameter
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.controller import ControlStep, RecedingHorizonController
@@ -24,13 +22,14 @@ from ..loop import realtime
 from ..loop.engine import Engine, build_engine
 from ..loop.inout import Event, References, TickOutput
 from ..loop.record import TickRecord, wire_values
-from ..loop.settings import SPECS, Settings, cross_check, range_error
+from ..loop.settings import SPECS, Settings
 from ..loop.stats import TickStats
 from ..loop.walking_loop import WalkingLoop
 from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
 from .diagnostics import diagnostic_array, diagnostic_status
+from .parameter_changes import ParameterChanges
 from .reports import Reports
 from .transitions import GuardedLifecycleNode
 
@@ -54,9 +53,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
                                     'parameter of this node: ignored')
         self.reports = Reports(self)
         self.guarded, self.callback_failed = self.reports.guarded, self.reports.callback_failed
-        self.add_pre_set_parameters_callback(self._pre_set_parameters)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.add_post_set_parameters_callback(self._after_set_parameters)
+        self.parameter_changes = ParameterChanges(
+            self, lambda: self.loop, self.reports.refused_parameters, self._take_settings)
         self.guard_transitions(lambda reason: self.reports.refused('lifecycle request', reason),
                                self.guarded)
         self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
@@ -72,7 +70,6 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self._pubs: dict[str, Any] = {}
         self._subs: list[Any] = []
         self._loop_timers: dict[str, Any] = {}
-        self._reverting = False
         self._timer_period_ns = 0
         self._shifted = False  # the timer's period is shortened for one firing
         # the real-time set-up (loop/realtime.py), applied by the control thread itself
@@ -229,67 +226,6 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         timer = self._loop_timers.pop(name, None)
         if timer is not None:
             self.destroy_timer(timer)
-
-    # -- reports -------------------------------------------------------------------------------
-
-    def _on_event(self, event: Event) -> None:
-        """Log and count what the loop reports; a failed rebuild's parameters go back."""
-        if self.reports.event(event):
-            self._revert(event.revert)
-
-    # -- parameters ----------------------------------------------------------------------------
-
-    def _pre_set_parameters(self, params: list[Parameter]) -> list[Parameter]:
-        """Values as users type them (``ros2 param set ... alpha 3``: an integer for a
-        double) made the declared type; then log and count what rclpy's descriptor check is
-        about to refuse (it refuses it itself, with the same reason, right after this)."""
-        out = [parameters.coerced(p) for p in params]
-        for p in out:
-            reason = range_error(p.name, p.value)
-            if reason and not self._reverting:
-                self.reports.refused_parameters(reason)
-        return out
-
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        mine = [p for p in params if p.name in SPECS]
-        if not mine or self._reverting:
-            return SetParametersResult(successful=True)
-        plans = self.loop.plans() if self.loop is not None else ()
-        reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine}, plans)
-        if reason:
-            self.reports.refused_parameters(reason)
-            return SetParametersResult(successful=False, reason=reason)
-        return SetParametersResult(successful=True)
-
-    def _after_set_parameters(self, params: list[Parameter]) -> None:
-        mine = [p.name for p in params if p.name in SPECS]
-        if not mine or self.loop is None:
-            return
-        try:
-            self.settings = Settings.from_values(parameters.values(self))
-        except InputError as exc:  # a revert over other changes: keep what is in force
-            self.get_logger().error(f'parameters inconsistent after a revert: {exc}')
-            return
-        self.loop.apply(self.settings)
-        if self._reverting:
-            return
-        if 'diagnostics_rate' in mine:
-            self._make_timer('diagnostics', 1.0 / self.settings.diagnostics_rate,
-                             self.publish_diagnostics)
-        if 'visualization_rate' in mine:
-            self._make_viz_timer()
-        self._realtime_due |= frozenset(mine) & frozenset(realtime.NAMES)
-        rebuild = [n for n in mine if SPECS[n].rebuild]
-        if rebuild:
-            self.loop.request_rebuild(self.settings, rebuild)
-
-    def _revert(self, names: tuple[str, ...]) -> None:
-        old = self.loop.engine.settings.values()
-        self._reverting = True
-        try:
-            self.set_parameters([Parameter(n, value=old[n]) for n in names])
-        finally:
-            self._reverting = False
 
     # -- inputs --------------------------------------------------------------------------------
 
@@ -455,6 +391,29 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             self._pubs[io.SUPPORT_STATE.name].publish(
                 cv.support_cdr(refs.support.kind, refs.support.time_left))
         self._latest = refs
+
+    # -- parameters ----------------------------------------------------------------------------
+
+    def _take_settings(self, settings: Settings, changed: list[str]) -> None:
+        """The parameters in force after a change; ``changed``: those a user set."""
+        self.settings = settings
+        self.loop.apply(settings)
+        if 'diagnostics_rate' in changed:
+            self._make_timer('diagnostics', 1.0 / settings.diagnostics_rate,
+                             self.publish_diagnostics)
+        if 'visualization_rate' in changed:
+            self._make_viz_timer()
+        self._realtime_due |= frozenset(changed) & frozenset(realtime.NAMES)
+        rebuild = [n for n in changed if SPECS[n].rebuild]
+        if rebuild:
+            self.loop.request_rebuild(settings, rebuild)
+
+    # -- reports -------------------------------------------------------------------------------
+
+    def _on_event(self, event: Event) -> None:
+        """Log and count what the loop reports; a failed rebuild's parameters go back."""
+        if self.reports.event(event):
+            self.parameter_changes.revert(event.revert)
 
     # -- visualisation and diagnostics ---------------------------------------------------------
 
