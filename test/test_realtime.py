@@ -177,7 +177,7 @@ class _Timer:
 
     def time_until_next_call(self) -> int:
         now = self.node.get_clock().now().nanoseconds
-        period = self.node._timer_period_ns
+        period = self.node.loop_timers.period_ns
         k = (now - self.node.epoch_ns - self.phase_ns) // period + 1
         return self.node.epoch_ns + k * period + self.phase_ns - now
 
@@ -185,7 +185,7 @@ class _Timer:
 def test_the_control_timer_is_moved_onto_the_control_grid():
     """A timer firing 3.2 ms after each instant gets one shortened period (to 1% of a period
     after them), set back at the firing after; one already on the grid is left alone."""
-    from lmpc_walking_ros.ros import node as node_module
+    from lmpc_walking_ros.ros import timers as timers_module
     from ros_harness import Harness
 
     h = Harness({'sampling_period': 0.02, 'sub_intervals': 4, 'control_period': 0.005},
@@ -195,20 +195,21 @@ def test_the_control_timer_is_moved_onto_the_control_grid():
         # grid's epoch
         h.send_plan(start_ns=h.node.get_clock().now().nanoseconds + 50_000_000)
         assert h.spin_until(lambda: h.node.epoch_ns is not None)
-        h.node._shifted = False  # (what the real timer's ticks did to the alignment)
-        node, period = h.node, h.node._timer_period_ns
+        timers = h.node.loop_timers
+        timers.shifted = False  # (what the real timer's ticks did to the alignment)
+        node, period = h.node, timers.period_ns
         assert period == 5_000_000
-        timer = node._loop_timers['control'] = _Timer(node, 3_200_000)
-        node._align_timer()
-        target = round(node_module.ALIGN_TARGET * period)
+        timer = timers.running['control'] = _Timer(node, 3_200_000)
+        timers.align()
+        target = round(timers_module.ALIGN_TARGET * period)
         # (the clock read between the node's and the timer's reading: a few us)
         assert timer.timer_period_ns == pytest.approx(period - 3_200_000 + target, abs=50_000)
-        assert node._shifted
-        node._align_timer()  # the next firing: the period set back
-        assert timer.timer_period_ns == period and not node._shifted
-        on_grid = node._loop_timers['control'] = _Timer(node, target)
-        node._align_timer()
-        assert on_grid.timer_period_ns == 0 and not node._shifted  # untouched
+        assert timers.shifted
+        timers.align()  # the next firing: the period set back
+        assert timer.timer_period_ns == period and not timers.shifted
+        on_grid = timers.running['control'] = _Timer(node, target)
+        timers.align()
+        assert on_grid.timer_period_ns == 0 and not timers.shifted  # untouched
     finally:
-        h.node._loop_timers.pop('control', None)
+        h.node.loop_timers.running.pop('control', None)
         h.close()

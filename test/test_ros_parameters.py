@@ -74,7 +74,7 @@ def test_sampling_change_swaps_on_the_new_grid(walking):
     h.tick(42)  # t = 0.84 s = 28 x 30 ms: swapped
     assert h.node.engine.control_period_ns == 30_000_000
     assert h.node.last_step.qp.seq.N == 50
-    assert h.node._loop_timers['control'].timer_period_ns == 30_000_000
+    assert h.node.loop_timers.running['control'].timer_period_ns == 30_000_000
     n = len(h.got['com_reference'])
     assert h.node.tick(h.node.epoch_ns + 29 * 30_000_000)
     assert h.spin_until(lambda: len(h.got['com_reference']) > n)

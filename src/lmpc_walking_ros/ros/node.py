@@ -31,14 +31,10 @@ from . import interface as io
 from .diagnostics import diagnostic_array, diagnostic_status
 from .parameter_changes import ParameterChanges
 from .reports import Reports
+from .timers import LoopTimers
 from .transitions import GuardedLifecycleNode
 
 NODE_NAME = 'walking_pattern_generator'
-# the control timer is kept firing just after the control instants (its phase is otherwise
-# wherever activate happened to create it, up to a period late): a phase on the loop's grid
-# beyond ALIGN_TOLERANCE is moved to ALIGN_TARGET by one shortened period
-ALIGN_TOLERANCE = 0.05  # [control periods]
-ALIGN_TARGET = 0.01  # [control periods] after the instant
 
 
 class WalkingPatternGenerator(GuardedLifecycleNode):
@@ -69,9 +65,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.tick_observers: list[Callable[[TickRecord], None]] = []  # e.g. the benchmark
         self._pubs: dict[str, Any] = {}
         self._subs: list[Any] = []
-        self._loop_timers: dict[str, Any] = {}
-        self._timer_period_ns = 0
-        self._shifted = False  # the timer's period is shortened for one firing
+        self.loop_timers = LoopTimers(self, self.guarded, lambda: self.epoch_ns)
         # the real-time set-up (loop/realtime.py), applied by the control thread itself
         self.collector = realtime.Collector()
         self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
@@ -140,17 +134,19 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
                                      self.guarded('com_state subscription', self._on_state),
                                      io.COM_STATE.qos),
         ]
-        self._make_timer('diagnostics', 1.0 / settings.diagnostics_rate,
-                         self.publish_diagnostics)
+        self.loop_timers.make('diagnostics', 1.0 / settings.diagnostics_rate,
+                              self.publish_diagnostics)
         self.get_logger().info(
             f'configured: {engine.scheme.description}, solver {engine.solver_name}, control '
             f'period {engine.control_period:g} s')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._make_timer('control', self.loop.engine.control_period, self._on_control_timer)
-        self._timer_period_ns = self.loop.engine.control_period_ns
-        self._make_viz_timer()
+        engine = self.loop.engine
+        self.loop_timers.make_control(engine.control_period, engine.control_period_ns,
+                                      self._on_control_timer)
+        self.loop_timers.make_visualization(self.settings.visualization_rate,
+                                            self.publish_visualization)
         self.loop.resume()
         if self.settings.gc_control:  # process-wide: its full collection here, not on a tick
             self.collector.start()
@@ -162,7 +158,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
         for name in ('control', 'visualization'):
-            self._drop_timer(name)
+            self.loop_timers.drop(name)
         self.collector.stop()  # no ticks to collect between: automatic collection again
         self.get_logger().info('inactive: holding')
         return super().on_deactivate(state)
@@ -181,8 +177,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self) -> None:
-        for name in list(self._loop_timers):
-            self._drop_timer(name)
+        self.loop_timers.drop_all()
         for sub in self._subs:
             self.destroy_subscription(sub)
         diagnostics = self._pubs.pop(io.DIAGNOSTICS.name, None)
@@ -209,23 +204,6 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
-
-    def _make_timer(self, name: str, period: float, callback: Callable[[], None]) -> None:
-        self._drop_timer(name)
-        self._loop_timers[name] = self.create_timer(period, self.guarded(f'{name} timer',
-                                                                         callback))
-
-    def _make_viz_timer(self) -> None:
-        rate = self.settings.visualization_rate
-        if rate > 0.0 and 'control' in self._loop_timers:
-            self._make_timer('visualization', 1.0 / rate, self.publish_visualization)
-        else:
-            self._drop_timer('visualization')
-
-    def _drop_timer(self, name: str) -> None:
-        timer = self._loop_timers.pop(name, None)
-        if timer is not None:
-            self.destroy_timer(timer)
 
     # -- inputs --------------------------------------------------------------------------------
 
@@ -313,7 +291,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         if self.loop.controller is not None and self.loop.controller.plan is not walked:
             self._plan_in_use = self._plan_offered  # the tick took the plan offered
         self._plan_offered = None  # (taken or refused by the tick)
-        self._follow_control_period()
+        self.loop_timers.follow(self.loop.engine.control_period_ns)
         if out is None:
             self._take_in_plan(now)
             return False
@@ -340,39 +318,10 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             self.publish_diagnostics(reset=False)
         timing.cpu = time.thread_time() - cpu
         if now_ns is None:  # the timer's tick: keep it on the grid
-            self._align_timer()
+            self.loop_timers.align()
         for observe in self.tick_observers:
             observe(out.record)
         return True
-
-    def _align_timer(self) -> None:
-        """Keep the control timer firing just after the control instants. rcl schedules each
-        firing one period after the one before (never from the actual call), so the timer's
-        phase on the loop's grid is exact: the next firing's time modulo the period. Beyond
-        ALIGN_TOLERANCE, the next period is shortened to bring it to ALIGN_TARGET, and set
-        back at the firing after."""
-        timer = self._loop_timers.get('control')
-        epoch = self.loop.epoch_ns if self.loop else None
-        if timer is None or epoch is None:
-            return
-        period = self._timer_period_ns
-        if self._shifted:  # this firing's successor is already scheduled on the new phase
-            timer.timer_period_ns = period
-            self._shifted = False
-            return
-        next_call = self.get_clock().now().nanoseconds + timer.time_until_next_call()
-        phase = (next_call - epoch) % period
-        if phase > ALIGN_TOLERANCE * period:
-            timer.timer_period_ns = period - phase + round(ALIGN_TARGET * period)
-            self._shifted = True
-
-    def _follow_control_period(self) -> None:
-        """After a swap to another control period, the timer follows."""
-        period = self.loop.engine.control_period_ns
-        timer = self._loop_timers.get('control')
-        if timer is not None and period != self._timer_period_ns:
-            timer.timer_period_ns = self._timer_period_ns = period
-            self._shifted = False
 
     def _publish_references(self, out: TickOutput) -> None:
         refs = out.references
@@ -399,10 +348,11 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.settings = settings
         self.loop.apply(settings)
         if 'diagnostics_rate' in changed:
-            self._make_timer('diagnostics', 1.0 / settings.diagnostics_rate,
-                             self.publish_diagnostics)
+            self.loop_timers.make('diagnostics', 1.0 / settings.diagnostics_rate,
+                                  self.publish_diagnostics)
         if 'visualization_rate' in changed:
-            self._make_viz_timer()
+            self.loop_timers.make_visualization(settings.visualization_rate,
+                                                self.publish_visualization)
         self._realtime_due |= frozenset(changed) & frozenset(realtime.NAMES)
         rebuild = [n for n in changed if SPECS[n].rebuild]
         if rebuild:
