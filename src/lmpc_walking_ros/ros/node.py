@@ -28,11 +28,12 @@ from ..loop.walking_loop import WalkingLoop
 from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
-from .diagnostics import diagnostic_array, diagnostic_status
+from .diagnostics import diagnostic_array, walking_status
 from .parameter_changes import ParameterChanges
 from .reports import Reports
 from .timers import LoopTimers
 from .transitions import GuardedLifecycleNode
+from .visualization import publish_visualization
 
 NODE_NAME = 'walking_pattern_generator'
 
@@ -369,55 +370,13 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
 
     def publish_visualization(self) -> None:
         """preview/com_path, preview/zmp_path and support_polygons of the last good window."""
-        preview = self.loop.preview() if self.loop is not None and self.active else None
-        if preview is None:
-            return
-        frame = self.settings.world_frame
-        if preview.finite:
-            z = self.loop.engine.params.lip.com_height
-            self._pubs[io.COM_PATH.name].publish(
-                cv.path_cdr(preview.stamps_ns, preview.com, z, frame))
-            self._pubs[io.ZMP_PATH.name].publish(
-                cv.path_cdr(preview.stamps_ns, preview.zmp, 0.0, frame))
-        self._pubs[io.SUPPORT_POLYGONS.name].publish(cv.support_markers(
-            preview.schedule, preview.window_stamp_ns, frame, preview.edges,
-            span=preview.span))
-        refs = self._latest
-        if refs is not None:
-            params = self.loop.engine.params
-            self._pubs[io.REFERENCE_MARKERS.name].publish(cv.reference_markers(
-                refs.zmp_stamp_ns, frame, refs.states[0, 0], params.lip.com_height, refs.zmp,
-                None if refs.feet is None else refs.feet[0, 0], params.foot))
+        if self.loop is not None and self.active:
+            publish_visualization(self._pubs, self.loop, self.settings.world_frame, self._latest)
 
     def diagnostic_status(self, reset: bool = True) -> DiagnosticStatus:
         """The current ``DiagnosticStatus`` (and, with ``reset``, a new statistics window)."""
-        context: dict[str, str] = {'lifecycle': 'active' if self.active else 'inactive'}
-        loop = self.loop
-        if loop is not None:
-            context['solver'] = loop.engine.solver_name
-            context['control period [ms]'] = f'{loop.engine.control_period * 1e3:g}'
-        ctrl = loop.controller if loop else None
-        if ctrl is not None:
-            p = ctrl.plan
-            context['plan'] = (f'{len(p)} footsteps, last touchdown {p.last_touchdown:.3f} s '
-                               f'after the epoch')
-        else:
-            context['plan'] = 'none'
-        context['rebuild'] = 'pending' if self.rebuild_pending() else 'none'
-        hold = loop.hold if loop else None
-        context['safety'] = ('walking' if hold is None else
-                             f'holding since t = {hold.since:.3f} s on {hold.support}')
-        if self.active and ctrl is None:
-            context['problem'] = 'no footstep plan: not publishing'
-        elif self.active and hold is not None:
-            context['problem'] = (f'holding since t = {hold.since:.3f} s, no reference '
-                                  f'published: {hold.reason}')
-        name = self.get_fully_qualified_name()
-        status = diagnostic_status(self.stats.report(context, reset),
-                                   f'{name}: walking pattern generator', name)
-        if not self.active and status.level == DiagnosticStatus.OK:
-            status.message = 'inactive: holding'
-        return status
+        return walking_status(self.loop, self.stats, self.active,
+                              self.get_fully_qualified_name(), reset)
 
     def publish_diagnostics(self, reset: bool = True) -> None:
         """``/diagnostics`` now (the timer's, which starts a new statistics window; or, with
