@@ -3,7 +3,11 @@ ZMP references, previews and diagnostics out, one QP per control period.
 
 A thin layer over ``loop.walking_loop.WalkingLoop``: it declares the parameters, creates the
 publishers, subscriptions and timers of ``interface.py``, converts messages, calls the loop,
-publishes what it returns, and reports (log, ``/diagnostics``). ``main.py`` runs it.
+publishes what it returns, and reports (log, ``/diagnostics``). Its parts: the lifecycle's
+transitions checked first (``transitions.py``), reports and guarded callbacks
+(``reports.py``), parameter changes (``parameter_changes.py``), the plan inbox
+(``plan_inbox.py``), timers (``timers.py``), ``/diagnostics`` (``diagnostics.py``),
+visualisation (``visualization.py``). ``main.py`` runs it.
 """
 
 from __future__ import annotations
@@ -25,11 +29,12 @@ from ..loop.record import TickRecord, wire_values
 from ..loop.settings import SPECS, Settings
 from ..loop.stats import TickStats
 from ..loop.walking_loop import WalkingLoop
-from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
+from . import parameters
 from .diagnostics import diagnostic_array, walking_status
 from .parameter_changes import ParameterChanges
+from .plan_inbox import PlanInbox
 from .reports import Reports
 from .timers import LoopTimers
 from .transitions import GuardedLifecycleNode
@@ -54,10 +59,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             self, lambda: self.loop, self.reports.refused_parameters, self._take_settings)
         self.guard_transitions(lambda reason: self.reports.refused('lifecycle request', reason),
                                self.guarded)
-        self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
-        self._inbox_stamp = 0  # its header stamp [ns] (0: unstamped)
-        self._plan_offered: bytes | None = None  # the plan last offered to the loop
-        self._plan_in_use: bytes | None = None  # the plan the loop walks, as received
+        self.inbox = PlanInbox()
         self.settings: Settings | None = None  # the parameters in force (from configure on)
         self.loop: WalkingLoop | None = None
         self.stats = TickStats()
@@ -126,7 +128,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         d = io.DIAGNOSTICS
         self._pubs[d.name] = self.create_publisher(d.type, d.name, d.qos,
                                                    event_callbacks=io.QUIET_PUBLISHER)
-        self._plan_inbox = self._plan_offered = self._plan_in_use = None
+        self.inbox = PlanInbox()
         self._subs = [
             self.create_subscription(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name,
                                      self.guarded('footstep_plan subscription', self._on_plan),
@@ -209,26 +211,16 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
     # -- inputs --------------------------------------------------------------------------------
 
     def _on_plan(self, data: bytes) -> None:
-        """Keep the newest plan by its stamp (serialized: taking it in is done once, after a
-        tick, and a flood costs one copy per message). Dropped unread and counted: a plan
-        stamped before the one waiting (a flood of an older plan must not hide a newer one),
-        and the plan in use sent again (re-taking it would reset the solver's warm start)."""
+        """Into the inbox (``plan_inbox.py``); a plan dropped unread is counted."""
         self.received[io.FOOTSTEP_PLAN.name] += 1
-        stamp = cdr.header_stamp(data)
-        if data == self._plan_in_use and self.loop is not None and self.loop.walking:
+        if self.inbox.put(data, self.loop is not None and self.loop.walking):
             self.stats.superseded += 1
-            return
-        if self._plan_inbox is not None:
-            self.stats.superseded += 1
-            if stamp and self._inbox_stamp and stamp < self._inbox_stamp:
-                return
-        self._plan_inbox, self._inbox_stamp = data, stamp
 
     def _take_in_plan(self, now_ns: int) -> None:
         """The newest plan received, validated and prepared now (off the control path: after
         a tick's references are out, or before the first one); the loop swaps it in at the
         next tick."""
-        data, self._plan_inbox = self._plan_inbox, None
+        data = self.inbox.take()
         if data is None:
             return
         try:
@@ -237,7 +229,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             self.reports.refused(io.FOOTSTEP_PLAN.name, str(exc))
             return
         if self.loop.offer_plan(plan, now_ns) is None:
-            self._plan_offered = data
+            self.inbox.offered(data)
 
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
@@ -289,9 +281,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             self._take_in_plan(now)  # nothing walks yet: the first plan can start now
         walked = self.loop.controller.plan if self.loop.controller else None
         out = self.loop.tick(now)
-        if self.loop.controller is not None and self.loop.controller.plan is not walked:
-            self._plan_in_use = self._plan_offered  # the tick took the plan offered
-        self._plan_offered = None  # (taken or refused by the tick)
+        self.inbox.ticked(self.loop.controller is not None
+                          and self.loop.controller.plan is not walked)
         self.loop_timers.follow(self.loop.engine.control_period_ns)
         if out is None:
             self._take_in_plan(now)
