@@ -3,47 +3,47 @@ ZMP references, previews and diagnostics out, one QP per control period.
 
 A thin layer over ``loop.walking_loop.WalkingLoop``: it declares the parameters, creates the
 publishers, subscriptions and timers of ``interface.py``, converts messages, calls the loop,
-publishes what it returns, and reports (log, ``/diagnostics``). ``main.py`` runs it.
+publishes what it returns, and reports (log, ``/diagnostics``). Its parts: the lifecycle's
+transitions checked first (``transitions.py``), reports and guarded callbacks
+(``reports.py``), parameter changes (``parameter_changes.py``), the plan inbox
+(``plan_inbox.py``), timers (``timers.py``), ``/diagnostics`` (``diagnostics.py``),
+visualisation (``visualization.py``). ``main.py`` runs it.
 """
 
 from __future__ import annotations
 
 import time
-import traceback
 from collections.abc import Callable
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from rcl_interfaces.msg import SetParametersResult
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from rclpy.parameter import Parameter
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
 from ..loop import realtime
 from ..loop.engine import Engine, build_engine
-from ..loop.inout import Event, Level, References, Source, TickOutput
+from ..loop.inout import Event, References, TickOutput
 from ..loop.record import TickRecord, wire_values
-from ..loop.settings import SPECS, Settings, cross_check, range_error
+from ..loop.settings import SPECS, Settings
 from ..loop.stats import TickStats
 from ..loop.walking_loop import WalkingLoop
-from . import cdr, parameters
 from . import conversions as cv
 from . import interface as io
-from .diagnostics import diagnostic_array, diagnostic_status
+from . import parameters
+from .diagnostics import diagnostic_array, walking_status
+from .parameter_changes import ParameterChanges
+from .plan_inbox import PlanInbox
+from .reports import Reports
+from .timers import LoopTimers
+from .transitions import GuardedLifecycleNode
+from .visualization import publish_visualization
 
 NODE_NAME = 'walking_pattern_generator'
-# the control timer is kept firing just after the control instants (its phase is otherwise
-# wherever activate happened to create it, up to a period late): a phase on the loop's grid
-# beyond ALIGN_TOLERANCE is moved to ALIGN_TARGET by one shortened period
-ALIGN_TOLERANCE = 0.05  # [control periods]
-ALIGN_TARGET = 0.01  # [control periods] after the instant
-SOURCES = {Source.PLAN: io.FOOTSTEP_PLAN.name, Source.STATE: io.COM_STATE.name,
-           Source.PARAMETERS: 'parameters', Source.LOOP: 'loop', Source.SAFETY: 'safety'}
 
 
-class WalkingPatternGenerator(LifecycleNode):
+class WalkingPatternGenerator(GuardedLifecycleNode):
     """Managed node: configure builds the QPs, activate starts the loop, deactivate holds,
     cleanup releases. ``autostart`` (read-only) configures and activates from ``main``."""
 
@@ -53,16 +53,13 @@ class WalkingPatternGenerator(LifecycleNode):
         for name in unknown:
             self.get_logger().error(f'parameter {name!r} given at start-up is not a '
                                     'parameter of this node: ignored')
-        self.add_pre_set_parameters_callback(self._pre_set_parameters)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.add_post_set_parameters_callback(self._after_set_parameters)
-        self._guard_change_state()
-        self._failures: dict[tuple[str, str], int] = {}  # callback failures by where and what
-        self._plan_inbox: bytes | None = None  # the newest plan received, not yet taken in
-        self._inbox_stamp = 0  # its header stamp [ns] (0: unstamped)
-        self._plan_offered: bytes | None = None  # the plan last offered to the loop
-        self._plan_in_use: bytes | None = None  # the plan the loop walks, as received
-        self._diagnostics_due = False  # a safety event: publish /diagnostics after the tick
+        self.reports = Reports(self)
+        self.guarded, self.callback_failed = self.reports.guarded, self.reports.callback_failed
+        self.parameter_changes = ParameterChanges(
+            self, lambda: self.loop, self.reports.refused_parameters, self._take_settings)
+        self.guard_transitions(lambda reason: self.reports.refused('lifecycle request', reason),
+                               self.guarded)
+        self.inbox = PlanInbox()
         self.settings: Settings | None = None  # the parameters in force (from configure on)
         self.loop: WalkingLoop | None = None
         self.stats = TickStats()
@@ -71,10 +68,7 @@ class WalkingPatternGenerator(LifecycleNode):
         self.tick_observers: list[Callable[[TickRecord], None]] = []  # e.g. the benchmark
         self._pubs: dict[str, Any] = {}
         self._subs: list[Any] = []
-        self._loop_timers: dict[str, Any] = {}
-        self._reverting = False
-        self._timer_period_ns = 0
-        self._shifted = False  # the timer's period is shortened for one firing
+        self.loop_timers = LoopTimers(self, self.guarded, lambda: self.epoch_ns)
         # the real-time set-up (loop/realtime.py), applied by the control thread itself
         self.collector = realtime.Collector()
         self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
@@ -134,7 +128,7 @@ class WalkingPatternGenerator(LifecycleNode):
         d = io.DIAGNOSTICS
         self._pubs[d.name] = self.create_publisher(d.type, d.name, d.qos,
                                                    event_callbacks=io.QUIET_PUBLISHER)
-        self._plan_inbox = self._plan_offered = self._plan_in_use = None
+        self.inbox = PlanInbox()
         self._subs = [
             self.create_subscription(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name,
                                      self.guarded('footstep_plan subscription', self._on_plan),
@@ -143,17 +137,19 @@ class WalkingPatternGenerator(LifecycleNode):
                                      self.guarded('com_state subscription', self._on_state),
                                      io.COM_STATE.qos),
         ]
-        self._make_timer('diagnostics', 1.0 / settings.diagnostics_rate,
-                         self.publish_diagnostics)
+        self.loop_timers.make('diagnostics', 1.0 / settings.diagnostics_rate,
+                              self.publish_diagnostics)
         self.get_logger().info(
             f'configured: {engine.scheme.description}, solver {engine.solver_name}, control '
             f'period {engine.control_period:g} s')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._make_timer('control', self.loop.engine.control_period, self._on_control_timer)
-        self._timer_period_ns = self.loop.engine.control_period_ns
-        self._make_viz_timer()
+        engine = self.loop.engine
+        self.loop_timers.make_control(engine.control_period, engine.control_period_ns,
+                                      self._on_control_timer)
+        self.loop_timers.make_visualization(self.settings.visualization_rate,
+                                            self.publish_visualization)
         self.loop.resume()
         if self.settings.gc_control:  # process-wide: its full collection here, not on a tick
             self.collector.start()
@@ -165,7 +161,7 @@ class WalkingPatternGenerator(LifecycleNode):
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
         for name in ('control', 'visualization'):
-            self._drop_timer(name)
+            self.loop_timers.drop(name)
         self.collector.stop()  # no ticks to collect between: automatic collection again
         self.get_logger().info('inactive: holding')
         return super().on_deactivate(state)
@@ -184,8 +180,7 @@ class WalkingPatternGenerator(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self) -> None:
-        for name in list(self._loop_timers):
-            self._drop_timer(name)
+        self.loop_timers.drop_all()
         for sub in self._subs:
             self.destroy_subscription(sub)
         diagnostics = self._pubs.pop(io.DIAGNOSTICS.name, None)
@@ -213,245 +208,35 @@ class WalkingPatternGenerator(LifecycleNode):
             return False
         return self.trigger_activate() == TransitionCallbackReturn.SUCCESS
 
-    # rclpy 7.1.6 lets the RCLError of a transition the state machine does not have from the
-    # current state (``configure`` while active, ...) escape from ``~/change_state`` and from
-    # ``trigger_*`` and end the process (ros2/rclpy issue 1209, fixed upstream later): every
-    # transition is checked against the available ones first, and refused as an answer
-    @property
-    def lifecycle_state(self) -> str:
-        """The label of the current lifecycle state ('unconfigured', 'active', ...)."""
-        return self._state_machine.current_state[1]
-
-    def transition_refusal(self, transition_id: int = 0, label: str = '') -> str | None:
-        """Why the transition (by label, else by id) is not available now, or None."""
-        available = self._state_machine.available_transitions  # (id, label, start, ...)
-        if any((t[1] == label) if label else (t[0] == transition_id) for t in available):
-            return None
-        what = repr(label) if label else f'id {transition_id}'
-        return (f'transition {what} is not available from state {self.lifecycle_state!r} '
-                f'(available: {", ".join(sorted({t[1] for t in available})) or "none"})')
-
-    def _checked(self, label: str, trigger: Callable[[], TransitionCallbackReturn]
-                 ) -> TransitionCallbackReturn:
-        reason = self.transition_refusal(label=label)
-        if reason:
-            self._refused('lifecycle request', reason)
-            return TransitionCallbackReturn.FAILURE
-        return trigger()
-
-    def trigger_configure(self) -> TransitionCallbackReturn:
-        return self._checked('configure', super().trigger_configure)
-
-    def trigger_activate(self) -> TransitionCallbackReturn:
-        return self._checked('activate', super().trigger_activate)
-
-    def trigger_deactivate(self) -> TransitionCallbackReturn:
-        return self._checked('deactivate', super().trigger_deactivate)
-
-    def trigger_cleanup(self) -> TransitionCallbackReturn:
-        return self._checked('cleanup', super().trigger_cleanup)
-
-    def _guard_change_state(self) -> None:
-        """Put the availability check in front of rclpy's ``~/change_state`` handler."""
-        service = getattr(self, '_service_change_state', None)
-        if service is None:  # enable_communication_interface=False
-            return
-        handle = service.callback
-
-        def change_state(request, response):
-            reason = self.transition_refusal(request.transition.id, request.transition.label)
-            if reason:
-                self._refused('lifecycle request', reason)
-                response.success = False
-                return response
-            return handle(request, response)
-
-        service.callback = self.guarded('lifecycle change_state', change_state)
-
-    def _make_timer(self, name: str, period: float, callback: Callable[[], None]) -> None:
-        self._drop_timer(name)
-        self._loop_timers[name] = self.create_timer(period, self.guarded(f'{name} timer',
-                                                                         callback))
-
-    def _make_viz_timer(self) -> None:
-        rate = self.settings.visualization_rate
-        if rate > 0.0 and 'control' in self._loop_timers:
-            self._make_timer('visualization', 1.0 / rate, self.publish_visualization)
-        else:
-            self._drop_timer('visualization')
-
-    def _drop_timer(self, name: str) -> None:
-        timer = self._loop_timers.pop(name, None)
-        if timer is not None:
-            self.destroy_timer(timer)
-
-    # -- reports -------------------------------------------------------------------------------
-
-    def guarded(self, where: str, callback: Callable[..., Any]) -> Callable[..., Any]:
-        """``callback`` that never raises: an exception is logged once with its traceback,
-        counted and reported in diagnostics (``callback_failed``), and the node goes on."""
-
-        def run(*args: Any) -> Any:
-            try:
-                return callback(*args)
-            except Exception as exc:  # noqa: BLE001 - no callback ends the process
-                self.callback_failed(where, exc)
-                return None
-
-        run.__name__ = getattr(callback, '__name__', where)
-        return run
-
-    def callback_failed(self, where: str, exc: BaseException) -> None:
-        """Report an exception out of a callback (ours, or rclpy's own caught by ``spin``):
-        the first of its kind with the traceback, the next ones in one line (throttled);
-        all counted. Nothing is reported once the context is shut down (the process is
-        ending: a publisher of a dead context raises)."""
-        if not self.context.ok():
-            return
-        text = f'{type(exc).__name__}: {exc}'
-        key = (where, text)
-        count = self._failures[key] = self._failures.get(key, 0) + 1
-        if count == 1:
-            trace = ''.join(traceback.format_exception(exc))
-            self.get_logger().error(f'exception in {where} (the node goes on): {trace}')
-        else:
-            self.get_logger().error(f'exception in {where} again ({count} times): {text}',
-                                    throttle_duration_sec=1.0)
-        self.stats.callback_error(f'{where}: {text}')
-
-    def _refused(self, what: str, reason: str) -> None:
-        """Log and count a refused input; states (the fast stream: a flood of bad ones would
-        flood the log), and any input refused again for the same reason (a plan sent again
-        and again), at most once a second; all counted."""
-        text = f'{what}: {reason}'
-        if what == io.COM_STATE.name or text == self.stats.last_refusal:
-            self.get_logger().error(f'{what} refused: {reason}', throttle_duration_sec=1.0)
-        else:
-            self.get_logger().error(f'{what} refused: {reason}')
-        self.stats.refuse(text)
-
-    def _refused_parameters(self, reason: str) -> None:
-        self.get_logger().error(f'parameter change refused: {reason}')
-        self.stats.refuse(f'parameters: {reason}')
-
-    def _on_event(self, event: Event) -> None:
-        """Log and count what the loop reports."""
-        log, what = self.get_logger(), SOURCES[event.source]
-        if event.source is Source.SAFETY:  # hold or resume: logged, and told at once
-            if event.level is Level.ERROR:  # (rclpy wants one severity per call site)
-                log.error(event.text)
-                self.stats.hold(event.text)
-            else:
-                log.warning(event.text)
-            self._diagnostics_due = True
-        elif event.level is Level.REFUSED:
-            self._refused(what, event.text)
-        elif event.revert:  # a failed rebuild: the parameters go back to the engine's
-            log.error(f'{event.text}; keeping the previous QP and reverting')
-            self.stats.refuse(f'{what}: {event.text}')
-            self.stats.error(event.text)
-            self._revert(event.revert)
-        elif event.level is Level.ERROR:
-            log.error(event.text, throttle_duration_sec=1.0)
-            self.stats.error(event.text)
-        elif event.level is Level.WARN:
-            log.warning(event.text)
-        else:
-            log.info(event.text)
-
-    # -- parameters ----------------------------------------------------------------------------
-
-    def _pre_set_parameters(self, params: list[Parameter]) -> list[Parameter]:
-        """Values as users type them (``ros2 param set ... alpha 3``: an integer for a
-        double) made the declared type; then log and count what rclpy's descriptor check is
-        about to refuse (it refuses it itself, with the same reason, right after this)."""
-        out = [parameters.coerced(p) for p in params]
-        for p in out:
-            reason = range_error(p.name, p.value)
-            if reason and not self._reverting:
-                self._refused_parameters(reason)
-        return out
-
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        mine = [p for p in params if p.name in SPECS]
-        if not mine or self._reverting:
-            return SetParametersResult(successful=True)
-        plans = self.loop.plans() if self.loop is not None else ()
-        reason = cross_check(parameters.values(self) | {p.name: p.value for p in mine}, plans)
-        if reason:
-            self._refused_parameters(reason)
-            return SetParametersResult(successful=False, reason=reason)
-        return SetParametersResult(successful=True)
-
-    def _after_set_parameters(self, params: list[Parameter]) -> None:
-        mine = [p.name for p in params if p.name in SPECS]
-        if not mine or self.loop is None:
-            return
-        try:
-            self.settings = Settings.from_values(parameters.values(self))
-        except InputError as exc:  # a revert over other changes: keep what is in force
-            self.get_logger().error(f'parameters inconsistent after a revert: {exc}')
-            return
-        self.loop.apply(self.settings)
-        if self._reverting:
-            return
-        if 'diagnostics_rate' in mine:
-            self._make_timer('diagnostics', 1.0 / self.settings.diagnostics_rate,
-                             self.publish_diagnostics)
-        if 'visualization_rate' in mine:
-            self._make_viz_timer()
-        self._realtime_due |= frozenset(mine) & frozenset(realtime.NAMES)
-        rebuild = [n for n in mine if SPECS[n].rebuild]
-        if rebuild:
-            self.loop.request_rebuild(self.settings, rebuild)
-
-    def _revert(self, names: tuple[str, ...]) -> None:
-        old = self.loop.engine.settings.values()
-        self._reverting = True
-        try:
-            self.set_parameters([Parameter(n, value=old[n]) for n in names])
-        finally:
-            self._reverting = False
-
     # -- inputs --------------------------------------------------------------------------------
 
     def _on_plan(self, data: bytes) -> None:
-        """Keep the newest plan by its stamp (serialized: taking it in is done once, after a
-        tick, and a flood costs one copy per message). Dropped unread and counted: a plan
-        stamped before the one waiting (a flood of an older plan must not hide a newer one),
-        and the plan in use sent again (re-taking it would reset the solver's warm start)."""
+        """Into the inbox (``plan_inbox.py``); a plan dropped unread is counted."""
         self.received[io.FOOTSTEP_PLAN.name] += 1
-        stamp = cdr.header_stamp(data)
-        if data == self._plan_in_use and self.loop is not None and self.loop.walking:
+        if self.inbox.put(data, self.loop is not None and self.loop.walking):
             self.stats.superseded += 1
-            return
-        if self._plan_inbox is not None:
-            self.stats.superseded += 1
-            if stamp and self._inbox_stamp and stamp < self._inbox_stamp:
-                return
-        self._plan_inbox, self._inbox_stamp = data, stamp
 
     def _take_in_plan(self, now_ns: int) -> None:
         """The newest plan received, validated and prepared now (off the control path: after
         a tick's references are out, or before the first one); the loop swaps it in at the
         next tick."""
-        data, self._plan_inbox = self._plan_inbox, None
+        data = self.inbox.take()
         if data is None:
             return
         try:
             plan = cv.stamped_plan_cdr(data)
         except InputError as exc:
-            self._refused(io.FOOTSTEP_PLAN.name, str(exc))
+            self.reports.refused(io.FOOTSTEP_PLAN.name, str(exc))
             return
         if self.loop.offer_plan(plan, now_ns) is None:
-            self._plan_offered = data
+            self.inbox.offered(data)
 
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
         try:
             stamp, state, height = cv.state_from_msg(msg)
         except InputError as exc:
-            self._refused(io.COM_STATE.name, str(exc))
+            self.reports.refused(io.COM_STATE.name, str(exc))
             return
         self.loop.offer_state(state, stamp, msg.header.frame_id, height,
                               self.get_clock().now().nanoseconds)
@@ -496,10 +281,9 @@ class WalkingPatternGenerator(LifecycleNode):
             self._take_in_plan(now)  # nothing walks yet: the first plan can start now
         walked = self.loop.controller.plan if self.loop.controller else None
         out = self.loop.tick(now)
-        if self.loop.controller is not None and self.loop.controller.plan is not walked:
-            self._plan_in_use = self._plan_offered  # the tick took the plan offered
-        self._plan_offered = None  # (taken or refused by the tick)
-        self._follow_control_period()
+        self.inbox.ticked(self.loop.controller is not None
+                          and self.loop.controller.plan is not walked)
+        self.loop_timers.follow(self.loop.engine.control_period_ns)
         if out is None:
             self._take_in_plan(now)
             return False
@@ -516,49 +300,20 @@ class WalkingPatternGenerator(LifecycleNode):
         mark = time.perf_counter()
         timing.prepare = mark - done
         timing.gc = self.collector.after_tick()
-        self._log_fallback(out)
+        self.reports.fallback(out, self.loop.engine.settings.solve_budget)
         self.stats.add(out.record)
         timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))
         self._take_in_plan(now)  # a new plan, for the next tick
-        if self._diagnostics_due:
-            self._diagnostics_due = False
+        if self.reports.diagnostics_due:
+            self.reports.diagnostics_due = False
             self.publish_diagnostics(reset=False)
         timing.cpu = time.thread_time() - cpu
         if now_ns is None:  # the timer's tick: keep it on the grid
-            self._align_timer()
+            self.loop_timers.align()
         for observe in self.tick_observers:
             observe(out.record)
         return True
-
-    def _align_timer(self) -> None:
-        """Keep the control timer firing just after the control instants. rcl schedules each
-        firing one period after the one before (never from the actual call), so the timer's
-        phase on the loop's grid is exact: the next firing's time modulo the period. Beyond
-        ALIGN_TOLERANCE, the next period is shortened to bring it to ALIGN_TARGET, and set
-        back at the firing after."""
-        timer = self._loop_timers.get('control')
-        epoch = self.loop.epoch_ns if self.loop else None
-        if timer is None or epoch is None:
-            return
-        period = self._timer_period_ns
-        if self._shifted:  # this firing's successor is already scheduled on the new phase
-            timer.timer_period_ns = period
-            self._shifted = False
-            return
-        next_call = self.get_clock().now().nanoseconds + timer.time_until_next_call()
-        phase = (next_call - epoch) % period
-        if phase > ALIGN_TOLERANCE * period:
-            timer.timer_period_ns = period - phase + round(ALIGN_TARGET * period)
-            self._shifted = True
-
-    def _follow_control_period(self) -> None:
-        """After a swap to another control period, the timer follows."""
-        period = self.loop.engine.control_period_ns
-        timer = self._loop_timers.get('control')
-        if timer is not None and period != self._timer_period_ns:
-            timer.timer_period_ns = self._timer_period_ns = period
-            self._shifted = False
 
     def _publish_references(self, out: TickOutput) -> None:
         refs = out.references
@@ -578,79 +333,41 @@ class WalkingPatternGenerator(LifecycleNode):
                 cv.support_cdr(refs.support.kind, refs.support.time_left))
         self._latest = refs
 
-    def _log_fallback(self, out: TickOutput) -> None:
-        """Log what a tick's solve did not do, at the level ``config/hrp2.yaml`` promises: a
-        solve stopped by its budget (over it, or its iterate replaced) is a WARN; a failed
-        solve (infeasible, numerical error, an exception: the recovery QP or a fallback
-        used) an ERROR. Throttled to one line a second each."""
-        rec = out.record
-        log, t = self.get_logger(), rec.t
-        if out.step is None and rec.fallback:
-            log.error(f'solve at t = {t:.3f} s failed: {rec.fallback}; following the last '
-                      'good preview', throttle_duration_sec=1.0)
-        elif rec.fallback and not (rec.status and rec.status.stopped_early):
-            log.error(f'solve at t = {t:.3f} s: {rec.fallback}', throttle_duration_sec=1.0)
-        elif rec.fallback:
-            log.warning(f'solve at t = {t:.3f} s stopped at its cap: {rec.fallback}',
-                        throttle_duration_sec=1.0)
-        elif rec.over_budget:
-            log.warning(f'solve at t = {t:.3f} s over its time budget ({rec.solve_time * 1e3:.2f}'
-                        f' ms of {self.loop.engine.settings.solve_budget * 1e3:g} ms); its '
-                        'feasible iterate was used', throttle_duration_sec=1.0)
+    # -- parameters ----------------------------------------------------------------------------
+
+    def _take_settings(self, settings: Settings, changed: list[str]) -> None:
+        """The parameters in force after a change; ``changed``: those a user set."""
+        self.settings = settings
+        self.loop.apply(settings)
+        if 'diagnostics_rate' in changed:
+            self.loop_timers.make('diagnostics', 1.0 / settings.diagnostics_rate,
+                                  self.publish_diagnostics)
+        if 'visualization_rate' in changed:
+            self.loop_timers.make_visualization(settings.visualization_rate,
+                                                self.publish_visualization)
+        self._realtime_due |= frozenset(changed) & frozenset(realtime.NAMES)
+        rebuild = [n for n in changed if SPECS[n].rebuild]
+        if rebuild:
+            self.loop.request_rebuild(settings, rebuild)
+
+    # -- reports -------------------------------------------------------------------------------
+
+    def _on_event(self, event: Event) -> None:
+        """Log and count what the loop reports; a failed rebuild's parameters go back."""
+        if self.reports.event(event):
+            self.parameter_changes.revert(event.revert)
 
     # -- visualisation and diagnostics ---------------------------------------------------------
 
     def publish_visualization(self) -> None:
         """preview/com_path, preview/zmp_path and support_polygons of the last good window."""
-        preview = self.loop.preview() if self.loop is not None and self.active else None
-        if preview is None:
-            return
-        frame = self.settings.world_frame
-        if preview.finite:
-            z = self.loop.engine.params.lip.com_height
-            self._pubs[io.COM_PATH.name].publish(
-                cv.path_cdr(preview.stamps_ns, preview.com, z, frame))
-            self._pubs[io.ZMP_PATH.name].publish(
-                cv.path_cdr(preview.stamps_ns, preview.zmp, 0.0, frame))
-        self._pubs[io.SUPPORT_POLYGONS.name].publish(cv.support_markers(
-            preview.schedule, preview.window_stamp_ns, frame, preview.edges,
-            span=preview.span))
-        refs = self._latest
-        if refs is not None:
-            params = self.loop.engine.params
-            self._pubs[io.REFERENCE_MARKERS.name].publish(cv.reference_markers(
-                refs.zmp_stamp_ns, frame, refs.states[0, 0], params.lip.com_height, refs.zmp,
-                None if refs.feet is None else refs.feet[0, 0], params.foot))
+        if self.loop is not None and self.active:
+            publish_visualization(self._pubs, self.loop, self.settings.world_frame, self._latest)
 
     def diagnostic_status(self, reset: bool = True) -> DiagnosticStatus:
         """The current ``DiagnosticStatus`` (and, with ``reset``, a new statistics window)."""
-        context: dict[str, str] = {'lifecycle': 'active' if self.active else 'inactive'}
-        loop = self.loop
-        if loop is not None:
-            context['solver'] = loop.engine.solver_name
-            context['control period [ms]'] = f'{loop.engine.control_period * 1e3:g}'
-        ctrl = loop.controller if loop else None
-        if ctrl is not None:
-            p = ctrl.plan
-            context['plan'] = (f'{len(p)} footsteps, last touchdown {p.last_touchdown:.3f} s '
-                               f'after the epoch')
-        else:
-            context['plan'] = 'none'
-        context['rebuild'] = 'pending' if self.rebuild_pending() else 'none'
-        hold = loop.hold if loop else None
-        context['safety'] = ('walking' if hold is None else
-                             f'holding since t = {hold.since:.3f} s on {hold.support}')
-        if self.active and ctrl is None:
-            context['problem'] = 'no footstep plan: not publishing'
-        elif self.active and hold is not None:
-            context['problem'] = (f'holding since t = {hold.since:.3f} s, no reference '
-                                  f'published: {hold.reason}')
-        name = self.get_fully_qualified_name()
-        status = diagnostic_status(self.stats.report(context, reset),
-                                   f'{name}: walking pattern generator', name)
-        if not self.active and status.level == DiagnosticStatus.OK:
-            status.message = 'inactive: holding'
-        return status
+        return walking_status(self.loop, self.stats, self.active,
+                              self.get_fully_qualified_name(), reset)
 
     def publish_diagnostics(self, reset: bool = True) -> None:
         """``/diagnostics`` now (the timer's, which starts a new statistics window; or, with
