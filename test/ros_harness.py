@@ -26,6 +26,17 @@ EPOCH = 5 * cv.NS  # ROS time [ns] of the plans' time 0 in the tests
 MAX_SPINS = 2000  # generous cap for spin_until
 LOOP_20MS = {'sampling_period': 0.02, 'sub_intervals': 1, 'control_period': 0.02,
              'sampling_scheme': 'constant', 'preview_duration': 1.5}
+
+
+def spin_until(executor, cond: Callable[[], bool], max_spins: int = MAX_SPINS) -> bool:
+    """Spin ``executor`` until ``cond()`` holds (at most ``max_spins`` times); its value."""
+    for _ in range(max_spins):
+        if cond():
+            return True
+        executor.spin_once(timeout_sec=0.01)
+    return cond()
+
+
 # what the probe records of each output (interface.py), by a short key
 OUTPUTS = {'com_reference': io.COM_REFERENCE, 'zmp_reference': io.ZMP_REFERENCE,
            'solver_record': io.SOLVER_RECORD, 'diagnostics': io.DIAGNOSTICS,
@@ -69,11 +80,7 @@ class Harness:
         rclpy.shutdown(context=self.ctx)
 
     def spin_until(self, cond: Callable[[], bool], max_spins: int = MAX_SPINS) -> bool:
-        for _ in range(max_spins):
-            if cond():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return cond()
+        return spin_until(self.executor, cond, max_spins)
 
     def spin(self, n: int = 5) -> None:
         for _ in range(n):

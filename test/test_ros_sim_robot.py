@@ -10,6 +10,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
+import ros_harness as harness
 from lmpc_walking_ros.bench_cdr import trajectory_msg
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros import interface as io
@@ -37,11 +38,7 @@ def test_standalone_robot_on_its_clock():
             ex.add_node(n)
 
         def spin_until(cond):
-            for _ in range(500):
-                if cond():
-                    return True
-                ex.spin_once(timeout_sec=0.01)
-            return cond()
+            return harness.spin_until(ex, cond, 500)
 
         def at(ns: int) -> None:
             clock.publish(Clock(clock=cv.time_msg(ns)))

@@ -13,6 +13,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
+import ros_harness as harness
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros import interface as io
 from lmpc_walking_ros.ros.diagnostics import values_of
@@ -38,11 +39,7 @@ def test_cmd_vel_to_plans_clamped_and_stale_commands():
             ex.add_node(n)
 
         def spin_until(cond):
-            for _ in range(500):
-                if cond():
-                    return True
-                ex.spin_once(timeout_sec=0.01)
-            return cond()
+            return harness.spin_until(ex, cond, 500)
 
         def at(t: float) -> None:
             ns = START + round(t * 1e9)
