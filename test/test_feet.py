@@ -180,3 +180,38 @@ def test_the_loop_never_publishes_non_finite_feet(monkeypatch):
         assert any(e.level is Level.ERROR and 'foot references' in e.text for e in events)
     finally:
         loop.close()
+
+
+def test_the_feet_made_a_tick_ahead_are_those_of_its_points(monkeypatch):
+    """After a tick, the loop samples the feet at the next tick's points (loop/points.py): on
+    the 5 ms scheme every tick but the first takes them, at window starts too, and they are
+    the feet at its own points."""
+    from lmpc_walking_ros.loop import walking_loop
+    from lmpc_walking_ros.loop.engine import build_engine
+    from lmpc_walking_ros.loop.inout import StampedPlan
+    from lmpc_walking_ros.loop.settings import Settings
+
+    on_path = []
+    sample = walking_loop.sample_feet
+    monkeypatch.setattr(walking_loop, 'sample_feet',
+                        lambda *a: on_path.append(a[1]) or sample(*a))
+    settings = Settings().replace(sampling_scheme='variable', sub_intervals=4,
+                                  control_period=0.005)
+    loop = walking_loop.WalkingLoop(build_engine(settings))
+    try:
+        epoch, period = 10**9, 5_000_000
+        loop.offer_plan(StampedPlan.of(default_plan(), epoch))
+        ticks = 0
+        for k in range(400):  # 2 s: double and single supports, 100 windows
+            out = loop.tick(epoch + k * period)
+            refs = out.references
+            times = (out.t_ns + refs.offsets_ns) * 1e-9
+            expected = nominal_feet(loop.controller.schedule, times, settings.step_height)
+            assert np.allclose(refs.feet[:, 0], expected.pose, atol=1e-12)
+            assert np.allclose(refs.feet[:, 1], expected.velocity, atol=1e-12)
+            assert refs.support.kind == loop.feet.support(float(times[0])).kind
+            loop.prepare_next()
+            ticks += 1
+        assert ticks == 400 and on_path == [0]  # only the first tick sampled them itself
+    finally:
+        loop.close()

@@ -200,6 +200,7 @@ class FootTrajectories:
         self._coef = np.zeros((2, 3, 4))  # [c0, c1 D, c2 D^2] per foot
         self._end = math.inf  # when the last correction has faded out
         self._active = False
+        self.version = 0  # counts the retargets: samples made before one are out of date
 
     def samples(self, t: Array) -> Array:
         """(k, 3, 2, 4): pose, velocity, acceleration of both feet at times t (k,)."""
@@ -225,6 +226,7 @@ class FootTrajectories:
         where, and move as, they were at t, and reach the new plan's footsteps at their
         touch-downs. ``table``: the new schedule's ``SwingTable`` for that height, made
         beforehand (off the tick)."""
+        self.version += 1
         at = np.array([t])
         before = self.samples(at)[0]
         was_swinging = _swinging(self.schedule, t)

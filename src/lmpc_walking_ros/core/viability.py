@@ -85,13 +85,25 @@ class CaptureRegion:
         # plan 0.2 ms per phase (2 s for 5000 footsteps); the checks build those they reach
         self._a = schedule.starts
         self._b = schedule.ends
+        self._memo: tuple | None = None  # the last span (see ``_span``)
 
     def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
-        """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""
-        i0 = self.schedule.index_at(t_min)
+        """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]. The last answer is
+        kept with the intervals of t_min and of the cut it holds for: a control loop's next
+        check is almost always in them (float comparisons instead of two searches)."""
         cut = t_max + _TAIL / self.omega
-        i1 = max(i0 + 1, int(np.searchsorted(self._a, cut, side='right')))
-        return i0, min(i1, len(self._a))
+        memo = self._memo
+        if memo is not None and memo[0] <= t_min < memo[1] and memo[2] <= cut < memo[3]:
+            return memo[4]
+        a = self._a
+        n = len(a)
+        j = int(np.searchsorted(a, t_min, side='right'))  # a[j - 1] <= t_min < a[j]
+        c = int(np.searchsorted(a, cut, side='right'))  # a[c - 1] <= cut < a[c]
+        i0 = max(j - 1, 0)
+        span = (i0, min(max(i0 + 1, c), n))
+        self._memo = (a[j - 1] if j > 1 else -math.inf, a[j] if j < n else math.inf,
+                      a[c - 1] if c > 0 else -math.inf, a[c] if c < n else math.inf, span)
+        return span
 
     @lru_cache(maxsize=8)  # noqa: B019 (a few spans per plan, lives with the region)
     def _supports(self, i0: int, i1: int) -> tuple[Array, Array]:
@@ -116,9 +128,9 @@ class CaptureRegion:
         added to the last one, so each row sums to 1."""
         t = np.asarray(t, dtype=float)[:, None]
         a, b = self._a[i0:i1], self._b[i0:i1]
-        with np.errstate(over='ignore'):
-            upper = np.exp(-self.omega * np.maximum(a - t, 0.0))
-            lower = np.exp(-self.omega * np.maximum(b - t, 0.0))
+        # exponents <= 0 (omega > 0): no overflow, whatever t
+        upper = np.exp(-self.omega * np.maximum(a - t, 0.0))
+        lower = np.exp(-self.omega * np.maximum(b - t, 0.0))
         w = np.where(b > t, upper - lower, 0.0)
         w[:, -1] = np.where(b[-1] > t[:, 0], upper[:, -1], 0.0)  # and all phases after it
         return w
@@ -134,14 +146,18 @@ class CaptureRegion:
         w = self.weights(np.array([t]), i0, i1)[0]
         return w @ self.schedule.references[i0:i1]
 
-    def margins(self, t: Array, xi: Array) -> Array:
+    def margins(self, t: Array, xi: Array, span: tuple[float, float] | None = None) -> Array:
         """Signed margins [m] of capture points xi (k, 2) in V(t) (k,): the distance to the
-        boundary when inside (>= 0), minus the largest facet violation when outside."""
+        boundary when inside (>= 0), minus the largest facet violation when outside.
+        ``span``: the phases read are those of [span[0], span[1]] (it must hold every t),
+        by default of [min t, max t]."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         xi = np.asarray(xi, dtype=float).reshape(-1, 2)
-        if not np.all(np.isfinite(t)) or not np.all(np.isfinite(xi)):
+        if not (np.isfinite(t).all() and np.isfinite(xi).all()):
             return np.full(len(t), -math.inf)
-        i0, i1 = self._span(float(t.min()), float(t.max()))
+        if span is None:
+            span = (float(t.min()), float(t.max()))
+        i0, i1 = self._span(*span)
         u, h = self._supports(i0, i1)
         hv = self.weights(t, i0, i1) @ h  # (k, q): h_V(t_k)(u)
         return np.min(hv - xi @ u.T, axis=1)

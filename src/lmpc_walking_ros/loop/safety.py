@@ -42,7 +42,7 @@ import numpy as np
 from ..core.footsteps import SupportSchedule
 from ..core.lip import Array
 from ..core.params import LipParams
-from ..core.viability import CaptureRegion, capture_point, distance_to_polygon
+from ..core.viability import CaptureRegion, distance_to_polygon
 from .handover import on_ground
 from .settings import Settings
 
@@ -109,16 +109,16 @@ class Monitor:
         None; the worst capture-point margin [m]). State 0 is the one at the control instant:
         its CoM must also be within ``max_com_distance`` of the support polygon. The states
         are those the loop publishes (its point 0 and previews), checked as one batch."""
-        if not np.all(np.isfinite(states)):
+        if not np.isfinite(states).all():
             return 'a state is not finite', -math.inf
-        xi = capture_point(states, self.omega)
+        xi = states[:, 0] + states[:, 1] / self.omega  # the capture points (viability.py)
         # every check of an instant t reads the phases of [t, t + L], L the longest span of
         # times a check has read (at least SPAN): a region caches its support values by span,
         # so the ones made off the tick (``prepare`` with a new plan, ``warm`` after the tick
-        # before) are the ones the check uses
-        self._length = max(self._length, float(times[-1]) - float(times[0]))
-        end = float(times[0]) + self._length
-        m = self.region(schedule).margins(np.append(times, end), np.vstack((xi, xi[:1])))[:-1]
+        # before) are the ones the check uses (times ascending)
+        first = float(times[0])
+        self._length = max(self._length, float(times[-1]) - first)
+        m = self.region(schedule).margins(times, xi, (first, first + self._length))
         if settings is None:  # (prepare)
             return None, 0.0
         k = int(np.argmin(m))

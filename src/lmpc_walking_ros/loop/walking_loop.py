@@ -42,6 +42,7 @@ from .inout import (
     active_edges,
     all_finite,
 )
+from .points import FeetAhead, reference_points, sample_feet
 from .rebuild import Rebuild, RebuildError
 from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
 from .safety import Hold, Monitor, Safety, hold_at, same_feet
@@ -126,6 +127,8 @@ class WalkingLoop:
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
+        self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
+        self._step_now: ControlStep | None = None  # this tick's window, if its references went out
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -585,6 +588,7 @@ class WalkingLoop:
         if self.controller is None:
             return None
         timing = TickTiming()
+        self._step_now = None
         mark = time.perf_counter()
         state, age, mode = self._state_at(t_ns)
         timing.state_read = time.perf_counter() - mark
@@ -650,13 +654,40 @@ class WalkingLoop:
 
     def prepare_next(self) -> None:
         """After the references are out: the next window's rows and warm start (off the
-        path of its first tick), and the support values the next tick's viability check
-        reads."""
+        path of its first tick), the support values the next tick's viability check reads,
+        and the feet at the points it will publish."""
         if self.controller is not None:
             self.controller.prepare_next()
             if self._last_t is not None:
                 self.monitor.warm(self.controller.schedule,
                                   (self._last_t + self.engine.control_period_ns) * 1e-9)
+                self._prepare_feet()
+
+    @property
+    def feet_prepared(self) -> tuple | None:
+        """(instant [ns on the axis], offsets [ns], feet (k, 3, 2, 4), support) made for the
+        next tick by ``prepare_next``, or None: a caller may encode them ahead too (the tick
+        gives that very ``feet`` array in its references when it takes them)."""
+        return self._feet_ahead.prepared
+
+    def _prepare_feet(self) -> None:
+        """The feet at the next tick's points if it goes on as expected: the next
+        sub-interval of this tick's window, or the first of the next window (at the start
+        the controller gives it; its sequence by the scheme)."""
+        step, ctrl = self._step_now, self.controller
+        if step is None or self.feet is None or not self.settings.publish_feet:
+            return
+        period = self.engine.control_period_ns
+        t_ns = self._last_t + period
+        if step.tick + 1 < ctrl.sub_intervals:
+            times = step.times
+        else:
+            T1 = ctrl.scheme.period
+            t0 = (round(step.qp.t0 / T1) + 1) * T1  # the window start the controller computes
+            times = t0 + ctrl.scheme.sequence_at(t0, ctrl.schedule).prediction.times
+        offsets, _ = reference_points(times, t_ns * 1e-9, period,
+                                      self.settings.reference_preview_points)
+        self._feet_ahead.prepare(self.feet, t_ns, offsets)
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
         """(step, '') when the solver's jerks are used; (step, why) when the core replaced
@@ -676,12 +707,11 @@ class WalkingLoop:
     def _references(self, t_ns: int, state: Array, step: ControlStep) -> References | None:
         period = self.engine.control_period_ns
         ref = integrate(state, step.jerk, period * 1e-9)
-        offsets = np.rint((step.times - step.t) * 1e9).astype(np.int64)  # from this tick
-        keep = np.flatnonzero(offsets > period)[:self.settings.reference_preview_points]
+        offs, keep = reference_points(step.times, step.t, period,
+                                      self.settings.reference_preview_points)
         previews = step.states_at(keep)  # (k, 3, 2)
         if not all_finite(previews):
             return None
-        offs = np.concatenate(([period], offsets[keep]))
         states = np.concatenate((ref[None], previews))
         # what is published must be followable: the state now, point 0, the previews
         t = t_ns * 1e-9
@@ -693,7 +723,7 @@ class WalkingLoop:
             return None
         refs = self._out(t_ns, step.jerk, offs, states)
         if refs is not None:
-            self.last_step = step
+            self.last_step = self._step_now = step
         return refs
 
     def _fallback_references(self, t_ns: int, state: Array) -> References | None:
@@ -737,13 +767,13 @@ class WalkingLoop:
         self._last_refs = (t_ns + first, zmp)
         feet = support = None
         if self.settings.publish_feet:  # the feet at the same instants (core/feet.py)
-            times = (t_ns + offsets) * 1e-9
-            feet = self.feet.samples(times)
-            support = self.feet.support(float(times[0]))
-            if not all_finite(feet):  # (a validated plan gives finite feet: a bug, reported)
+            sampled = (self._feet_ahead.take(self.feet, t_ns, offsets)  # made ahead (points.py)
+                       or sample_feet(self.feet, t_ns, offsets))
+            if sampled is None:  # (a validated plan gives finite feet: a bug, reported)
                 self._report(Level.ERROR, Source.LOOP, f'non-finite foot references at t = '
                              f'{t_ns * 1e-9:.3f} s were not published')
-                feet = support = None
+            else:
+                feet, support = sampled
         return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
                           jerk=self.jerk, zmp=zmp, feet=feet, support=support)
 

@@ -74,6 +74,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
         self.realtime_outcomes: list[realtime.Outcome] = []  # the last ones applied
         self._latest: References | None = None  # the last references out (reference_markers)
+        self._feet_cdr: tuple | None = None  # (feet, stamp, the two messages) made ahead
 
     # -- what the tests and tools read ---------------------------------------------------------
 
@@ -192,7 +193,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         if self.loop is not None:
             self.loop.close()
         self.loop, self.settings, self.active = None, None, False
-        self._latest = None
+        self._latest = self._feet_cdr = None
         self.stats = TickStats()
         self.collector.stop()
 
@@ -296,7 +297,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         timing.started = started
         timing.lateness = (now - out.stamp_ns) * 1e-9
         # off the control path: the references are out
-        self.loop.prepare_next()  # the next window's rows and warm start
+        self.loop.prepare_next()  # the next window's rows and warm start, the feet
+        self._encode_feet_ahead()
         mark = time.perf_counter()
         timing.prepare = mark - done
         timing.gc = self.collector.after_tick()
@@ -326,12 +328,31 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self._pubs[io.ZMP_REFERENCE.name].publish(
             cv.zmp_cdr(refs.zmp, refs.zmp_stamp_ns, cfg.world_frame))
         if refs.feet is not None:  # the feet at the same instants, and the support
-            self._pubs[io.FOOT_REFERENCES.name].publish(cv.feet_cdr(
-                refs.stamp_ns, cfg.world_frame, (cfg.left_foot_frame, cfg.right_foot_frame),
-                refs.offsets_ns, refs.feet))
-            self._pubs[io.SUPPORT_STATE.name].publish(
-                cv.support_cdr(refs.support.kind, refs.support.time_left))
+            ahead, self._feet_cdr = self._feet_cdr, None
+            if ahead is not None and ahead[0] is refs.feet and ahead[1] == refs.stamp_ns:
+                feet, support = ahead[2:]  # encoded after the tick before
+            else:
+                feet, support = self._feet_messages(refs.stamp_ns, refs.offsets_ns, refs.feet,
+                                                    refs.support)
+            self._pubs[io.FOOT_REFERENCES.name].publish(feet)
+            self._pubs[io.SUPPORT_STATE.name].publish(support)
         self._latest = refs
+
+    def _feet_messages(self, stamp_ns: int, offsets, feet, support) -> tuple[bytes, bytes]:
+        cfg = self.settings
+        return (cv.feet_cdr(stamp_ns, cfg.world_frame,
+                            (cfg.left_foot_frame, cfg.right_foot_frame), offsets, feet),
+                cv.support_cdr(support.kind, support.time_left))
+
+    def _encode_feet_ahead(self) -> None:
+        """The next tick's foot_references and support_state, encoded now from the feet the
+        loop made for its points (off the control path; used if that tick takes them)."""
+        ahead = self.loop.feet_prepared
+        self._feet_cdr = None
+        if ahead is not None and self.loop.epoch_ns is not None:
+            t_ns, offsets, feet, support = ahead
+            stamp = self.loop.epoch_ns + t_ns
+            self._feet_cdr = (feet, stamp, *self._feet_messages(stamp, offsets, feet, support))
 
     # -- parameters ----------------------------------------------------------------------------
 

@@ -1,0 +1,69 @@
+"""The points a tick publishes (a control period after it, then the window's samples ahead of
+that) and the feet's references at them, made a tick ahead.
+
+The feet depend on the plan in use and on time only, not on the measured state or the solve
+(``core/feet.py``). So once a tick's references are out, :meth:`FeetAhead.prepare` samples
+them at the points the next tick will publish if it solves the window expected, and that tick
+takes them (:meth:`FeetAhead.take`) when its instant, its points and the feet's version are
+those; otherwise it samples them itself, on its path, as before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.feet import FootTrajectories, SupportState
+from ..core.lip import Array
+from .inout import all_finite
+
+
+def reference_points(times: Array, t: float, period_ns: int,
+                     count: int) -> tuple[NDArray[np.int64], NDArray[np.intp]]:
+    """(offsets [ns] after the tick at t [s] of the points published: one control period,
+    then the window's samples (absolute ``times`` [s]) later than that, at most ``count``;
+    the indices of those samples in the window)."""
+    offsets = np.rint((times - t) * 1e9).astype(np.int64)
+    keep = np.flatnonzero(offsets > period_ns)[:count]
+    return np.concatenate(([period_ns], offsets[keep])), keep
+
+
+def sample_feet(feet: FootTrajectories, t_ns: int,
+                offsets: NDArray[np.int64]) -> tuple[Array, SupportState] | None:
+    """Both feet at the points ``offsets`` [ns] after ``t_ns`` (on the loop's axis), and the
+    support at the first; None if a value is not finite."""
+    times = (t_ns + offsets) * 1e-9
+    out = feet.samples(times)
+    if not all_finite(out):
+        return None
+    return out, feet.support(float(times[0]))
+
+
+class FeetAhead:
+    """The feet sampled for the next tick's points, before it."""
+
+    def __init__(self) -> None:
+        self.prepared: tuple | None = None  # (t_ns, offsets, feet, support) made ahead
+        self._key: tuple | None = None  # (trajectories, their version)
+
+    def clear(self) -> None:
+        self.prepared = self._key = None
+
+    def prepare(self, feet: FootTrajectories, t_ns: int, offsets: NDArray[np.int64]) -> None:
+        """Sample ``feet`` now at the points ``offsets`` [ns] after the next instant ``t_ns``."""
+        sampled = sample_feet(feet, t_ns, offsets)
+        if sampled is None:  # the tick samples them itself, and reports it
+            self.clear()
+            return
+        self.prepared = (t_ns, offsets, *sampled)
+        self._key = (feet, feet.version)
+
+    def take(self, feet: FootTrajectories, t_ns: int,
+             offsets: NDArray[np.int64]) -> tuple[Array, SupportState] | None:
+        """The feet made ahead for this tick, if they are those of its points (else None)."""
+        ready, key = self.prepared, self._key
+        self.clear()
+        if (ready is None or ready[0] != t_ns or key[0] is not feet or key[1] != feet.version
+                or not np.array_equal(ready[1], offsets)):
+            return None
+        return ready[2], ready[3]
