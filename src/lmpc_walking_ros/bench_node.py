@@ -6,8 +6,11 @@ Each run is a fresh process that discovers nothing beyond itself.
 Prints the achieved rate, control instants missed, the period between tick starts
 (p50/p99/max), tick compute (state read -> references published), the solve, the tick's CPU
 time (thread time, the whole tick: a compute far above it means the thread was preempted),
-deadline misses (compute > period), late references (published after the next control
-instant), solves stopped early and fallback ticks, and the longest run of consecutive ticks
+deadline misses (compute > period) and how many of them fell in a stall of the virtual
+machine (``stall_watch.py``: a watcher process beside the node sees the hypervisor stop a CPU;
+the table gives the stalls it saw, the longest, and the time stolen from every CPU), late
+references (published after the next control instant), solves stopped early and fallback
+ticks, and the longest run of consecutive ticks
 stopped early or on a fallback (a loaded machine should degrade a tick or two, not a walk);
 then where the time of a tick went (the record's timing fields), every garbage collection,
 and, with ``--rebuild-every``, the loop's period while rebuilds are built and swapped in.
@@ -39,6 +42,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from .stall_watch import StallWatch, during_stalls
 
 
 def _busy() -> None:  # pragma: no cover - runs in the load process
@@ -278,6 +283,10 @@ def figures(rows: TickTable, executor_name: str, rate: float, duration: float, s
         'node_share_ms': ms(compute - window - solve, ('p50', 'p99')),
         'parts_ms': parts,
         'deadline_misses': int(rows['deadline_miss'].sum()),
+        # [start, end] (perf_counter) of each, against the stalls the watcher saw
+        'miss_intervals': [[float(a), float(a + c)] for a, c in zip(
+            rows['started'][rows['deadline_miss'] > 0], compute[rows['deadline_miss'] > 0],
+            strict=True)],
         # references out after the next control instant: started late + compute > period
         'late_references': int(np.sum(rows['lateness'] + compute > period)),
         'stopped_early': int(stopped.sum()),
@@ -349,14 +358,15 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str 
     for b in busy:
         b.start()
     try:
-        out = subprocess.run(
-            [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
-             '--rate', str(rate), '--duration', str(duration), '--set', variant,
-             '--rebuild-every', str(rebuild_every)]
-            + (['--solver', solver] if solver else [])
-            + (['--records', str(records)] if records else []),
-            capture_output=True, text=True, timeout=duration + 120,
-            env=child_environment())
+        with StallWatch() as watch:  # the VM's stalls, beside the node (stall_watch.py)
+            out = subprocess.run(
+                [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
+                 '--rate', str(rate), '--duration', str(duration), '--set', variant,
+                 '--rebuild-every', str(rebuild_every)]
+                + (['--solver', solver] if solver else [])
+                + (['--records', str(records)] if records else []),
+                    capture_output=True, text=True, timeout=duration + 120,
+                env=child_environment())
     finally:
         for b in busy:
             b.terminate()
@@ -364,6 +374,11 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str 
     if out.returncode != 0:
         raise RuntimeError(f'benchmark run failed:\n{out.stderr[-3000:]}')
     row = json.loads(out.stdout.strip().splitlines()[-1])
+    row['misses_in_stalls'] = during_stalls(row.pop('miss_intervals'), watch.stalls)
+    row['stalls'] = {'count': len(watch.stalls),
+                     'longest_ms': 1e3 * max((max(x.stolen, x.unexplained)
+                                              for x in watch.stalls), default=0.0),
+                     'steal_ms': 1e3 * watch.steal}
     row['load'] = LOAD_NAMES[load]
     row['variant'] = variant
     row['warnings'] = [line for line in out.stderr.splitlines() if 'WARN' in line][-5:]
@@ -374,20 +389,28 @@ def _f(d: dict, keys: tuple[str, ...] = ('p50', 'p99', 'max')) -> str:
     return ' / '.join(f'{d[k]:.2f}' for k in keys)
 
 
+def _stalls(st: dict | None) -> str:
+    if not st:
+        return '-'
+    return f'{st["count"]} ({st["longest_ms"]:.1f}, {st["steal_ms"]:.0f})'
+
+
 def markdown(rows: list[dict]) -> str:
     """The main table: rate, period, compute, solve, CPU, deadlines, solver outcome."""
     lines = ['| variant | executor | other cores | achieved [Hz] | missed instants | period '
              'p50/p99/max [ms] | compute p50/p99/max [ms] | solve p50/p99/max [ms] | tick '
-             'CPU p50/p99/max [ms] | deadline misses | late refs | stopped early | fallback '
-             '| longest degraded run | ticks | idle before |', '|' + '---|' * 16]
+             'CPU p50/p99/max [ms] | deadline misses | of which in VM stalls | late refs | '
+             'stopped early | fallback | longest degraded run | ticks | VM stalls (longest '
+             '[ms], stolen [ms]) | idle before |', '|' + '---|' * 18]
     for r in rows:
         lines.append(
             f'| {r.get("variant", "shipped")} | {r["executor"]} | {r["load"]} | '
             f'{r["achieved_hz"]:.1f} | {r["missed_instants"]} | {_f(r["period_ms"])} | '
             f'{_f(r["compute_ms"])} | {_f(r["solve_ms"])} | {_f(r["tick_cpu_ms"])} | '
-            f'{r["deadline_misses"]} | {r["late_references"]} | {r["stopped_early"]} | '
+            f'{r["deadline_misses"]} | {r.get("misses_in_stalls", "-")} | '
+            f'{r["late_references"]} | {r["stopped_early"]} | '
             f'{r["fallback_ticks"]} | {r.get("longest_degraded_run", "-")} | {r["ticks"]} | '
-            f'{100 * r.get("idle_before", float("nan")):.0f}% |')
+            f'{_stalls(r.get("stalls"))} | {100 * r.get("idle_before", float("nan")):.0f}% |')
     return '\n'.join(lines) + '\n'
 
 

@@ -185,7 +185,6 @@ _POINT_DTYPE = np.dtype([
     ('n_vel', '<u4'), ('pad_vel', 'V4'), ('vel', '<f8', (6,)),
     ('n_acc', '<u4'), ('pad_acc', 'V4'), ('acc', '<f8', (6,)),
     ('sec', '<i4'), ('nanosec', '<u4')])
-_NO_ANGULAR = (0.0, 0.0, 0.0, 0.0)
 
 
 @lru_cache(maxsize=16)
@@ -212,25 +211,21 @@ def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
 def trajectory_cdr_arrays(stamp: int, frame_id: str, joint: str, height: float,
                           offsets: NDArray[np.int64], states: Array) -> bytes:
     """:func:`trajectory_cdr` from arrays: ``offsets`` (k,) time_from_start [ns] and
-    ``states`` (k, 3, 2); the points after the first one are written as one numpy block."""
+    ``states`` (k, 3, 2); the points are written as one numpy block."""
     w = CdrWriter(_trajectory_head(frame_id, joint)).stamp(stamp).u32(len(offsets))
-    h = float(height)
-    if len(offsets):
-        (x, y), (vx, vy), (ax, ay) = states[0].tolist()
-        w.u32(1).f64((x, y, h, 0.0, 0.0, 0.0, 1.0))
-        w.u32(1).f64((vx, vy, *_NO_ANGULAR)).u32(1).f64((ax, ay, *_NO_ANGULAR))
-        w.time(int(offsets[0]))
-    rest = len(offsets) - 1
-    if rest > 0:
-        block = np.zeros(rest, dtype=_POINT_DTYPE)
-        block['n_tr'] = block['n_vel'] = block['n_acc'] = 1
-        block['tr'][:, 0:2] = states[1:, 0]
-        block['tr'][:, 2] = h
-        block['tr'][:, 6] = 1.0
-        block['vel'][:, 0:2] = states[1:, 1]
-        block['acc'][:, 0:2] = states[1:, 2]
-        block['sec'], block['nanosec'] = np.divmod(offsets[1:], NS)
-        w.raw(block.tobytes(), 8)
+    block = np.zeros(len(offsets), dtype=_POINT_DTYPE)
+    block['n_tr'] = block['n_vel'] = block['n_acc'] = 1
+    tr = block['tr']
+    tr[:, 0:2] = states[:, 0]
+    tr[:, 2] = height
+    tr[:, 6] = 1.0
+    block['vel'][:, 0:2] = states[:, 1]
+    block['acc'][:, 0:2] = states[:, 2]
+    block['sec'], block['nanosec'] = np.divmod(offsets, NS)
+    data = block.tobytes()
+    if len(offsets) and w.offset % 8:  # the first point starts 4 bytes off: no first padding
+        data = data[:4] + data[8:]
+    w.buf += data
     return w.bytes()
 
 
