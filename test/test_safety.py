@@ -298,3 +298,34 @@ def test_the_checks_support_values_are_made_after_the_tick_before(engine):
             lp.prepare_next()
     finally:
         lp.close()
+
+
+def test_the_check_reads_the_support_values_made_after_the_tick_before(engine, monkeypatch):
+    """``prepare_next`` makes h_V at the times the next tick checks (``Monitor.warm``): on the
+    shipped loop only the first tick makes them itself, and every margin is the one a check
+    from nothing finds."""
+    from lmpc_walking_ros.loop.points import check_times
+    from lmpc_walking_ros.loop.safety import Monitor
+
+    loop = make_loop(engine)
+    on_tick, ticking = [], [False, 0]
+    values = CaptureRegion.support_values
+    monkeypatch.setattr(CaptureRegion, 'support_values',
+                        lambda self, *a: (on_tick.append(ticking[1]) if ticking[0] else None)
+                        or values(self, *a))
+    fresh = Monitor(engine.params.lip)
+    try:
+        loop.offer_plan(StampedPlan.of(default_plan(), EPOCH))
+        for k in range(300):  # 1.5 s: supports change, windows start
+            ticking[:] = [True, k]
+            out = loop.tick(EPOCH + k * SHIPPED.control_period_ns)
+            ticking[0] = False
+            refs = out.references
+            times = check_times(out.t_ns, refs.offsets_ns)
+            states = np.concatenate((out.step.state[None], refs.states))
+            _, margin = fresh.check(times, states, loop.controller.schedule, SHIPPED)
+            assert out.record.capture_margin == pytest.approx(margin, abs=1e-12)
+            loop.prepare_next()
+        assert set(on_tick) == {0}  # the first tick (taking the plan) only
+    finally:
+        loop.close()

@@ -155,12 +155,18 @@ class CaptureRegion:
         xi = np.asarray(xi, dtype=float).reshape(-1, 2)
         if not (np.isfinite(t).all() and np.isfinite(xi).all()):
             return np.full(len(t), -math.inf)
+        u, hv = self.support_values(t, span)
+        return np.min(hv - xi @ u.T, axis=1)
+
+    def support_values(self, t: Array, span: tuple[float, float] | None = None
+                       ) -> tuple[Array, Array]:
+        """(u, hv): the facet normals u (q, 2) and h_V(t_k)(u) (k, q) at finite times t (k,)
+        (``span`` as in :meth:`margins`); margins are then min_u hv - xi . u."""
         if span is None:
             span = (float(t.min()), float(t.max()))
         i0, i1 = self._span(*span)
         u, h = self._supports(i0, i1)
-        hv = self.weights(t, i0, i1) @ h  # (k, q): h_V(t_k)(u)
-        return np.min(hv - xi @ u.T, axis=1)
+        return u, self.weights(t, i0, i1) @ h
 
     def facets(self, t: float) -> tuple[Array, Array]:
         """V(t) as half-planes u . xi <= h: outward unit normals u (q, 2) and offsets (q,)

@@ -1,5 +1,6 @@
 """The points a tick publishes (a control period after it, then the window's samples ahead of
-that) and the feet's references at them, made a tick ahead.
+that), the times its viability check reads, and the feet's references at the points, made a
+tick ahead.
 
 The feet depend on the plan in use and on time only, not on the measured state or the solve
 (``core/feet.py``). So once a tick's references are out, :meth:`FeetAhead.prepare` samples
@@ -26,6 +27,13 @@ def reference_points(times: Array, t: float, period_ns: int,
     offsets = np.rint((times - t) * 1e9).astype(np.int64)
     keep = np.flatnonzero(offsets > period_ns)[:count]
     return np.concatenate(([period_ns], offsets[keep])), keep
+
+
+def check_times(t_ns: int, offsets: NDArray[np.int64]) -> Array:
+    """The times [s] the viability check reads at a tick at ``t_ns`` [ns] publishing points
+    at ``offsets``: the tick's, then the points' (``safety.Monitor.check``)."""
+    t = t_ns * 1e-9
+    return np.concatenate(([t], t + offsets * 1e-9))
 
 
 def sample_feet(feet: FootTrajectories, t_ns: int,

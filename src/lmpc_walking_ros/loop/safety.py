@@ -42,6 +42,7 @@ import numpy as np
 from ..core.footsteps import SupportSchedule
 from ..core.lip import Array
 from ..core.params import LipParams
+from ..core.polygons import Polygon
 from ..core.viability import CaptureRegion, distance_to_polygon
 from .handover import on_ground
 from .settings import Settings
@@ -78,6 +79,8 @@ class Monitor:
         self.lip = lip
         self._length = SPAN  # [s] the longest span of times a check has read
         self._regions: dict[int, tuple[SupportSchedule, CaptureRegion]] = {}
+        # (schedule, times, u, hv, polygon): the next check's support values made ahead
+        self._ahead: tuple | None = None
 
     @property
     def omega(self) -> float:
@@ -98,10 +101,20 @@ class Monitor:
         """Make the region's support values for a check at t now (off the tick)."""
         self.check(np.array([t]), np.zeros((1, 3, 2)), schedule, None)
 
-    def warm(self, schedule: SupportSchedule, t: float) -> None:
+    def warm(self, schedule: SupportSchedule, t: float, times: Array | None = None) -> None:
         """After a tick, make the support values the check at t (the next tick) reads: at a
-        phase change the check would otherwise pay for the new span's on the tick (its p99)."""
-        self.region(schedule).prepare(t, t + self._length)
+        phase change the check would otherwise pay for the new span's on the tick (its p99).
+        With the ``times`` it is expected to check (ascending, from t), their h_V and the
+        support polygon at t as well: a check of those very times then only takes the
+        capture points' margins."""
+        region = self.region(schedule)
+        region.prepare(t, t + self._length)
+        self._ahead = None
+        if times is not None:
+            first = float(times[0])
+            u, hv = region.support_values(times, (first, first + max(
+                self._length, float(times[-1]) - first)))
+            self._ahead = (schedule, times, u, hv, schedule.phase_at(first).polygon)
 
     def check(self, times: Array, states: Array, schedule: SupportSchedule,
               settings: Settings | None) -> tuple[str | None, float]:
@@ -118,7 +131,13 @@ class Monitor:
         # before) are the ones the check uses (times ascending)
         first = float(times[0])
         self._length = max(self._length, float(times[-1]) - first)
-        m = self.region(schedule).margins(times, xi, (first, first + self._length))
+        ahead, self._ahead = self._ahead, None
+        if ahead is not None and ahead[0] is schedule and np.array_equal(ahead[1], times):
+            u, hv, polygon = ahead[2:]  # made by ``warm``
+        else:
+            u, hv = self.region(schedule).support_values(times, (first, first + self._length))
+            polygon = None
+        m = np.min(hv - xi @ u.T, axis=1)
         if settings is None:  # (prepare)
             return None, 0.0
         k = int(np.argmin(m))
@@ -129,7 +148,8 @@ class Monitor:
             reasons.append(f'the capture point of {what} is {-worst * 1e3:.1f} mm outside the '
                            'region the footsteps can still reach (viability_tolerance '
                            f'{settings.viability_tolerance * 1e3:g} mm)')
-        far = self._com_distance(states[0, 0], float(times[0]), schedule,
+        far = self._com_distance(states[0, 0], polygon if polygon is not None
+                                 else schedule.phase_at(first).polygon,
                                  settings.max_com_distance)
         if far is not None and not far <= settings.max_com_distance:
             reasons.append(f'the CoM is {far:.3f} m from the support polygon '
@@ -138,13 +158,11 @@ class Monitor:
         return ('; '.join(reasons) or None), worst
 
     @staticmethod
-    def _com_distance(com: Array, t: float, schedule: SupportSchedule,
-                      limit: float) -> float | None:
-        """The CoM's distance to the support polygon at t, or None when it is surely within
+    def _com_distance(com: Array, polygon: Polygon, limit: float) -> float | None:
+        """The CoM's distance to the support ``polygon``, or None when it is surely within
         ``limit``: the largest edge violation v bounds the distance d (v <= d <= sqrt(2) v,
         every corner of a sole or of a hull of soles being at least a right angle), so the
         Euclidean distance is computed only when that does not decide."""
-        polygon = schedule.phase_at(t).polygon
         v = -float(polygon.margin(com))
         if not math.isfinite(v):
             return math.inf

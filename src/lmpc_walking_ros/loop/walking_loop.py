@@ -42,7 +42,7 @@ from .inout import (
     active_edges,
     all_finite,
 )
-from .points import FeetAhead, reference_points, sample_feet
+from .points import FeetAhead, check_times, reference_points, sample_feet
 from .rebuild import Rebuild, RebuildError
 from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
 from .safety import Hold, Monitor, Safety, hold_at, same_feet
@@ -656,12 +656,15 @@ class WalkingLoop:
         """After the references are out: the next window's rows and warm start (off the
         path of its first tick), the support values the next tick's viability check reads,
         and the feet at the points it will publish."""
-        if self.controller is not None:
-            self.controller.prepare_next()
-            if self._last_t is not None:
-                self.monitor.warm(self.controller.schedule,
-                                  (self._last_t + self.engine.control_period_ns) * 1e-9)
-                self._prepare_feet()
+        if self.controller is None or self._last_t is None:
+            return
+        self.controller.prepare_next()
+        t_ns = self._last_t + self.engine.control_period_ns
+        offsets = self._next_points()
+        self.monitor.warm(self.controller.schedule, t_ns * 1e-9,
+                          None if offsets is None else check_times(t_ns, offsets))
+        if offsets is not None and self.feet is not None and self.settings.publish_feet:
+            self._feet_ahead.prepare(self.feet, t_ns, offsets)
 
     @property
     def feet_prepared(self) -> tuple | None:
@@ -670,13 +673,14 @@ class WalkingLoop:
         gives that very ``feet`` array in its references when it takes them)."""
         return self._feet_ahead.prepared
 
-    def _prepare_feet(self) -> None:
-        """The feet at the next tick's points if it goes on as expected: the next
-        sub-interval of this tick's window, or the first of the next window (at the start
-        the controller gives it; its sequence by the scheme)."""
+    def _next_points(self) -> NDArray[np.int64] | None:
+        """The offsets [ns] of the points the next tick publishes if it goes on as expected
+        (None if this tick published none): the next sub-interval of this tick's window, or
+        the first of the next window (at the start the controller gives it; its sequence by
+        the scheme)."""
         step, ctrl = self._step_now, self.controller
-        if step is None or self.feet is None or not self.settings.publish_feet:
-            return
+        if step is None:
+            return None
         period = self.engine.control_period_ns
         t_ns = self._last_t + period
         if step.tick + 1 < ctrl.sub_intervals:
@@ -685,9 +689,8 @@ class WalkingLoop:
             T1 = ctrl.scheme.period
             t0 = (round(step.qp.t0 / T1) + 1) * T1  # the window start the controller computes
             times = t0 + ctrl.scheme.sequence_at(t0, ctrl.schedule).prediction.times
-        offsets, _ = reference_points(times, t_ns * 1e-9, period,
-                                      self.settings.reference_preview_points)
-        self._feet_ahead.prepare(self.feet, t_ns, offsets)
+        return reference_points(times, t_ns * 1e-9, period,
+                                self.settings.reference_preview_points)[0]
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
         """(step, '') when the solver's jerks are used; (step, why) when the core replaced
@@ -716,7 +719,7 @@ class WalkingLoop:
         # what is published must be followable: the state now, point 0, the previews
         t = t_ns * 1e-9
         reason, self._margin = self.monitor.check(
-            np.concatenate(([t], t + offs * 1e-9)), np.concatenate((state[None], states)),
+            check_times(t_ns, offs), np.concatenate((state[None], states)),
             self.controller.schedule, self.settings)
         if reason:
             self._enter_hold(t, reason)
