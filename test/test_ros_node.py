@@ -485,3 +485,22 @@ def test_a_plan_refused_again_for_the_same_reason_is_counted_not_logged_each_tim
     assert h.node.stats.refused == 4  # taken in after each tick
     assert [t for _, t in logged] == [None, 1.0, 1.0, 1.0]
     assert 'stale: stamped' in logged[0][0]
+
+
+def test_visualisation_and_diagnostics_run_after_a_tick_while_the_loop_ticks(harness):
+    """Their timers only mark the work due while the loop ticks (ros/timers.py): the next
+    tick runs it once its references are out; with no tick for two periods, at once."""
+    import time
+
+    h, calls = harness, []
+    h.send_plan(default_plan())
+    h.tick(0)
+    h.node.loop_timers.defer('visualization', lambda: calls.append(h.node._latest.stamp_ns))
+    assert calls == []  # due: the loop ticks
+    h.tick(1)
+    assert calls == [EPOCH + h.period_ns]  # after tick 1's references
+    h.tick(2)
+    assert len(calls) == 1  # once
+    time.sleep(3e-9 * h.period_ns)  # no tick for three periods: the timer does it itself
+    h.node.loop_timers.defer('visualization', lambda: calls.append(None))
+    assert calls[-1] is None

@@ -138,8 +138,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
                                      self.guarded('com_state subscription', self._on_state),
                                      io.COM_STATE.qos),
         ]
-        self.loop_timers.make('diagnostics', 1.0 / settings.diagnostics_rate,
-                              self.publish_diagnostics)
+        self.loop_timers.make_deferred('diagnostics', 1.0 / settings.diagnostics_rate,
+                                       self.publish_diagnostics)
         self.get_logger().info(
             f'configured: {engine.scheme.description}, solver {engine.solver_name}, control '
             f'period {engine.control_period:g} s')
@@ -315,6 +315,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             self.loop_timers.align()
         for observe in self.tick_observers:
             observe(out.record)
+        self.loop_timers.run_due()  # visualisation, diagnostics: with the period ahead
         return True
 
     def _publish_references(self, out: TickOutput) -> None:
@@ -361,8 +362,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.settings = settings
         self.loop.apply(settings)
         if 'diagnostics_rate' in changed:
-            self.loop_timers.make('diagnostics', 1.0 / settings.diagnostics_rate,
-                                  self.publish_diagnostics)
+            self.loop_timers.make_deferred('diagnostics', 1.0 / settings.diagnostics_rate,
+                                           self.publish_diagnostics)
         if 'visualization_rate' in changed:
             self.loop_timers.make_visualization(settings.visualization_rate,
                                                 self.publish_visualization)

@@ -1,5 +1,12 @@
 """The node's timers by name (``control``, ``visualization``, ``diagnostics``), each callback
-guarded, and the control timer kept on the walking loop's control grid.
+guarded, the control timer kept on the walking loop's control grid, and the others' work run
+after a tick instead of between two.
+
+The executor is single-threaded: a visualisation (about 1-2 ms) or diagnostics report (about
+1 ms) whose timer fires just before a control instant would delay that tick by as much. While
+the control loop ticks, their timers only mark the work due and the tick runs it once its
+references are out (:meth:`LoopTimers.run_due`), with the rest of the period ahead of it; when
+it does not tick (inactive, no plan), a timer does the work itself.
 
 The control timer's phase is otherwise wherever activate happened to create it, up to a
 period late: a phase on the loop's grid beyond ALIGN_TOLERANCE is moved to ALIGN_TARGET by one
@@ -9,6 +16,7 @@ follows (:meth:`LoopTimers.follow`).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -29,12 +37,35 @@ class LoopTimers:
         self.running: dict[str, Any] = {}
         self.period_ns = 0  # the control timer's period [ns]
         self.shifted = False  # the control timer's period is shortened for one firing
+        self._due: dict[str, Callable[[], None]] = {}  # work for the next tick's tail
+        self._ticked = -float('inf')  # time.monotonic() of the last tick's tail
 
     def make(self, name: str, period: float, callback: Callable[[], None]) -> None:
         """A timer ``name`` every ``period`` [s] (the one it replaces destroyed)."""
         self.drop(name)
         self.running[name] = self._node.create_timer(period, self._guarded(f'{name} timer',
                                                                            callback))
+
+    def make_deferred(self, name: str, period: float, callback: Callable[[], None]) -> None:
+        """A timer ``name`` every ``period`` [s] whose work runs after a tick while the loop
+        ticks (see the module's docstring)."""
+        self.make(name, period, lambda: self.defer(name, callback))
+
+    def defer(self, name: str, callback: Callable[[], None]) -> None:
+        """Run ``callback`` at the next tick's tail if the loop ticks (a tick within two
+        control periods), else now."""
+        if time.monotonic() - self._ticked < 2e-9 * self.period_ns:
+            self._due[name] = callback
+        else:
+            self._due.pop(name, None)
+            callback()
+
+    def run_due(self) -> None:
+        """At a tick's tail, once its references are out: the work its timers marked due."""
+        self._ticked = time.monotonic()
+        while self._due:
+            _, callback = self._due.popitem()
+            self._guarded(f'{callback.__name__} after a tick', callback)()
 
     def make_control(self, period: float, period_ns: int, callback: Callable[[], None]) -> None:
         """The control timer, every ``period`` [s] (``period_ns`` [ns], as the loop has it)."""
@@ -44,11 +75,12 @@ class LoopTimers:
     def make_visualization(self, rate: float, callback: Callable[[], None]) -> None:
         """At ``rate`` [Hz] while the control timer runs; none at rate 0."""
         if rate > 0.0 and 'control' in self.running:
-            self.make('visualization', 1.0 / rate, callback)
+            self.make_deferred('visualization', 1.0 / rate, callback)
         else:
             self.drop('visualization')
 
     def drop(self, name: str) -> None:
+        self._due.pop(name, None)
         timer = self.running.pop(name, None)
         if timer is not None:
             self._node.destroy_timer(timer)
