@@ -79,3 +79,37 @@ def test_proxsuite_recovers_from_a_bad_warm_start(oracle_walk):
                     multipliers=np.abs(rng.normal(scale=1e4, size=step.qp.m)))
     sol = make_solver('proxsuite', warm_start=True).solve(step.qp, bad)
     assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-6
+
+
+def test_proxsuite_shares_one_solver_object_between_sequences_of_a_size(variable_oracle_walk):
+    """Variable sampling: every window's sequence differs from the last, all have the same
+    2N: one QP object per pin count serves them all (its H swapped in), and stays exact."""
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    solver, starter = make_solver('proxsuite', warm_start=True), WarmStarter()
+    steps = variable_oracle_walk.steps[:120]
+    for step in steps:
+        sol = solver.solve(step.qp, starter.warm(step.qp))
+        starter.update(step.qp, step.solution)
+        assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-6
+    assert len({id(s.qp.seq) for s in steps}) > 10
+    assert set(solver._slots) == {(s.qp.n, s.qp.n_eq) for s in steps}
+
+
+def test_proxsuite_redoes_a_rejected_warm_solve_cold(oracle_walk):
+    """A warm solve is accepted only with no multiplier below -dual_tol; one rejected (here
+    every one, dual_tol = -1) is redone cold: exact, and counting both solves' iterations."""
+    from lmpc_walking_ros.core.solvers.proxsuite_ import ProxsuiteSettings, ProxsuiteSolver
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    cold = ProxsuiteSolver()
+    strict = ProxsuiteSolver(ProxsuiteSettings(dual_tol=-1.0), warm_start=True)
+    starter = WarmStarter()
+    for step in oracle_walk.steps[:40]:
+        ws = starter.warm(step.qp)
+        starter.update(step.qp, step.solution)
+        if ws.U is None:
+            continue
+        a, b = cold.solve(step.qp), strict.solve(step.qp, ws)
+        assert b.ok and np.max(np.abs(b.U - step.solution.U)) < 1e-6
+        assert b.iterations > a.iterations

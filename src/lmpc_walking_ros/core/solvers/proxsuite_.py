@@ -1,29 +1,40 @@
 """proxsuite ProxQP (dense) backend.
 
-Build once, update in place: one ``proxqp.dense.QP`` object per sampling sequence and pin
-count (eq. 16c), initialised once with that sequence's H (``prepare(scheme)`` does it for
-every sequence of a scheme ahead of time; otherwise on first use), then updated each tick
-with g, the pins b and the rows only. The pins' A depends only on their count: it is given
-at initialisation and never again. Inequality rows are padded to a fixed capacity with free
-rows (a few more than the windows need: padding costs time; a window with more rows grows
-its object once).
+Build once, update in place: one ``proxqp.dense.QP`` object per size (variables, pin count of
+eq. 16c), shared by the sequences of that size (the 40 of the default variable scheme have
+the same 2N), initialised once (``prepare(scheme)`` does it for every size of a scheme ahead
+of time; otherwise on first use), then updated each tick with g, the pins b and the rows,
+and H when the window's sequence is not the one the object holds. One object rather than one
+per sequence keeps its buffers in the cache from one tick to the next: 205 -> 169 us per
+warm solve on the benchmark's variable scheme. The pins' A depends only on their count: it
+is given at initialisation and never again. Inequality rows are padded to a fixed capacity
+with free rows (a few more than the windows need: padding costs time; a window with more
+rows grows its object once).
 
 Rows are scaled to unit norm: a row of E_bar is [n_x Pu[k], n_y Pu[k]] with a unit normal,
 so its norm is |Pu[k]|, precomputed per sequence with Pu / |Pu[k]| (the first samples'
 rows are about 1e-3). Ruiz equilibration is computed once, at initialisation, on rows of the
-windows' structure (``_typical_rows``), and kept by every update: without it the default
-walk's warm solves need 3 iterations instead of 2 and the cold ones lose a digit
-(``preconditioner=False`` to compare).
+windows' structure (``_typical_rows``) and the first sequence's H, and kept by every update
+(for every sequence of the size: their H differ little): without it the cold solves lose a
+digit (``preconditioner=False`` to compare).
 
 Termination checks the duality gap as well as the residuals: with residuals alone this QP
 reports SOLVED with jerk errors of 1e-4 to 1e-3, because the multipliers reach about 3000.
 
 ``warm_start=True`` starts from the warm start's primal point and multipliers (the shifted
-previous solution; zero multipliers outside the guessed active set) with a small proximal
-parameter ``mu_in``: with proxsuite's default the warm start saves little. After a push, a
-warm start far from the solution can end in a false PRIMAL_INFEASIBLE (seen in the
-benchmark); any warm solve that does not end SOLVED is then redone cold, and the result
-counts both solves' iterations and time.
+previous solution; zero multipliers outside the guessed active set). Near the solution the
+proximal parameters can be tiny (``warm_rho``, ``warm_mu_in``, ``warm_mu_eq``: the proximal
+terms' pull towards the start is what a cold solve needs and a warm one does not), and the
+first Newton step on the guessed active set then lands on the optimum: one iteration in
+about 85% of the default walk's windows, two with proxsuite's proximal defaults (rho 1e-6,
+mu_in 1e-6). The fixed part of a call (the update's copies and scaling of H and the rows,
+the KKT factorisation) costs two to three iterations, so the second iteration was a third of
+a warm solve. With such small parameters a
+wrong guess can end in SOLVED at a point whose multipliers of rows the guess had wrongly
+active are negative (|dU| up to 3e-2 with every residual below 1e-11): a warm solve is
+accepted only when SOLVED within ``warm_max_iter`` iterations and with no multiplier below
+``-dual_tol``; otherwise (a wrong guess, a push: about 2% of the default walk's windows)
+it is redone cold, and the result counts both solves' iterations and time.
 """
 
 from __future__ import annotations
@@ -47,6 +58,9 @@ _STATUS = {
     proxsuite.proxqp.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: SolverStatus.INFEASIBLE,
     proxsuite.proxqp.PROXQP_DUAL_INFEASIBLE: SolverStatus.NUMERICAL_ERROR,
 }
+_SOLVED = proxsuite.proxqp.PROXQP_SOLVED
+_MU_MIN_IN = 1e-8  # proxsuite's defaults for a cold solve: the floor of mu_in, and the cap
+_MAX_ITER_IN = 1500  # of the inner (Newton) iterations of one outer one
 _WARM = proxsuite.proxqp.InitialGuess.WARM_START
 _COLD = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
 
@@ -59,7 +73,13 @@ class ProxsuiteSettings:
     max_iter: int = 1000
     active_tol: float = 1e-9  # a row is active when its multiplier exceeds this
     cold_mu_in: float = 1e-1  # proxsuite's default proximal parameter of the inequalities
-    warm_mu_in: float = 1e-6  # the same for a warm start
+    cold_rho: float = 1e-6  # proxsuite's default primal proximal parameter
+    cold_mu_eq: float = 1e-3  # proxsuite's default proximal parameter of the pins
+    warm_mu_in: float = 1e-11  # the same three for a warm start (see above)
+    warm_rho: float = 1e-9
+    warm_mu_eq: float = 1e-9
+    warm_max_iter: int = 5  # a warm solve needing more is redone cold
+    dual_tol: float = 1e-9  # a warm solve with a multiplier below -dual_tol is redone cold
     headroom: int = 8  # spare rows in a new solver object
     preconditioner: bool = True  # Ruiz equilibration at initialisation (see above)
 
@@ -84,14 +104,24 @@ def _typical_rows(Pu_unit: np.ndarray, capacity: int) -> np.ndarray:
     return C
 
 
-class _Slot:
-    """A proxsuite QP for one sequence and pin count, and the padded buffers it is updated
-    from."""
+class _Rows:
+    """A sequence's unit rows: |E_bar row| = |Pu[k]| (unit normals), so a unit row is
+    n . (Pu[k] / |Pu[k]|)."""
 
-    def __init__(self, seq: SequenceQP, n_eq: int, capacity: int,
+    def __init__(self, seq: SequenceQP) -> None:
+        Pu = seq.prediction.Pu
+        self.norm = np.linalg.norm(Pu, axis=1)
+        self.Pu_unit = Pu / self.norm[:, None]
+
+
+class _Slot:
+    """A proxsuite QP for one size (variables, pins, row capacity), shared by the sequences
+    of that size, and the padded buffers it is updated from."""
+
+    def __init__(self, seq: SequenceQP, rows: _Rows, n_eq: int, capacity: int,
                  settings: ProxsuiteSettings) -> None:
         n, N = seq.n, seq.N
-        self.seq = seq
+        self.seq = seq  # whose H the object holds
         self.capacity = capacity
         self.qp = proxsuite.proxqp.dense.QP(n, n_eq, capacity)
         s = self.qp.settings
@@ -103,10 +133,6 @@ class _Slot:
         s.max_iter = settings.max_iter
         s.verbose = False
         s.compute_timings = False
-        # |E_bar row| = |Pu[k]| (unit normals): unit rows are n . (Pu[k] / |Pu[k]|)
-        Pu = seq.prediction.Pu
-        self.norm = np.linalg.norm(Pu, axis=1)
-        self.Pu_unit = Pu / self.norm[:, None]
         self.C = np.zeros((capacity, n))
         self._C3 = self.C.reshape(capacity, 2, N)  # row r: [C^x_r, C^y_r]
         self.l = np.full(capacity, -_INF)
@@ -121,18 +147,18 @@ class _Slot:
             b = np.zeros(n_eq)
         C0 = self.C
         if settings.preconditioner:  # equilibrate on rows of the windows' structure
-            C0 = _typical_rows(self.Pu_unit, capacity)
+            C0 = _typical_rows(rows.Pu_unit, capacity)
         self.qp.init(seq.H, np.zeros(n), A, b, C0, self.l, self.u,
                      compute_preconditioner=settings.preconditioner,
                      mu_in=settings.cold_mu_in)
 
-    def load(self, qp: WindowQP) -> np.ndarray:
+    def load(self, qp: WindowQP, unit: _Rows) -> np.ndarray:
         """Write the window's unit rows into the buffers; returns the rows' 1 / |E_bar row|."""
         rows, m = qp.rows, qp.m
         k = rows.sample
-        scale = 1.0 / self.norm[k]
+        scale = 1.0 / unit.norm[k]
         # C U <= u is -E_bar U <= e_bar: row r = -[n_x, n_y] (x) Pu[k] / |Pu[k]|
-        np.multiply(self.Pu_unit.take(k, 0)[:, None, :], -rows.normals[:, :, None],
+        np.multiply(unit.Pu_unit.take(k, 0)[:, None, :], -rows.normals[:, :, None],
                     out=self._C3[:m])
         Zs = qp.Zs2
         self.u[:m] = rows.values(Zs[:, 0], Zs[:, 1]) * scale
@@ -159,28 +185,44 @@ class ProxsuiteSolver:
         self.settings = settings
         self.warm_start = warm_start
         self.name = 'proxsuite-shifted' if warm_start else 'proxsuite'
-        self._slots: dict[tuple[SequenceQP, int], _Slot] = {}
+        self._slots: dict[tuple[int, int], _Slot] = {}
+        self._rows: dict[SequenceQP, _Rows] = {}
         self._prepared: object = None
 
     def prepare(self, scheme) -> None:
-        """Initialise one QP object per sequence of ``scheme`` (a ``SamplingScheme``) and pin
-        count 0 .. sub_intervals - 1, so that no tick pays an initialisation. Idempotent."""
+        """Initialise one QP object per size of the sequences of ``scheme`` (a
+        ``SamplingScheme``) and pin count 0 .. sub_intervals - 1, and every sequence's unit
+        rows, so that no tick pays an initialisation. Idempotent."""
         if self._prepared is scheme:
             return
+        # the unit rows of this scheme's sequences only (a rebuilt scheme drops the old ones)
+        self._rows = {seq: self._unit(seq) for seq in scheme.sequences}
+        first: dict[int, SequenceQP] = {}
+        capacity: dict[int, int] = {}
         for seq in scheme.sequences:
+            first.setdefault(seq.n, seq)
+            capacity[seq.n] = max(capacity.get(seq.n, 0),
+                                  _capacity_hint(seq) + self.settings.headroom)
+        for n, seq in first.items():
             for P in range(scheme.sub_intervals):
-                key = (seq, 2 * P)
-                if key not in self._slots:
-                    self._slots[key] = _Slot(seq, 2 * P, _capacity_hint(seq)
-                                             + self.settings.headroom, self.settings)
+                slot = self._slots.get((n, 2 * P))
+                if slot is None or slot.capacity < capacity[n]:
+                    self._slots[n, 2 * P] = _Slot(seq, self._rows[seq], 2 * P, capacity[n],
+                                                  self.settings)
         self._prepared = scheme
 
+    def _unit(self, seq: SequenceQP) -> _Rows:
+        rows = self._rows.get(seq)
+        if rows is None:
+            rows = self._rows[seq] = _Rows(seq)
+        return rows
+
     def _slot(self, qp: WindowQP) -> _Slot:
-        key = (qp.seq, qp.n_eq)
+        key = (qp.n, qp.n_eq)
         slot = self._slots.get(key)
         if slot is None or slot.capacity < qp.m:
             capacity = max(qp.m, slot.capacity if slot else 0) + self.settings.headroom
-            slot = _Slot(qp.seq, qp.n_eq, capacity, self.settings)
+            slot = _Slot(qp.seq, self._unit(qp.seq), qp.n_eq, capacity, self.settings)
             self._slots[key] = slot
         return slot
 
@@ -188,40 +230,58 @@ class ProxsuiteSolver:
         t = time.perf_counter()
         slot = self._slot(qp)
         m = qp.m
-        scale = slot.load(qp)
+        scale = slot.load(qp, self._unit(qp.seq))
         b = qp.b_eq if qp.n_eq else None
-        use_warm = self.warm_start and warm is not None and warm.U is not None
-        if use_warm:
-            slot.z[:] = 0.0
-            if warm.multipliers is not None:
-                slot.z[:m] = warm.multipliers / scale
-        iterations = 0
+        H = None
+        if slot.seq is not qp.seq:  # another sequence of this size: its H
+            H = qp.seq.H
+            slot.seq = qp.seq
+        st = self.settings
         solver = slot.qp
+        iterations = 0  # of a rejected warm solve
         try:
-            for warm_now in ((True, False) if use_warm else (False,)):
-                mu_in = self.settings.warm_mu_in if warm_now else self.settings.cold_mu_in
-                if iterations == 0:
-                    solver.update(g=qp.g, b=b, C=slot.C, u=slot.u, mu_in=mu_in)
-                else:  # the cold redo: the same data, another mu_in
-                    solver.update(mu_in=mu_in)
-                if warm_now:
-                    solver.settings.initial_guess = _WARM
-                    solver.solve(warm.U, None, slot.z)
+            if self.warm_start and warm is not None and warm.U is not None:
+                z = slot.z
+                if warm.multipliers is not None:
+                    np.divide(warm.multipliers, scale, out=z[:m])
                 else:
-                    solver.settings.initial_guess = _COLD
-                    solver.solve()
-                iterations += int(solver.results.info.iter)
-                if solver.results.info.status == proxsuite.proxqp.PROXQP_SOLVED:
-                    break
+                    z[:m] = 0.0
+                solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.warm_rho,
+                              mu_eq=st.warm_mu_eq, mu_in=st.warm_mu_in)
+                ps = solver.settings
+                ps.initial_guess = _WARM
+                ps.max_iter = ps.max_iter_in = st.warm_max_iter
+                ps.mu_min_in = min(st.warm_mu_in, _MU_MIN_IN)
+                solver.solve(warm.U, None, z)
+                res = solver.results
+                if (res.info.status != _SOLVED
+                        or float(res.z[:m].min(initial=0.0)) < -st.dual_tol):
+                    # the cold redo: the same data, the cold settings
+                    iterations = int(res.info.iter)
+                    solver.update(rho=st.cold_rho, mu_eq=st.cold_mu_eq, mu_in=st.cold_mu_in)
+                    self._solve_cold(solver)
+            else:
+                solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.cold_rho,
+                              mu_eq=st.cold_mu_eq, mu_in=st.cold_mu_in)
+                self._solve_cold(solver)
         except (RuntimeError, ValueError) as exc:
             raise SolverError(f'proxsuite failed: {exc}') from exc
         res = solver.results
+        iterations += int(res.info.iter)
         lam = res.z[:m] * scale
         status = _STATUS.get(res.info.status, SolverStatus.NUMERICAL_ERROR)
         out = QPSolution(
             U=np.array(res.x), multipliers=lam,
-            active=np.flatnonzero(lam > self.settings.active_tol), status=status,
+            active=np.flatnonzero(lam > st.active_tol), status=status,
             iterations=iterations, solve_time=0.0, solver=self.name,
             eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0))
         out.solve_time = time.perf_counter() - t
         return out
+
+    def _solve_cold(self, solver) -> None:
+        ps = solver.settings
+        ps.initial_guess = _COLD
+        ps.max_iter = self.settings.max_iter
+        ps.max_iter_in = _MAX_ITER_IN
+        ps.mu_min_in = _MU_MIN_IN
+        solver.solve()
