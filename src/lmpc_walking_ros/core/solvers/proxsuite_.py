@@ -110,8 +110,10 @@ class _Rows:
 
     def __init__(self, seq: SequenceQP) -> None:
         Pu = seq.prediction.Pu
-        self.norm = np.linalg.norm(Pu, axis=1)
-        self.Pu_unit = Pu / self.norm[:, None]
+        norm = np.linalg.norm(Pu, axis=1)
+        self.inv_norm = 1.0 / norm
+        self.Pu_unit = Pu / norm[:, None]
+        self.neg_Pu_unit = -self.Pu_unit  # C U <= u is -E_bar U <= e_bar
 
 
 class _Slot:
@@ -156,12 +158,12 @@ class _Slot:
         """Write the window's unit rows into the buffers; returns the rows' 1 / |E_bar row|."""
         rows, m = qp.rows, qp.m
         k = rows.sample
-        scale = 1.0 / unit.norm[k]
-        # C U <= u is -E_bar U <= e_bar: row r = -[n_x, n_y] (x) Pu[k] / |Pu[k]|
-        np.multiply(unit.Pu_unit.take(k, 0)[:, None, :], -rows.normals[:, :, None],
+        scale = unit.inv_norm.take(k)
+        # row r = -[n_x, n_y] (x) Pu[k] / |Pu[k]|
+        np.multiply(unit.neg_Pu_unit.take(k, 0)[:, None, :], rows.normals[:, :, None],
                     out=self._C3[:m])
         Zs = qp.Zs2
-        self.u[:m] = rows.values(Zs[:, 0], Zs[:, 1]) * scale
+        np.multiply(rows.values(Zs[:, 0], Zs[:, 1]), scale, out=self.u[:m])
         if self.m > m:  # rows of a larger window before: free again
             self.C[m:self.m] = 0.0
             self.u[m:self.m] = _INF
@@ -254,8 +256,7 @@ class ProxsuiteSolver:
                 ps.mu_min_in = min(st.warm_mu_in, _MU_MIN_IN)
                 solver.solve(warm.U, None, z)
                 res = solver.results
-                if (res.info.status != _SOLVED
-                        or float(res.z[:m].min(initial=0.0)) < -st.dual_tol):
+                if res.info.status != _SOLVED or float(res.z.min()) < -st.dual_tol:
                     # the cold redo: the same data, the cold settings
                     iterations = int(res.info.iter)
                     solver.update(rho=st.cold_rho, mu_eq=st.cold_mu_eq, mu_in=st.cold_mu_in)
