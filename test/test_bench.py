@@ -23,7 +23,9 @@ def test_every_mode_solves_every_window_of_a_quick_walk():
     default = [r for r in rows if r['default']]
     assert [r['solver'] for r in default] == ['active-set-guess']
     assert max(r['active_constraints_max'] for r in rows) > 15  # the push made its mark
-    nominal = bench.run('variable', 'nominal', quick=True)
+    nominal = bench.run('variable', 'nominal', quick=True, cpu_time=True)  # --cpu-time
+    assert all(min(r.solve_us) > 0.0 for r in nominal.records.values())
+    assert min(nominal.oracle.solve_us) > 0.0
     rec = nominal.records['active-set-guess']
     assert nominal.push_window is None
     assert bench.summarise(nominal, 'active-set-guess', rec)['guess_exact_share'] > 0.97

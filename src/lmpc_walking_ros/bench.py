@@ -17,6 +17,9 @@ the property tests found creeping out of reach (``plans.CREEPING``) kept or lost
 walk's worst capture-point margin unpushed, the guess's exact share on both schemes (the
 default walk, ``test_guess``'s measure), and the settling times of ``--settle``.
 
+``--cpu-time`` times each backend call by the thread's CPU time instead of the backends' own
+wall-clock figures: on a shared machine another process's turn on the core is not counted.
+
 ``--set name=value`` (repeatable) changes a core parameter of the walks (e.g.
 ``capture_weight=0``: the paper's QP).
 
@@ -27,7 +30,7 @@ tick's own share (g, the QP, the warm start: ``ControlStep.window_time``). ``--i
 measures what a new plan costs, by plan length: the plan's array and validation, the support
 schedule, and the tick that takes it (``set_plan`` and its window construction).
 
-    lmpc-walking-bench [--quick] [--set NAME=VALUE ...] [--json PATH] [--out DIR]
+    lmpc-walking-bench [--quick] [--cpu-time] [--set NAME=VALUE ...] [--json PATH] [--out DIR]
     lmpc-walking-bench --settle [--set NAME=VALUE ...] [--json PATH]
     lmpc-walking-bench --capture-sweep 0,3,10,30,100 [--json PATH]
     lmpc-walking-bench --window [--json PATH]
@@ -77,12 +80,15 @@ class Mode:
     solver: QPSolver
     warm: WarmStarter | None = None
 
-    def solve(self, qp: WindowQP) -> tuple[QPSolution, frozenset | None]:
+    def solve(self, qp: WindowQP) -> tuple[QPSolution, frozenset | None, float]:
+        """The solution, the guessed keys, and the thread CPU time of the backend's call."""
         start = self.warm.warm(qp) if self.warm else None
+        cpu = time.thread_time()
         sol = self.solver.solve(qp, start)
+        cpu = time.thread_time() - cpu
         if self.warm:
             self.warm.update(qp, sol)
-        return sol, (start.active_keys if start else None)
+        return sol, (start.active_keys if start else None), cpu
 
 
 def make_modes() -> list[Mode]:
@@ -136,9 +142,13 @@ def push_for(scenario: str, plan) -> list[Push]:
     return [Push(t, (0.1 * math.sin(yaw), -0.1 * math.cos(yaw)))]
 
 
-def run(scheme: str, scenario: str, quick: bool, overrides: tuple = ()) -> Run:
+def run(scheme: str, scenario: str, quick: bool, overrides: tuple = (),
+        cpu_time: bool = False) -> Run:
     """The walk of one scheme and scenario on the shipped parameters (config/hrp2.yaml: its
-    weights), one QP per T_1 (no sub-intervals), with ``overrides`` ((name, value) pairs)."""
+    weights), one QP per T_1 (no sub-intervals), with ``overrides`` ((name, value) pairs).
+    Solve times are the backends' own (wall-clock) figures, or with ``cpu_time`` the thread
+    CPU time of their calls (steadier on a shared machine: another process's turn on the core
+    is not counted)."""
     params = load_walking_params().with_values(sampling_scheme=scheme, sub_intervals=1,
                                                **dict(overrides))
     plan = plan_for(quick)
@@ -163,20 +173,22 @@ def run(scheme: str, scenario: str, quick: bool, overrides: tuple = ()) -> Run:
                 state[1] += np.asarray(p.velocity)
                 push_window = k
         qp = controller.window(t0, state)
+        cpu = time.thread_time()
         ref = oracle.solve(qp)
+        cpu = time.thread_time() - cpu
         ref_keys = ref.active_keys(qp)
         shift = k % len(modes)
         for mode in modes[shift:] + modes[:shift]:
-            sol, guess = mode.solve(qp)
+            sol, guess, mode_cpu = mode.solve(qp)
             rec = records[mode.name]
-            rec.solve_us.append(sol.solve_time * 1e6)
+            rec.solve_us.append((mode_cpu if cpu_time else sol.solve_time) * 1e6)
             rec.iterations.append(sol.iterations)
             rec.changes.append(sol.active_set_changes)
             rec.active.append(len(sol.active))
             rec.du.append(float(np.max(np.abs(sol.U - ref.U))))
             if guess is not None:
                 rec.guess_exact.append(guess == ref_keys)
-        ref_record.solve_us.append(ref.solve_time * 1e6)
+        ref_record.solve_us.append((cpu if cpu_time else ref.solve_time) * 1e6)
         ref_record.iterations.append(ref.iterations)
         ref_record.active.append(len(ref.active))
         ref_record.du.append(0.0)
@@ -243,6 +255,14 @@ def targets(rows: list[dict]) -> str:
         v = get('variable', 'nominal', solver)['solve_us']['p50']
         lines.append(f'- {solver}: variable sampling {c / v:.1f}x faster than constant '
                      '(median; target >= 3x)')
+    for scheme in ('constant', 'variable'):
+        w = get(scheme, 'nominal', 'proxsuite-shifted')
+        c = get(scheme, 'nominal', 'proxsuite-cold')
+        lines.append(f'- {scheme}: proxsuite-shifted median {w["solve_us"]["p50"]:.0f} us '
+                     f'({w["iterations_p50"]:.0f} iterations) = '
+                     f'{w["solve_us"]["p50"] / c["solve_us"]["p50"]:.2f}x proxsuite-cold '
+                     f'({c["solve_us"]["p50"]:.0f} us, {c["iterations_p50"]:.0f} iterations; '
+                     'target <= 0.25x)')
     d = get('variable', 'nominal', DEFAULT_MODE)['solve_us']['p50']
     p = get('variable', 'nominal', 'proxsuite-cold')['solve_us']['p50']
     q = get('variable', 'nominal', 'daqp')['solve_us']['p50']
@@ -636,6 +656,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--set', action='append', metavar='NAME=VALUE',
                         help='a core parameter other than the shipped one (repeatable), e.g. '
                         'capture_weight=0')
+    parser.add_argument('--cpu-time', action='store_true',
+                        help="solve times as the thread CPU time of the backends' calls "
+                        '(a shared machine), not their wall-clock figures')
     parser.add_argument('--capture-sweep', default=None, metavar='W,W,...',
                         help='only the figures behind the choice of capture_weight, per weight')
     args = parser.parse_args(argv)
@@ -679,18 +702,20 @@ def main(argv: list[str] | None = None) -> int:
             args.json.write_text(json.dumps(summary, indent=2))
         return 0
     started = time.perf_counter()
-    runs = [run(scheme, scenario, args.quick, overrides) for scheme in ('constant', 'variable')
-            for scenario in ('nominal', 'push')]
+    runs = [run(scheme, scenario, args.quick, overrides, args.cpu_time)
+            for scheme in ('constant', 'variable') for scenario in ('nominal', 'push')]
     rows = [summarise(r, name, rec) for r in runs for name, rec in r.records.items()]
     rows += [summarise(r, f'{ORACLE} (oracle)', r.oracle) for r in runs]
     args.out.mkdir(parents=True, exist_ok=True)
     write_windows(runs, args.out / 'windows.csv')
     figures = plots(runs, args.out)
     header = (f'lmpc-walking-bench{" --quick" * args.quick}'
-              + ''.join(f' --set {k}={v}' for k, v in overrides)
+              + ''.join(f' --set {k}={v}' for k, v in overrides) + ' --cpu-time' * args.cpu_time
               + f': {platform.machine()}, Python '
               f'{platform.python_version()}, {time.perf_counter() - started:.0f} s; solve '
-              "times are the backends' own calls, interleaved in one process.\n\n")
+              "times are the backends' own calls"
+              + (' (thread CPU time)' if args.cpu_time else '')
+              + ', interleaved in one process.\n\n')
     lam = max(r.max_multiplier for r in runs)
     text = (header + markdown(rows) + '\nTargets:\n\n' + targets(rows)
             + f'- largest multiplier at the optimum (quadprog): {lam:.0f}\n')
