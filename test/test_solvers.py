@@ -96,9 +96,10 @@ def test_proxsuite_shares_one_solver_object_between_sequences_of_a_size(variable
     assert set(solver._slots) == {(s.qp.n, s.qp.n_eq) for s in steps}
 
 
-def test_proxsuite_redoes_a_rejected_warm_solve_cold(oracle_walk):
+def test_proxsuite_redoes_a_rejected_warm_solve(oracle_walk):
     """A warm solve is accepted only with no multiplier below -dual_tol; one rejected (here
-    every one, dual_tol = -1) is redone cold: exact, and counting both solves' iterations."""
+    every one, dual_tol = -1) is redone (warm with proxsuite's proximal parameters, then
+    cold: the redo is rejected too): exact, and counting every solve's iterations."""
     from lmpc_walking_ros.core.solvers.proxsuite_ import ProxsuiteSettings, ProxsuiteSolver
     from lmpc_walking_ros.core.warm import WarmStarter
 

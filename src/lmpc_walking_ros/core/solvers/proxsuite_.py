@@ -29,12 +29,17 @@ first Newton step on the guessed active set then lands on the optimum: one itera
 about 85% of the default walk's windows, two with proxsuite's proximal defaults (rho 1e-6,
 mu_in 1e-6). The fixed part of a call (the update's copies and scaling of H and the rows,
 the KKT factorisation) costs two to three iterations, so the second iteration was a third of
-a warm solve. With such small parameters a
-wrong guess can end in SOLVED at a point whose multipliers of rows the guess had wrongly
-active are negative (|dU| up to 3e-2 with every residual below 1e-11): a warm solve is
-accepted only when SOLVED within ``warm_max_iter`` iterations and with no multiplier below
-``-dual_tol``; otherwise (a wrong guess, a push: about 2% of the default walk's windows)
-it is redone cold, and the result counts both solves' iterations and time.
+a warm solve. With such small parameters a wrong guess can end in SOLVED at a point whose
+multipliers of rows the guess had wrongly active are negative (|dU| up to 3e-2 with every
+residual below 1e-11): a warm solve is accepted only when SOLVED within ``warm_max_iter``
+iterations and with no multiplier below ``-dual_tol``. Otherwise (a wrong guess, a push:
+about 2-5% of the default walk's windows) it is redone from the same start with proxsuite's
+proximal parameters and a small mu_in (``redo_*``: the warm start of before, 2 to 22
+iterations), and cold if that fails too (after a push, a warm start far from the solution
+can end in a false PRIMAL_INFEASIBLE); the result counts every solve's iterations and time.
+The cap of 3 keeps the redone windows' cost (p99) near what the warm start cost before: with
+a cap of 5 a wrong guess spent 5 iterations before its redo (p99 0.65 instead of 0.48 ms on
+the benchmark's variable scheme).
 """
 
 from __future__ import annotations
@@ -78,8 +83,11 @@ class ProxsuiteSettings:
     warm_mu_in: float = 1e-11  # the same three for a warm start (see above)
     warm_rho: float = 1e-9
     warm_mu_eq: float = 1e-9
-    warm_max_iter: int = 5  # a warm solve needing more is redone cold
-    dual_tol: float = 1e-9  # a warm solve with a multiplier below -dual_tol is redone cold
+    warm_max_iter: int = 3  # a warm solve needing more is redone
+    dual_tol: float = 1e-9  # a warm solve with a multiplier below -dual_tol is redone
+    redo_mu_in: float = 1e-6  # the redo of a rejected warm solve: warm, proxsuite's rho and
+    redo_rho: float = 1e-6  # mu_eq, a small mu_in (then cold if that fails too)
+    redo_mu_eq: float = 1e-3
     headroom: int = 8  # spare rows in a new solver object
     preconditioner: bool = True  # Ruiz equilibration at initialisation (see above)
 
@@ -240,7 +248,7 @@ class ProxsuiteSolver:
             slot.seq = qp.seq
         st = self.settings
         solver = slot.qp
-        iterations = 0  # of a rejected warm solve
+        iterations = 0  # of rejected warm solves
         try:
             if self.warm_start and warm is not None and warm.U is not None:
                 z = slot.z
@@ -250,17 +258,16 @@ class ProxsuiteSolver:
                     z[:m] = 0.0
                 solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.warm_rho,
                               mu_eq=st.warm_mu_eq, mu_in=st.warm_mu_in)
-                ps = solver.settings
-                ps.initial_guess = _WARM
-                ps.max_iter = ps.max_iter_in = st.warm_max_iter
-                ps.mu_min_in = min(st.warm_mu_in, _MU_MIN_IN)
-                solver.solve(warm.U, None, z)
-                res = solver.results
-                if res.info.status != _SOLVED or float(res.z.min()) < -st.dual_tol:
-                    # the cold redo: the same data, the cold settings
-                    iterations = int(res.info.iter)
-                    solver.update(rho=st.cold_rho, mu_eq=st.cold_mu_eq, mu_in=st.cold_mu_in)
-                    self._solve_cold(solver)
+                if not self._solve_warm(solver, warm.U, z, st.warm_max_iter,
+                                        min(st.warm_mu_in, _MU_MIN_IN)):
+                    # the redo: the same data and start, proxsuite's proximal parameters
+                    iterations = int(solver.results.info.iter)
+                    solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
+                    if not self._solve_warm(solver, warm.U, z, st.max_iter, _MU_MIN_IN):
+                        iterations += int(solver.results.info.iter)  # then cold
+                        solver.update(rho=st.cold_rho, mu_eq=st.cold_mu_eq,
+                                      mu_in=st.cold_mu_in)
+                        self._solve_cold(solver)
             else:
                 solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.cold_rho,
                               mu_eq=st.cold_mu_eq, mu_in=st.cold_mu_in)
@@ -278,6 +285,19 @@ class ProxsuiteSolver:
             eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0))
         out.solve_time = time.perf_counter() - t
         return out
+
+    def _solve_warm(self, solver, U: np.ndarray, z: np.ndarray, max_iter: int,
+                    mu_min_in: float) -> bool:
+        """A warm solve from (U, z); whether it is accepted: SOLVED within ``max_iter``
+        (inner) iterations with no multiplier below -dual_tol."""
+        ps = solver.settings
+        ps.initial_guess = _WARM
+        ps.max_iter = max_iter
+        ps.max_iter_in = min(max_iter, _MAX_ITER_IN)
+        ps.mu_min_in = mu_min_in
+        solver.solve(U, None, z)
+        res = solver.results
+        return res.info.status == _SOLVED and float(res.z.min()) >= -self.settings.dual_tol
 
     def _solve_cold(self, solver) -> None:
         ps = solver.settings
