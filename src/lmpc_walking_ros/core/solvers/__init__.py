@@ -38,7 +38,7 @@ def make_solver(name: str, options: SolverOptions | None = None, **backend) -> Q
 
 def prepare_solver(solver: QPSolver, scheme) -> None:
     """Let ``solver`` set itself up for every sampling sequence of ``scheme`` ahead of the
-    first tick (proxsuite initialises one QP object per sequence and pin count); a backend
+    first tick (proxsuite initialises one QP object per size and pin count); a backend
     without a ``prepare(scheme)`` method needs nothing. Idempotent."""
     prepare = getattr(solver, 'prepare', None)
     if prepare is not None:

@@ -5,8 +5,8 @@ eq. 16c), shared by the sequences of that size (the 40 of the default variable s
 the same 2N), initialised once (``prepare(scheme)`` does it for every size of a scheme ahead
 of time; otherwise on first use), then updated each tick with g, the pins b and the rows,
 and H when the window's sequence is not the one the object holds. One object rather than one
-per sequence keeps its buffers in the cache from one tick to the next: 205 -> 169 us per
-warm solve on the benchmark's variable scheme. The pins' A depends only on their count: it
+per sequence keeps its buffers in the cache from one tick to the next (about a sixth of a
+warm solve on the benchmark's variable scheme). The pins' A depends only on their count: it
 is given at initialisation and never again. Inequality rows are padded to a fixed capacity
 with free rows (a few more than the windows need: padding costs time; a window with more
 rows grows its object once).
@@ -37,9 +37,8 @@ about 2-5% of the default walk's windows) it is redone from the same start with 
 proximal parameters and a small mu_in (``redo_*``: the warm start of before, 2 to 22
 iterations), and cold if that fails too (after a push, a warm start far from the solution
 can end in a false PRIMAL_INFEASIBLE); the result counts every solve's iterations and time.
-The cap of 3 keeps the redone windows' cost (p99) near what the warm start cost before: with
-a cap of 5 a wrong guess spent 5 iterations before its redo (p99 0.65 instead of 0.48 ms on
-the benchmark's variable scheme).
+The cap of 3 keeps the redone windows' cost (the p99) down: with a cap of 5 a wrong guess
+spent 5 iterations before its redo.
 """
 
 from __future__ import annotations
