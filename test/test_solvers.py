@@ -114,3 +114,19 @@ def test_proxsuite_redoes_a_rejected_warm_solve(oracle_walk):
         a, b = cold.solve(step.qp), strict.solve(step.qp, ws)
         assert b.ok and np.max(np.abs(b.U - step.solution.U)) < 1e-6
         assert b.iterations > a.iterations
+
+
+def test_proxsuite_equilibrates_again_for_a_new_scheme(params):
+    """The objects are shared by the sequences of a size; a new scheme (other weights, so
+    another H) gets objects equilibrated on its own sequences, not the old scheme's."""
+    from lmpc_walking_ros.core.sampling import make_scheme
+
+    solver = make_solver('proxsuite', warm_start=True)
+    a = make_scheme(params.with_values(sampling_scheme='variable', sub_intervals=2))
+    b = make_scheme(params.with_values(sampling_scheme='variable', sub_intervals=2,
+                                       jerk_weight=10.0))
+    solver.prepare(a)
+    assert {s.origin for s in solver._slots.values()} <= set(a.sequences)
+    solver.prepare(b)
+    assert len(solver._slots) == 2  # one size, pin counts 0 and 1
+    assert {s.origin for s in solver._slots.values()} <= set(b.sequences)

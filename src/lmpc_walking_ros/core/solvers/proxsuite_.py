@@ -131,6 +131,7 @@ class _Slot:
                  settings: ProxsuiteSettings) -> None:
         n, N = seq.n, seq.N
         self.seq = seq  # whose H the object holds
+        self.origin = seq  # whose H (and rows' structure) its equilibration was computed on
         self.capacity = capacity
         self.qp = proxsuite.proxqp.dense.QP(n, n_eq, capacity)
         s = self.qp.settings
@@ -215,7 +216,8 @@ class ProxsuiteSolver:
         for n, seq in first.items():
             for P in range(scheme.sub_intervals):
                 slot = self._slots.get((n, 2 * P))
-                if slot is None or slot.capacity < capacity[n]:
+                # a new scheme (other weights: another H) gets objects equilibrated on its own
+                if slot is None or slot.capacity < capacity[n] or slot.origin not in self._rows:
                     self._slots[n, 2 * P] = _Slot(seq, self._rows[seq], 2 * P, capacity[n],
                                                   self.settings)
         self._prepared = scheme
