@@ -97,12 +97,10 @@ class WindowConstraints:
     @cached_property
     def E_interleaved(self) -> Array:
         """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
-        N = len(self.phases)
-        E = np.zeros((self.m, 2 * N))
-        base = np.arange(self.m) * (2 * N) + 2 * self.sample
-        np.put(E, base, self.normals[:, 0])
-        np.put(E, base + 1, self.normals[:, 1])
-        return E
+        m, N = self.m, len(self.phases)
+        E = np.zeros((m, N, 2))
+        E[np.arange(m), self.sample] = self.normals  # row r: n_x, n_y at z_k, k its sample
+        return E.reshape(m, 2 * N)
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""

@@ -188,6 +188,7 @@ class RecedingHorizonController:
         self._prepared_rows: tuple | None = None
         self._next_rows: tuple | None = None
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
+        self._sequence: tuple | None = None  # (t0, schedule, its sequence), the last looked up
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
         """The support schedule of ``plan`` for these parameters (a schedule is checked to be
@@ -252,7 +253,7 @@ class RecedingHorizonController:
     def window(self, t0: float, state: Array, pins: Array | None = None) -> WindowQP:
         """The QP of the window starting at t0 from ``state`` (3, 2), with the first
         ``len(pins)`` jerks pinned (eq. 16c)."""
-        seq = self.scheme.sequence_at(t0, self.schedule)
+        seq = self._sequence_at(t0)
         cached, ahead, key = self._rows, self._next_rows, (t0, seq, self.schedule)
         if cached is not None and cached[:3] == key:
             rows, target = cached[3:]  # a later tick of the same window
@@ -271,6 +272,16 @@ class RecedingHorizonController:
         pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
         return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
                         rows=rows.after(len(pins)), pins=pins, capture_target=target)
+
+    def _sequence_at(self, t0: float) -> SequenceQP:
+        """The sampling sequence of the window starting at t0 on the schedule in use (the
+        ticks of a window and its preparation ask for the same one: kept)."""
+        last = self._sequence
+        if last is not None and last[0] == t0 and last[1] is self.schedule:
+            return last[2]
+        seq = self.scheme.sequence_at(t0, self.schedule)
+        self._sequence = (t0, self.schedule, seq)
+        return seq
 
     def _capture_target(self, t0: float, seq: SequenceQP,
                         region: CaptureRegion | None = None) -> Array | None:
@@ -296,7 +307,7 @@ class RecedingHorizonController:
         started = time.perf_counter()
         T1 = self.scheme.period
         t0 = (round(last.t0 / T1) + 1) * T1  # the same float as _clock gives
-        seq = self.scheme.sequence_at(t0, self.schedule)
+        seq = self._sequence_at(t0)
         ahead = self._next_rows
         if ahead is None or ahead[:3] != (t0, seq, self.schedule):
             rows = window_constraints(self.schedule, t0, seq.prediction.times)

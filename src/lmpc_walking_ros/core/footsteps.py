@@ -317,7 +317,7 @@ class SupportSchedule:
 
     def index_at(self, t: float) -> int:
         """Index of the phase holding at time t (phases are half-open [start, end))."""
-        return max(int(np.searchsorted(self.starts, t, side='right')) - 1, 0)
+        return max(int(self.starts.searchsorted(t, side='right')) - 1, 0)
 
     def phase_at(self, t: float) -> SupportPhase:
         return self.phase(self.index_at(t))

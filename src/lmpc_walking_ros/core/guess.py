@@ -25,8 +25,10 @@ right after a new single support entered the preview, which changes the solution
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from dataclasses import dataclass, field
 from operator import itemgetter
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,8 +38,7 @@ from .qp import WindowQP
 from .solvers.base import QPSolution
 
 
-@dataclass(frozen=True)
-class _Active:
+class _Active(NamedTuple):  # a tuple: made for every active row of every window
     key: RowKey
     tail: bool  # at the window's last sample, which is not the first of its phase
     phase: SupportPhase
@@ -87,7 +88,7 @@ class ActiveSetGuess:
     def update(self, qp: WindowQP, solution: QPSolution) -> None:
         """Remember the active (or working) set of ``solution`` on ``qp``."""
         rows = qp.rows
-        singles = frozenset(p.step for p in rows.phases if p.kind == 'single')
+        singles = frozenset(p.step for p in set(rows.phases) if p.kind == 'single')
         self._entered = not self._previous or bool(singles - self._previous_singles)
         if self.extrapolate:
             values = _row_values(qp, solution, self.near)
@@ -98,9 +99,12 @@ class ActiveSetGuess:
         # a single support whose first sample is the last one (those slide with time)
         tail_ok = not (last_phase.kind == 'single' and (
             last == 0 or rows.phases[last - 1] is not last_phase))
-        self._previous = [
-            _Active(rows.keys[r], tail_ok and int(rows.sample[r]) == last,
-                    rows.phases[int(rows.sample[r])]) for r in solution.active]
+        active = solution.active.tolist()
+        keys = rows.keys
+        samples = rows.sample.take(active).tolist() if active else []
+        phases = rows.phases
+        self._previous = [_Active(keys[r], tail_ok and k == last, phases[k])
+                          for r, k in zip(active, samples, strict=True)]
         self._previous_singles = singles
 
     def guess(self, rows: WindowConstraints, t0: float) -> frozenset:
@@ -198,21 +202,25 @@ def _row_values(qp: WindowQP, solution: QPSolution, near: float) -> dict:
     ``near``; the last sample's rows also as ('tail', edge)."""
     rows = qp.rows
     c = qp.constraint_values(solution.U)
-    lam = solution.multipliers
-    active = np.zeros(qp.m, dtype=bool)
-    active[solution.active] = True
-    followed = np.flatnonzero(active | (c < near))
+    active = solution.active
+    followed = c < near
+    followed[active] = True
+    followed = np.flatnonzero(followed)
     if not len(followed):
         return {}
-    on = active[followed] & (lam[followed] > 0)
-    v = np.where(on, lam[followed], -np.maximum(c[followed], 1e-12)).tolist()
-    keys = itemgetter(*followed.tolist())(rows.keys) if len(followed) > 1 else (
-        (rows.keys[int(followed[0])],))
-    out: dict = dict(zip(keys, v, strict=True))
-    t_last = rows.keys[-1][TIME]
-    for key, value in zip(keys, v, strict=True):  # the last sample's rows come last
-        if key[TIME] == t_last:
-            out[('tail', key[EDGE])] = value
+    v = np.maximum(c, 1e-12)
+    np.negative(v, out=v)
+    lam = solution.multipliers.take(active)
+    on = active[lam > 0]
+    v[on] = solution.multipliers.take(on)  # active with a positive multiplier: it
+    values = v.take(followed).tolist()
+    index = followed.tolist()
+    keys = itemgetter(*index)(rows.keys) if len(index) > 1 else (rows.keys[index[0]],)
+    out: dict = dict(zip(keys, values, strict=True))
+    # the last sample's rows come last
+    first = bisect_left(index, int(rows.sample.searchsorted(len(rows.phases) - 1)))
+    for key, value in zip(keys[first:], values[first:], strict=True):
+        out[('tail', key[EDGE])] = value
     return out
 
 

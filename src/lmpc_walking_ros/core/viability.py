@@ -90,7 +90,7 @@ class CaptureRegion:
         """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""
         i0 = self.schedule.index_at(t_min)
         cut = t_max + _TAIL / self.omega
-        i1 = max(i0 + 1, int(np.searchsorted(self._a, cut, side='right')))
+        i1 = max(i0 + 1, int(self._a.searchsorted(cut, side='right')))
         return i0, min(i1, len(self._a))
 
     @lru_cache(maxsize=8)  # noqa: B019 (a few spans per plan, lives with the region)
@@ -130,8 +130,20 @@ class CaptureRegion:
         ZMP at the support centres). Each S_ref,i lies in P_i, so xi_ref(t) lies in V(t),
         and it moves continuously with t (the weights do): the terminal target of the QP's
         capture-point cost (qp.SequenceQP)."""
+        # ``weights`` for one instant, its two exponentials in one call (every window's
+        # target: half its cost; the same floats)
         i0, i1 = self._span(t, t)
-        w = self.weights(np.array([t]), i0, i1)[0]
+        k = i1 - i0
+        a, b = self._a[i0:i1], self._b[i0:i1]
+        x = np.empty(2 * k)
+        np.subtract(a, t, out=x[:k])
+        np.subtract(b, t, out=x[k:])
+        np.maximum(x, 0.0, out=x)
+        x *= -self.omega
+        np.exp(x, out=x)  # upper (k,), lower (k,): never above 1
+        w = x[:k] - x[k:]
+        w[b <= t] = 0.0
+        w[-1] = x[k - 1] if b[-1] > t else 0.0  # and all phases after it
         return w @ self.schedule.references[i0:i1]
 
     def margins(self, t: Array, xi: Array) -> Array:
