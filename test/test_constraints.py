@@ -59,3 +59,30 @@ def test_keys_are_stable_from_one_window_to_the_next(params, turning_plan):
         i, j = ia[key], ib[key]
         assert (a.nx[i], a.ny[i], a.e[i]) == pytest.approx((b.nx[j], b.ny[j], b.e[j]))
         assert a.sample[i] == b.sample[j] + 1  # the same absolute time is one sample earlier
+
+
+def _same_rows(a, b):
+    assert a.keys == b.keys and a.fallback_samples == b.fallback_samples
+    assert all(p is q for p, q in zip(a.phases, b.phases, strict=True))
+    for x, y in ((a.sample, b.sample), (a.edge, b.edge), (a.normals, b.normals), (a.e, b.e),
+                 (a.centres, b.centres), (a.references, b.references),
+                 (a.E_interleaved, b.E_interleaved)):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_rows_from_the_shared_structures_are_those_made_afresh(params, straight_plan,
+                                                               turning_plan):
+    """The neighbourhood rule's outcome is kept by relative timing and shared by windows and
+    plans: a window reusing it gets the rows it would get alone, on and off the us grid."""
+    from lmpc_walking_ros.core import constraints
+
+    schedules = [schedule_of(p, params) for p in (straight_plan, turning_plan)]
+    starts = [0.02 * k for k in range(0, 200, 7)] + [1.0000004, 2.3100007]
+    for t0 in starts:
+        for sch in schedules:
+            for neighbourhood in (True, False):
+                shared = window_constraints(sch, t0, TIMES, neighbourhood)
+                constraints._STRUCTURES.clear()
+                _same_rows(shared, window_constraints(sch, t0, TIMES, neighbourhood))
+    # and the structures' cache stays bounded
+    assert len(constraints._STRUCTURES) <= constraints._STRUCTURES_MAX

@@ -8,6 +8,11 @@ is the intersection of the two polygons, which is the single-support foot (it li
 double-support hull). If a neighbourhood spans two different single supports (sampling
 coarser than T_d), the sample falls back to the polygon at t_j and is counted in
 ``fallback_samples``.
+
+Which phase each sample gets, and the rows' layout, depend only on the sample times and
+phase starts relative to t0 (and on the edge counts of those phases): they are kept by that
+relative timing (``_STRUCTURES``, bounded), which recurs from one step cycle to the next and
+across plans of the same timing, so a window gathers its rows with a few array operations.
 """
 
 from __future__ import annotations
@@ -143,48 +148,38 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     """
     t_ns = to_ns(t0 + np.asarray(times))
     starts = schedule.starts_ns  # starts[0] is -inf (clamped): every search below is >= 1
-    fallback = 0
+    t0_ns = round(t0 * 1e9)
     if neighbourhood:
-        N = len(t_ns)
-        ends = np.empty(N + 2, dtype=np.int64)  # [t_0, t_1 .. t_N, t_N + 1 ns]
-        ends[0] = round(t0 * 1e9)
-        ends[1:N + 1] = t_ns
-        ends[N + 1] = t_ns[-1] + 1
-        chosen = starts.searchsorted(ends[:N], side='right') - 1  # the phase at (t_{j-1}, ..
-        last = starts.searchsorted(ends[2:], side='left') - 1  # ... and at (..., t_{j+1})
-        changes = np.flatnonzero(chosen != last)
-        if len(changes):  # a phase change nearby: the one single support among the phases
-            at = starts.searchsorted(t_ns, side='right') - 1
-            single = schedule.single
-            a, b = chosen[changes], last[changes]
-            one = b == a + 1  # one change (the usual case), at once
-            sa, sb = single[a], single[b]
-            pick = np.where(sa, a, b)
-            ok = one & (sa != sb)
-            chosen[changes[ok]] = pick[ok]
-            for j in changes[~one].tolist():  # several changes in the neighbourhood
-                singles = [p for p in range(int(chosen[j]), int(last[j]) + 1)
-                           if single[p]]
-                if len(singles) == 1:
-                    chosen[j] = singles[0]
-                else:
-                    chosen[j] = at[j]
-                    fallback += 1
-            bad = changes[one & (sa == sb)]  # two singles or none: the phase at t_j
-            chosen[bad] = at[bad]
-            fallback += len(bad)
+        # the phases [lo, hi) the samples' neighbourhoods reach; which of them each sample
+        # gets depends only on the times relative to t0 and on lo's kind (kinds alternate)
+        lo = int(starts.searchsorted(t0_ns, side='right')) - 1
+        hi = int(starts.searchsorted(int(t_ns[-1]) + 1, side='right'))
+        rel, rel_starts = t_ns - t0_ns, starts[lo:hi] - t0_ns
+        key = (lo % 2, rel.tobytes(), rel_starts.tobytes())
+        structure = _STRUCTURES.get(key)
+        if structure is None:
+            structure = _structure(key, rel, rel_starts, schedule.single[lo:hi])
     else:
-        chosen = np.searchsorted(starts, t_ns, side='right') - 1
+        chosen = starts.searchsorted(t_ns, side='right') - 1
+        lo = int(chosen[0])
+        structure = _Structure(chosen - lo, 0)
     # rows: the chosen phases' edges, gathered from the schedule's stacked arrays
-    stack = schedule.stacked(int(chosen[0]), int(chosen.max()) + 1)
-    local = chosen - stack.lo
-    counts = stack.edge_counts.take(local)
-    sample, edge = _layout(schedule, counts)
-    rows = stack.row_start.take(local).take(sample) + edge
+    first = lo + structure.first
+    stack = schedule.stacked(first, lo + structure.last + 1)
+    local = structure.chosen + (lo - stack.lo)
+    counts = stack.edge_counts[first - stack.lo:lo + structure.last + 1 - stack.lo]
+    layout = structure.layouts.get(counts.tobytes())
+    if layout is None:
+        layout = structure.layout(counts, stack.edge_counts.take(local), t0_ns, t_ns)
+    sample, edge = layout.sample, layout.edge
+    rows = layout.rows + stack.row_start[first - stack.lo]
     local_list = local.tolist()
     phases = itemgetter(*local_list)(stack.phases) if len(local_list) > 1 else (
         tuple(stack.phases[p] for p in local_list))
-    t_us = ((t_ns + 500) // 1000).take(sample).tolist()
+    if layout.rel_us is not None and t0_ns % 1000 == 0:  # t0 on the us grid: exact
+        t_us = (layout.rel_us + t0_ns // 1000).tolist()
+    else:
+        t_us = ((t_ns + 500) // 1000).take(sample).tolist()
     row_list = rows.tolist()
     edges = itemgetter(*row_list)(stack.edge_ids) if len(row_list) > 1 else (
         tuple(stack.edge_ids[i] for i in row_list))
@@ -195,20 +190,87 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
                              e=stack.offsets.take(rows), keys=keys, phases=phases,
                              centres=stack.centres.take(local, 0),
                              references=references,
-                             fallback_samples=fallback)
+                             fallback_samples=structure.fallback)
 
 
-def _layout(schedule: SupportSchedule, counts: NDArray[np.intp]) -> tuple[NDArray[np.intp],
-                                                                            NDArray[np.intp]]:
-    """(sample, edge) of every row for these edge counts per sample (the same few patterns
-    recur from window to window: kept by the schedule, read-only)."""
-    key = counts.tobytes()
-    cached = schedule.layouts.get(key)
-    if cached is None:
+class _Layout(NamedTuple):
+    """(sample, edge) of every row, its row in the span of chosen phases' stacked edges, and
+    its sample's time [us] from t0 (None unless t0 was on the us grid)."""
+
+    sample: NDArray[np.intp]
+    edge: NDArray[np.intp]
+    rows: NDArray[np.intp]
+    rel_us: NDArray[np.int64] | None
+
+
+class _Structure:
+    """The neighbourhood rule's outcome for one relative timing: the phase of each sample
+    (``chosen``, from lo), the first and last of them, the fallback count, and the row
+    layouts for the edge counts of the phases first..last (read-only, shared)."""
+
+    __slots__ = ('chosen', 'first', 'last', 'fallback', 'layouts')
+
+    def __init__(self, chosen: NDArray[np.intp], fallback: int) -> None:
+        chosen.setflags(write=False)
+        self.chosen, self.fallback = chosen, fallback
+        self.first, self.last = int(chosen[0]), int(chosen.max())
+        self.layouts: dict[bytes, _Layout] = {}
+
+    def layout(self, span_counts: NDArray[np.intp], counts: NDArray[np.intp], t0_ns: int,
+               t_ns: NDArray[np.int64]) -> _Layout:
         m = int(counts.sum())
         sample = np.repeat(np.arange(len(counts)), counts)
         edge = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
-        sample.setflags(write=False)
-        edge.setflags(write=False)
-        cached = schedule.layouts[key] = (sample, edge)
-    return cached
+        start = np.cumsum(span_counts) - span_counts  # each phase's first row in the span
+        rows = start.take(self.chosen - self.first).take(sample) + edge
+        rel_us = None
+        if t0_ns % 1000 == 0:
+            rel_us = ((t_ns - t0_ns + 500) // 1000).take(sample)
+            rel_us.setflags(write=False)
+        for a in (sample, edge, rows):
+            a.setflags(write=False)
+        out = self.layouts[span_counts.tobytes()] = _Layout(sample, edge, rows, rel_us)
+        return out
+
+
+# structures by (lo's kind, sample times and phase starts in ns from t0): the same few
+# recur from window to window and from plan to plan (a walk's step cycle); bounded
+_STRUCTURES: dict[tuple, _Structure] = {}
+_STRUCTURES_MAX = 2048
+
+
+def _structure(key: tuple, t_ns: NDArray[np.int64], starts: NDArray[np.int64],
+               single: NDArray[np.bool_]) -> _Structure:
+    """The phase of each sample (indices into ``starts``, times from t0 = 0): the one that
+    holds on (t_{j-1}, t_{j+1}), or the single support among them (module docstring)."""
+    N = len(t_ns)
+    ends = np.empty(N + 2, dtype=np.int64)  # [t_0, t_1 .. t_N, t_N + 1 ns]
+    ends[0] = 0
+    ends[1:N + 1] = t_ns
+    ends[N + 1] = t_ns[-1] + 1
+    fallback = 0
+    chosen = starts.searchsorted(ends[:N], side='right') - 1  # the phase at (t_{j-1}, ..
+    last = starts.searchsorted(ends[2:], side='left') - 1  # ... and at (..., t_{j+1})
+    changes = np.flatnonzero(chosen != last)
+    if len(changes):  # a phase change nearby: the one single support among the phases
+        at = starts.searchsorted(t_ns, side='right') - 1
+        a, b = chosen[changes], last[changes]
+        one = b == a + 1  # one change (the usual case), at once
+        sa, sb = single[a], single[b]
+        pick = np.where(sa, a, b)
+        ok = one & (sa != sb)
+        chosen[changes[ok]] = pick[ok]
+        for j in changes[~one].tolist():  # several changes in the neighbourhood
+            singles = [p for p in range(int(chosen[j]), int(last[j]) + 1) if single[p]]
+            if len(singles) == 1:
+                chosen[j] = singles[0]
+            else:
+                chosen[j] = at[j]
+                fallback += 1
+        bad = changes[one & (sa == sb)]  # two singles or none: the phase at t_j
+        chosen[bad] = at[bad]
+        fallback += len(bad)
+    if len(_STRUCTURES) >= _STRUCTURES_MAX:
+        _STRUCTURES.clear()
+    out = _STRUCTURES[key] = _Structure(chosen, fallback)
+    return out

@@ -261,7 +261,6 @@ class SupportSchedule:
         self._built: dict[int, SupportPhase] = {}
         self._corners: dict[int, Array] = {}
         self._stack: PhaseStack | None = None
-        self.layouts: dict = {}  # row layouts of windows by edge counts (constraints.py)
         self.phases: Sequence[SupportPhase] = _Phases(self)
 
     @cached_property
