@@ -18,7 +18,7 @@ across plans of the same timing, so a window gathers its rows with a few array o
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from operator import itemgetter
 from typing import NamedTuple
@@ -58,6 +58,8 @@ class WindowConstraints:
     centres: Array  # (N, 2) a point inside each sample's polygon (its vertex mean)
     fallback_samples: int
     references: Array | None = None  # (N, 2) S_ref of each sample's phase (read-only)
+    # (m, 2) where each row's n_x, n_y go in E_interleaved raveled (read-only, shared)
+    E_flat: NDArray[np.intp] | None = field(default=None, repr=False)
 
     @cached_property
     def sizes(self) -> list[int]:
@@ -90,7 +92,7 @@ class WindowConstraints:
         pinned jerks, eq. 16c, and lies in the past)."""
         if first <= 0:
             return self
-        r0 = int(np.searchsorted(self.sample, first))  # rows are ordered by sample
+        r0 = int(self.sample.searchsorted(first))  # rows are ordered by sample
         tail = WindowConstraints(
             sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
             e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
@@ -103,9 +105,12 @@ class WindowConstraints:
     def E_interleaved(self) -> Array:
         """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
         m, N = self.m, len(self.phases)
-        E = np.zeros((m, N, 2))
-        E[np.arange(m), self.sample] = self.normals  # row r: n_x, n_y at z_k, k its sample
-        return E.reshape(m, 2 * N)
+        E = np.zeros((m, 2 * N))
+        at = self.E_flat
+        if at is None:  # row r: n_x, n_y at z_k, k its sample
+            at = (np.arange(m) * (2 * N) + 2 * self.sample)[:, None] + _XY
+        E.reshape(-1)[at] = self.normals
+        return E
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""
@@ -189,18 +194,23 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     return WindowConstraints(sample=sample, edge=edge, normals=stack.normals.take(rows, 0),
                              e=stack.offsets.take(rows), keys=keys, phases=phases,
                              centres=stack.centres.take(local, 0),
-                             references=references,
-                             fallback_samples=structure.fallback)
+                             references=references, fallback_samples=structure.fallback,
+                             E_flat=layout.E_flat)
+
+
+_XY = np.array([0, 1])
 
 
 class _Layout(NamedTuple):
-    """(sample, edge) of every row, its row in the span of chosen phases' stacked edges, and
-    its sample's time [us] from t0 (None unless t0 was on the us grid)."""
+    """(sample, edge) of every row, its row in the span of chosen phases' stacked edges, its
+    sample's time [us] from t0 (None unless t0 was on the us grid), and where its normal
+    goes in E_interleaved (``WindowConstraints.E_flat``)."""
 
     sample: NDArray[np.intp]
     edge: NDArray[np.intp]
     rows: NDArray[np.intp]
     rel_us: NDArray[np.int64] | None
+    E_flat: NDArray[np.intp]
 
 
 class _Structure:
@@ -227,9 +237,11 @@ class _Structure:
         if t0_ns % 1000 == 0:
             rel_us = ((t_ns - t0_ns + 500) // 1000).take(sample)
             rel_us.setflags(write=False)
-        for a in (sample, edge, rows):
+        N = len(counts)
+        E_flat = (np.arange(m) * (2 * N) + 2 * sample)[:, None] + _XY
+        for a in (sample, edge, rows, E_flat):
             a.setflags(write=False)
-        out = self.layouts[span_counts.tobytes()] = _Layout(sample, edge, rows, rel_us)
+        out = self.layouts[span_counts.tobytes()] = _Layout(sample, edge, rows, rel_us, E_flat)
         return out
 
 

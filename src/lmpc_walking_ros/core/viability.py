@@ -88,7 +88,7 @@ class CaptureRegion:
 
     def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
         """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""
-        i0 = self.schedule.index_at(t_min)
+        i0 = max(int(self._a.searchsorted(t_min, side='right')) - 1, 0)  # index_at(t_min)
         cut = t_max + _TAIL / self.omega
         i1 = max(i0 + 1, int(self._a.searchsorted(cut, side='right')))
         return i0, min(i1, len(self._a))
@@ -131,19 +131,18 @@ class CaptureRegion:
         and it moves continuously with t (the weights do): the terminal target of the QP's
         capture-point cost (qp.SequenceQP)."""
         # ``weights`` for one instant, its two exponentials in one call (every window's
-        # target: half its cost; the same floats)
+        # target: half its cost; the same floats): the phase holding t starts at or before
+        # it (weight 1 - e^-omega (b - t)), the later ones after it, and all end after it
         i0, i1 = self._span(t, t)
         k = i1 - i0
-        a, b = self._a[i0:i1], self._b[i0:i1]
         x = np.empty(2 * k)
-        np.subtract(a, t, out=x[:k])
-        np.subtract(b, t, out=x[k:])
-        np.maximum(x, 0.0, out=x)
+        np.subtract(self._a[i0:i1], t, out=x[:k])
+        x[0] = 0.0
+        np.subtract(self._b[i0:i1], t, out=x[k:])
         x *= -self.omega
         np.exp(x, out=x)  # upper (k,), lower (k,): never above 1
         w = x[:k] - x[k:]
-        w[b <= t] = 0.0
-        w[-1] = x[k - 1] if b[-1] > t else 0.0  # and all phases after it
+        w[-1] = x[k - 1]  # and all phases after it
         return w @ self.schedule.references[i0:i1]
 
     def margins(self, t: Array, xi: Array) -> Array:
