@@ -142,28 +142,40 @@ class ActiveSetGuess:
         """Linear extrapolation of each followed row's value (multiplier > 0 when active,
         minus the distance to its edge when not)."""
         before, last = self._values
-
-        def predicted(key: RowKey) -> float | None:
-            tracked = ('tail', key[EDGE]) if key[TIME] == t_last else key
-            v1, v0 = last.get(tracked), before.get(tracked)
-            if v1 is None or v0 is None or (v1 > 0) != (v0 > 0):
-                return None
-            return 2.0 * v1 - v0
-
+        get1, get0 = last.get, before.get
+        # (the value continued linearly: 2 v1 - v0, when both windows followed the row with
+        # the same sign; the last sample's rows are followed as ('tail', edge))
         for key in list(out):
-            v = predicted(key)
-            if v is not None and v <= 0.0 and last.get(key, last.get(('tail', key[EDGE]), 0)) > 0:
-                out.discard(key)
+            tracked = ('tail', key[EDGE]) if key[TIME] == t_last else key
+            v1 = get1(tracked)
+            if v1 is None:
+                continue
+            v0 = get0(tracked)
+            if v0 is None or (v1 > 0) != (v0 > 0) or not 2.0 * v1 - v0 <= 0.0:
+                continue
+            now = get1(key)
+            if (get1(('tail', key[EDGE]), 0) if now is None else now) > 0:
+                out.discard(key)  # its multiplier would reach zero
         index = rows.index
         for tracked, v1 in last.items():  # the rows followed while inactive
             if v1 > 0:
                 continue
-            key = (t_last, tracked[1]) if tracked[0] == 'tail' else tracked
+            if tracked[0] == 'tail':
+                key = (t_last, tracked[1])
+            else:
+                key = tracked
+                if key[TIME] == t_last:
+                    tracked = ('tail', key[EDGE])
+                    v1 = get1(tracked)
+                    if v1 is None:
+                        continue
             if key in out or key not in index:
                 continue
-            v = predicted(key)
-            if v is not None and v >= 0.0:
-                out.add(key)
+            v0 = get0(tracked)
+            if v0 is None or (v1 > 0) != (v0 > 0):
+                continue
+            if 2.0 * v1 - v0 >= 0.0:
+                out.add(key)  # its distance would reach zero
 
     def _entering_single_support(self, rows: WindowConstraints, t_last: int) -> set[RowKey]:
         """o3: the rows that become active when a new single support enters the preview."""
