@@ -37,9 +37,9 @@ def _shift(U: Array, prev: SequenceQP, t0: float, t0_new: float, seq: SequenceQP
     """``shift_jerks`` from a window of sequence ``prev``: its interval ends are its
     prediction's sample times (the same floats as the cumulative sum of its intervals)."""
     N_old = prev.N
-    j = np.searchsorted(t0 + prev.prediction.times, t0_new + seq.midpoints, side='right')
+    j = (t0 + prev.prediction.times).searchsorted(t0_new + seq.midpoints, side='right')
     np.minimum(j, N_old - 1, out=j)
-    return U.take(np.concatenate((j, N_old + j)))
+    return U.reshape(2, N_old).take(j, axis=1).reshape(-1)  # [U^x[j]; U^y[j]]
 
 
 @dataclass
