@@ -106,6 +106,7 @@ class SequenceQP:
         # with the 40 sequences of the variable scheme)
         self._pin_blocks: dict[int, tuple[Array, Array]] = {}
         self._tail_invs: dict[int, Array] = {}
+        self._pinned: dict[int, Array] = {}
 
     @property
     def intervals(self) -> tuple[float, ...]:
@@ -124,6 +125,15 @@ class SequenceQP:
         L.setflags(write=False)
         self._pin_blocks[P] = (S, L)
         return S, L
+
+    def pinned_index(self, p: int) -> Array:
+        """Indices of U^x_0..U^x_{p-1} and U^y_0..U^y_{p-1} in U (read-only, made once per
+        pin count)."""
+        out = self._pinned.get(p)
+        if out is None:
+            out = self._pinned[p] = np.concatenate((np.arange(p), self.N + np.arange(p)))
+            out.setflags(write=False)
+        return out
 
     def Pu_tail_inv(self, p: int) -> Array:
         """inv(Pu[p:, p:]): the ZMP of samples p.. to the free jerks when U_0..U_{p-1} are
@@ -214,8 +224,8 @@ class WindowQP:
 
     @cached_property
     def pinned_vars(self) -> Array:
-        p, N = self.n_pins, self.seq.N
-        return np.concatenate((np.arange(p), N + np.arange(p)))
+        """Indices of U^x_0..U^x_{p-1}, U^y_0..U^y_{p-1} (read-only, kept by the sequence)."""
+        return self.seq.pinned_index(self.n_pins)
 
     @cached_property
     def A_eq(self) -> Array:
@@ -226,7 +236,7 @@ class WindowQP:
 
     @cached_property
     def b_eq(self) -> Array:
-        return np.concatenate((self.pins[:, 0], self.pins[:, 1]))
+        return self.pins.T.flatten()  # [pins x; pins y]
 
     @property
     def n(self) -> int:
