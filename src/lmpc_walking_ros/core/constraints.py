@@ -248,7 +248,7 @@ class _Structure:
 # structures by (lo's kind, sample times and phase starts in ns from t0): the same few
 # recur from window to window and from plan to plan (a walk's step cycle); bounded
 _STRUCTURES: dict[tuple, _Structure] = {}
-_STRUCTURES_MAX = 2048
+_STRUCTURES_MAX = 512  # about 7 KiB each (the default walk makes 206)
 
 
 def _structure(key: tuple, t_ns: NDArray[np.int64], starts: NDArray[np.int64],
