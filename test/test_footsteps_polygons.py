@@ -139,3 +139,22 @@ def test_controller_takes_a_schedule_built_beforehand(params):
     assert c.schedule is sch
     with pytest.raises(InputError, match='double-support'):
         c.set_plan(SupportSchedule(walking_plan(4), 0.15, params.foot))
+
+
+def test_edge_ids_read_as_vertex_pairs_and_hash_as_ints():
+    from lmpc_walking_ros.core.polygons import EdgeId
+
+    e = EdgeId((4999, 3), (5000, 0))
+    assert (e[0], e[1]) == ((4999, 3), (5000, 0)) and len(e) == 2
+    start, end = e
+    assert start == (4999, 3) and end[0] == 5000
+    assert repr(e) == '((4999, 3), (5000, 0))'
+    assert e == EdgeId((4999, 3), (5000, 0)) and hash(e) == hash(EdgeId((4999, 3), (5000, 0)))
+    assert e != EdgeId((5000, 0), (4999, 3))  # the direction counts
+    assert len({EdgeId((i, c), (i, (c + 1) % 4)) for i in range(50) for c in range(4)}) == 200
+    with pytest.raises(IndexError):
+        e[2]
+    with pytest.raises(ValueError, match='out of range'):
+        EdgeId((-1, 0), (0, 0))
+    poly = foot_polygon(7, foot_corners(0.0, 0.0, 0.0, FOOT))
+    assert [tuple(ei) for ei in poly.edge_ids] == [((7, c), (7, (c + 1) % 4)) for c in range(4)]

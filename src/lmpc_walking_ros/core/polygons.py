@@ -16,7 +16,35 @@ from .lip import Array
 from .params import FootGeometry
 
 VertexId = tuple[int, int]  # (footstep index, corner index)
-EdgeId = tuple[VertexId, VertexId]
+
+
+class EdgeId(int):
+    """The pair of vertex ids of an edge, ((footstep, corner), (footstep, corner)), read as
+    a pair (``edge[0]``, ``edge[1]``, unpacking) and hashed and compared as one int: row keys
+    (constraints.RowKey) are hashed many times per window, and a nested tuple's hash is
+    recomputed at each (an int's is not)."""
+
+    __slots__ = ()
+
+    def __new__(cls, start: VertexId, end: VertexId) -> EdgeId:
+        return super().__new__(cls, (_vertex_code(start) << 32) | _vertex_code(end))
+
+    def __getitem__(self, i: int) -> VertexId:
+        code = (int(self) >> 32, int(self) & 0xFFFFFFFF)[i]  # IndexError past 1
+        return (code >> 8, code & 0xFF)
+
+    def __len__(self) -> int:
+        return 2
+
+    def __repr__(self) -> str:
+        return repr((self[0], self[1]))
+
+
+def _vertex_code(v: VertexId) -> int:
+    footstep, corner = v
+    if not (0 <= footstep < 1 << 23 and 0 <= corner < 1 << 8):
+        raise ValueError(f'vertex id {v} out of range for an edge id')
+    return footstep << 8 | corner
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +74,7 @@ class Polygon:
     @cached_property
     def edge_ids(self) -> tuple[EdgeId, ...]:
         ids = self.vertex_ids
-        return tuple((ids[i], ids[(i + 1) % len(ids)]) for i in range(len(ids)))
+        return tuple(EdgeId(ids[i], ids[(i + 1) % len(ids)]) for i in range(len(ids)))
 
     @cached_property
     def centroid(self) -> Array:
