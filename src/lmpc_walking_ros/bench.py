@@ -342,6 +342,8 @@ def window_figures(quick: bool = False) -> dict:
     controller = RecedingHorizonController(params, plan, make_solver('active-set'))
     state = initial_state(controller.schedule)
     prepare, first, later, solve, whole = [], [], [], [], []
+    by_tick: dict[str, list[float]] = {'before_last': [], 'after_last': []}
+    S = controller.sub_intervals
     period = controller.control_period
     ahead = 0.0  # what prepare_next built for the next window (over the ticks before it)
     for k in range(round((plan.last_touchdown + 1.0) / period)):
@@ -355,6 +357,8 @@ def window_figures(quick: bool = False) -> dict:
         controller.prepare_next()
         if controller.prepare_time:
             prepare.append(controller.prepare_time)
+            by_tick['after_last' if step.tick == S - 1 else 'before_last'].append(
+                controller.prepare_time)
             ahead += controller.prepare_time
         state = step.next_state
     seq = controller.scheme.sequences[0]
@@ -362,6 +366,7 @@ def window_figures(quick: bool = False) -> dict:
             'control_period_ms': period * 1e3,
             'construction_per_window_us': _stats(whole),
             'prepare_next_us': _stats(prepare),
+            **{f'prepare_{k}_us': _stats(v) for k, v in by_tick.items() if v},
             'tick_window_first_us': _stats(first), 'tick_window_later_us': _stats(later),
             'solve_us': _stats(solve)}
 
@@ -519,10 +524,16 @@ def _window_table(fig: dict) -> str:
     names = {'construction_per_window_us': 'construction per window (rows, keys, g, guess)',
              'prepare_next_us': 'prepare_next, each call: rows and keys (after the tick before '
                                 'the last), warm start (after the last)',
+             'prepare_before_last_us': '... after the tick before the last: rows, keys, row '
+                                       'index, E, capture target',
+             'prepare_after_last_us': '... after the last: warm start (the guess from the '
+                                      'last solution, shifted jerks, multipliers)',
              'tick_window_first_us': "first tick's window: g, QP, prepared warm start",
              'tick_window_later_us': 'later ticks: g, QP (pins), working set',
              'solve_us': 'solve (every tick)'}
     for key, name in names.items():
+        if key not in fig:  # one tick per window: both parts after it
+            continue
         v = fig[key]
         lines.append(f'| {name} | {v["p50"]:.0f} | {v["p90"]:.0f} | {v["p99"]:.0f} '
                      f'| {v["max"]:.0f} | {v["count"]} |')
