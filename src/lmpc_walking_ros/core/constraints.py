@@ -160,6 +160,7 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
         lo = int(starts.searchsorted(t0_ns, side='right')) - 1
         hi = int(starts.searchsorted(int(t_ns[-1]) + 1, side='right'))
         rel, rel_starts = t_ns - t0_ns, starts[lo:hi] - t0_ns
+        rel_starts[0] = 0  # phase lo started at or before t0: how long before changes nothing
         key = (lo % 2, rel.tobytes(), rel_starts.tobytes())
         structure = _STRUCTURES.get(key)
         if structure is None:
