@@ -11,7 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .constraints import window_constraints
+from .constraints import WindowConstraints, window_constraints
 from .errors import InputError, SolverError
 from .feasible import feasible_point, shifted_feasible
 from .footsteps import FootstepPlan, SupportSchedule
@@ -182,8 +182,9 @@ class RecedingHorizonController:
         self._window_t0: float | None = None
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
-        # (t0, sequence, schedule, rows, capture target) of the last window; the same for a
-        # schedule set_plan will take, and built ahead for the next window
+        # (t0, sequence, schedule, rows, capture target, S_ref, g's state-free terms) of the
+        # last window (_window_data); the same for a schedule set_plan will take, and built
+        # ahead for the next window
         self._rows: tuple | None = None
         self._prepared_rows: tuple | None = None
         self._next_rows: tuple | None = None
@@ -235,7 +236,7 @@ class RecedingHorizonController:
         rows = window_constraints(schedule, t0, seq.prediction.times)
         rows.index, rows.E_interleaved  # noqa: B018 (built now, read by that tick)
         target = self._capture_target(t0, seq, CaptureRegion(schedule, self.params.lip.omega))
-        self._prepared_rows = (t0, seq, schedule, rows, target)
+        self._prepared_rows = _window_data(t0, seq, schedule, rows, target)
         return schedule
 
     def set_plan(self, plan: FootstepPlan | SupportSchedule) -> None:
@@ -256,19 +257,17 @@ class RecedingHorizonController:
         seq = self._sequence_at(t0)
         cached, ahead, key = self._rows, self._next_rows, (t0, seq, self.schedule)
         if cached is not None and cached[:3] == key:
-            rows, target = cached[3:]  # a later tick of the same window
+            data = cached  # a later tick of the same window
         elif ahead is not None and ahead[:3] == key:  # built ahead (the last tick was skipped)
-            rows, target = ahead[3:]
+            data = ahead
             self._rows, self._next_rows = ahead, None
         else:
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
-            target = self._capture_target(t0, seq)
-            self._rows = (t0, seq, self.schedule, rows, target)
-        s_ref = rows.references  # S_ref of eq. 11 at the samples
-        if s_ref is None:
-            s_ref = np.array([p.reference for p in rows.phases])
+            data = self._rows = _window_data(t0, seq, self.schedule, rows,
+                                             self._capture_target(t0, seq))
+        rows, target, s_ref, parts = data[3:]
         state = np.array(state, dtype=float)  # the window's own copy
-        g = seq.gradient(state, s_ref, target)
+        g = seq.gradient(state, s_ref, target, parts)
         pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
         return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
                         rows=rows.after(len(pins)), pins=pins, capture_target=target)
@@ -312,8 +311,8 @@ class RecedingHorizonController:
         if ahead is None or ahead[:3] != (t0, seq, self.schedule):
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
             rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
-            ahead = self._next_rows = (t0, seq, self.schedule, rows,
-                                       self._capture_target(t0, seq))
+            ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
+                                                   self._capture_target(t0, seq))
         if last.tick == S - 1:  # the window's last tick: the next one's warm start
             self._rows, self._next_rows = ahead, None
             if self.warm_starter:
@@ -447,6 +446,16 @@ class RecedingHorizonController:
             interval=tau, next_state=integrate(state, jerk, tau), solution=sol, qp=qp, U=U,
             guess_exact=exact, fallback=fallback, sequence=seq.label, mode=mode,
             window_time=window_time)
+
+
+def _window_data(t0: float, seq: SequenceQP, schedule: SupportSchedule,
+                 rows: WindowConstraints, target: Array | None) -> tuple:
+    """What a window's ticks share: (t0, seq, schedule, rows, capture target, S_ref of eq. 11
+    at the samples, the terms of g that do not depend on the state)."""
+    s_ref = rows.references
+    if s_ref is None:
+        s_ref = np.array([p.reference for p in rows.phases])
+    return (t0, seq, schedule, rows, target, s_ref, seq.gradient_parts(s_ref, target))
 
 
 def _objective_bound(qp: WindowQP, U: Array) -> float:

@@ -148,16 +148,32 @@ class SequenceQP:
             self._tail_invs[p] = out
         return out
 
-    def gradient(self, state: Array, s_ref: Array, capture_target: Array | None = None
-                 ) -> Array:
+    def gradient_parts(self, s_ref: Array, capture_target: Array | None = None
+                       ) -> tuple[Array, Array | None]:
+        """The terms of g (eq. 12) that do not depend on the state: Gr S_ref (N, 2) and, with
+        a terminal capture-point cost, Gxi xi_ref (N, 2) (read-only; a window's ticks share
+        them)."""
+        base = self.Gr @ s_ref
+        base.setflags(write=False)
+        if not self.capture_gain:
+            return base, None
+        if capture_target is None:
+            raise InputError(f'the sequence {self.label} has a terminal capture-point '
+                             'cost: its target is needed')
+        cap = np.multiply.outer(self.Gxi, capture_target)
+        cap.setflags(write=False)
+        return base, cap
+
+    def gradient(self, state: Array, s_ref: Array, capture_target: Array | None = None,
+                 parts: tuple[Array, Array | None] | None = None) -> Array:
         """g of eq. 12 (2N,) for the state (3, 2), the CoM references s_ref (N, 2) and, with
-        a terminal capture-point cost, its target xi_ref (2,)."""
-        g = self.Gs @ state + self.Gr @ s_ref
-        if self.capture_gain:
-            if capture_target is None:
-                raise InputError(f'the sequence {self.label} has a terminal capture-point '
-                                 'cost: its target is needed')
-            g += np.multiply.outer(self.Gxi, capture_target)
+        a terminal capture-point cost, its target xi_ref (2,); ``parts``: their terms made
+        beforehand (``gradient_parts`` of the same s_ref and target)."""
+        base, cap = self.gradient_parts(s_ref, capture_target) if parts is None else parts
+        g = self.Gs @ state
+        g += base
+        if cap is not None:
+            g += cap
         return g.T.ravel()
 
 
