@@ -85,6 +85,7 @@ class CaptureRegion:
         # plan 0.2 ms per phase (2 s for 5000 footsteps); the checks build those they reach
         self._a = schedule.starts
         self._b = schedule.ends
+        self._ab = np.stack((self._a, self._b))  # (2, phases), for ``reference``
 
     def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
         """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]."""
@@ -134,15 +135,12 @@ class CaptureRegion:
         # target: half its cost; the same floats): the phase holding t starts at or before
         # it (weight 1 - e^-omega (b - t)), the later ones after it, and all end after it
         i0, i1 = self._span(t, t)
-        k = i1 - i0
-        x = np.empty(2 * k)
-        np.subtract(self._a[i0:i1], t, out=x[:k])
-        x[0] = 0.0
-        np.subtract(self._b[i0:i1], t, out=x[k:])
+        x = self._ab[:, i0:i1] - t
+        x[0, 0] = 0.0
         x *= -self.omega
-        np.exp(x, out=x)  # upper (k,), lower (k,): never above 1
-        w = x[:k] - x[k:]
-        w[-1] = x[k - 1]  # and all phases after it
+        np.exp(x, out=x)  # upper, lower (k,): never above 1
+        w = x[0] - x[1]
+        w[-1] = x[0, -1]  # and all phases after it
         return w @ self.schedule.references[i0:i1]
 
     def margins(self, t: Array, xi: Array) -> Array:
