@@ -8,12 +8,17 @@ is the intersection of the two polygons, which is the single-support foot (it li
 double-support hull). If a neighbourhood spans two different single supports (sampling
 coarser than T_d), the sample falls back to the polygon at t_j and is counted in
 ``fallback_samples``.
+
+Which phase each sample gets, and the rows' layout, depend only on the sample times and
+phase starts relative to t0 (and on the edge counts of those phases): they are kept by that
+relative timing (``_STRUCTURES``, bounded), which recurs from one step cycle to the next and
+across plans of the same timing, so a window gathers its rows with a few array operations.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from operator import itemgetter
 from typing import NamedTuple
@@ -53,6 +58,8 @@ class WindowConstraints:
     centres: Array  # (N, 2) a point inside each sample's polygon (its vertex mean)
     fallback_samples: int
     references: Array | None = None  # (N, 2) S_ref of each sample's phase (read-only)
+    # (m, 2) where each row's n_x, n_y go in E_interleaved raveled (read-only, shared)
+    E_flat: NDArray[np.intp] | None = field(default=None, repr=False)
 
     @cached_property
     def sizes(self) -> list[int]:
@@ -85,7 +92,7 @@ class WindowConstraints:
         pinned jerks, eq. 16c, and lies in the past)."""
         if first <= 0:
             return self
-        r0 = int(np.searchsorted(self.sample, first))  # rows are ordered by sample
+        r0 = int(self.sample.searchsorted(first))  # rows are ordered by sample
         tail = WindowConstraints(
             sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
             e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
@@ -97,11 +104,12 @@ class WindowConstraints:
     @cached_property
     def E_interleaved(self) -> Array:
         """E of eq. 9, (m, 2N), acting on Z as an (N, 2) array raveled: [z^x_1, z^y_1, ...]."""
-        N = len(self.phases)
-        E = np.zeros((self.m, 2 * N))
-        base = np.arange(self.m) * (2 * N) + 2 * self.sample
-        np.put(E, base, self.normals[:, 0])
-        np.put(E, base + 1, self.normals[:, 1])
+        m, N = self.m, len(self.phases)
+        E = np.zeros((m, 2 * N))
+        at = self.E_flat
+        if at is None:  # row r: n_x, n_y at z_k, k its sample
+            at = (np.arange(m) * (2 * N) + 2 * self.sample)[:, None] + _XY
+        E.reshape(-1)[at] = self.normals
         return E
 
     def values(self, Zx: Array, Zy: Array) -> Array:
@@ -145,48 +153,39 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     """
     t_ns = to_ns(t0 + np.asarray(times))
     starts = schedule.starts_ns  # starts[0] is -inf (clamped): every search below is >= 1
-    fallback = 0
+    t0_ns = round(t0 * 1e9)
     if neighbourhood:
-        N = len(t_ns)
-        ends = np.empty(N + 2, dtype=np.int64)  # [t_0, t_1 .. t_N, t_N + 1 ns]
-        ends[0] = round(t0 * 1e9)
-        ends[1:N + 1] = t_ns
-        ends[N + 1] = t_ns[-1] + 1
-        chosen = starts.searchsorted(ends[:N], side='right') - 1  # the phase at (t_{j-1}, ..
-        last = starts.searchsorted(ends[2:], side='left') - 1  # ... and at (..., t_{j+1})
-        changes = np.flatnonzero(chosen != last)
-        if len(changes):  # a phase change nearby: the one single support among the phases
-            at = starts.searchsorted(t_ns, side='right') - 1
-            single = schedule.single
-            a, b = chosen[changes], last[changes]
-            one = b == a + 1  # one change (the usual case), at once
-            sa, sb = single[a], single[b]
-            pick = np.where(sa, a, b)
-            ok = one & (sa != sb)
-            chosen[changes[ok]] = pick[ok]
-            for j in changes[~one].tolist():  # several changes in the neighbourhood
-                singles = [p for p in range(int(chosen[j]), int(last[j]) + 1)
-                           if single[p]]
-                if len(singles) == 1:
-                    chosen[j] = singles[0]
-                else:
-                    chosen[j] = at[j]
-                    fallback += 1
-            bad = changes[one & (sa == sb)]  # two singles or none: the phase at t_j
-            chosen[bad] = at[bad]
-            fallback += len(bad)
+        # the phases [lo, hi) the samples' neighbourhoods reach; which of them each sample
+        # gets depends only on the times relative to t0 and on lo's kind (kinds alternate)
+        lo = int(starts.searchsorted(t0_ns, side='right')) - 1
+        hi = int(starts.searchsorted(int(t_ns[-1]) + 1, side='right'))
+        rel, rel_starts = t_ns - t0_ns, starts[lo:hi] - t0_ns
+        rel_starts[0] = 0  # phase lo started at or before t0: how long before changes nothing
+        key = (lo % 2, rel.tobytes(), rel_starts.tobytes())
+        structure = _STRUCTURES.get(key)
+        if structure is None:
+            structure = _structure(key, rel, rel_starts, schedule.single[lo:hi])
     else:
-        chosen = np.searchsorted(starts, t_ns, side='right') - 1
+        chosen = starts.searchsorted(t_ns, side='right') - 1
+        lo = int(chosen[0])
+        structure = _Structure(chosen - lo, 0)
     # rows: the chosen phases' edges, gathered from the schedule's stacked arrays
-    stack = schedule.stacked(int(chosen[0]), int(chosen.max()) + 1)
-    local = chosen - stack.lo
-    counts = stack.edge_counts.take(local)
-    sample, edge = _layout(schedule, counts)
-    rows = stack.row_start.take(local).take(sample) + edge
+    first = lo + structure.first
+    stack = schedule.stacked(first, lo + structure.last + 1)
+    local = structure.chosen + (lo - stack.lo)
+    counts = stack.edge_counts[first - stack.lo:lo + structure.last + 1 - stack.lo]
+    layout = structure.layouts.get(counts.tobytes())
+    if layout is None:
+        layout = structure.layout(counts, stack.edge_counts.take(local), t0_ns, t_ns)
+    sample, edge = layout.sample, layout.edge
+    rows = layout.rows + stack.row_start[first - stack.lo]
     local_list = local.tolist()
     phases = itemgetter(*local_list)(stack.phases) if len(local_list) > 1 else (
         tuple(stack.phases[p] for p in local_list))
-    t_us = ((t_ns + 500) // 1000).take(sample).tolist()
+    if layout.rel_us is not None and t0_ns % 1000 == 0:  # t0 on the us grid: exact
+        t_us = (layout.rel_us + t0_ns // 1000).tolist()
+    else:
+        t_us = ((t_ns + 500) // 1000).take(sample).tolist()
     row_list = rows.tolist()
     edges = itemgetter(*row_list)(stack.edge_ids) if len(row_list) > 1 else (
         tuple(stack.edge_ids[i] for i in row_list))
@@ -196,21 +195,95 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     return WindowConstraints(sample=sample, edge=edge, normals=stack.normals.take(rows, 0),
                              e=stack.offsets.take(rows), keys=keys, phases=phases,
                              centres=stack.centres.take(local, 0),
-                             references=references,
-                             fallback_samples=fallback)
+                             references=references, fallback_samples=structure.fallback,
+                             E_flat=layout.E_flat)
 
 
-def _layout(schedule: SupportSchedule, counts: NDArray[np.intp]) -> tuple[NDArray[np.intp],
-                                                                            NDArray[np.intp]]:
-    """(sample, edge) of every row for these edge counts per sample (the same few patterns
-    recur from window to window: kept by the schedule, read-only)."""
-    key = counts.tobytes()
-    cached = schedule.layouts.get(key)
-    if cached is None:
+_XY = np.array([0, 1])
+
+
+class _Layout(NamedTuple):
+    """(sample, edge) of every row, its row in the span of chosen phases' stacked edges, its
+    sample's time [us] from t0 (None unless t0 was on the us grid), and where its normal
+    goes in E_interleaved (``WindowConstraints.E_flat``)."""
+
+    sample: NDArray[np.intp]
+    edge: NDArray[np.intp]
+    rows: NDArray[np.intp]
+    rel_us: NDArray[np.int64] | None
+    E_flat: NDArray[np.intp]
+
+
+class _Structure:
+    """The neighbourhood rule's outcome for one relative timing: the phase of each sample
+    (``chosen``, from lo), the first and last of them, the fallback count, and the row
+    layouts for the edge counts of the phases first..last (read-only, shared)."""
+
+    __slots__ = ('chosen', 'first', 'last', 'fallback', 'layouts')
+
+    def __init__(self, chosen: NDArray[np.intp], fallback: int) -> None:
+        chosen.setflags(write=False)
+        self.chosen, self.fallback = chosen, fallback
+        self.first, self.last = int(chosen[0]), int(chosen.max())
+        self.layouts: dict[bytes, _Layout] = {}
+
+    def layout(self, span_counts: NDArray[np.intp], counts: NDArray[np.intp], t0_ns: int,
+               t_ns: NDArray[np.int64]) -> _Layout:
         m = int(counts.sum())
         sample = np.repeat(np.arange(len(counts)), counts)
         edge = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
-        sample.setflags(write=False)
-        edge.setflags(write=False)
-        cached = schedule.layouts[key] = (sample, edge)
-    return cached
+        start = np.cumsum(span_counts) - span_counts  # each phase's first row in the span
+        rows = start.take(self.chosen - self.first).take(sample) + edge
+        rel_us = None
+        if t0_ns % 1000 == 0:
+            rel_us = ((t_ns - t0_ns + 500) // 1000).take(sample)
+            rel_us.setflags(write=False)
+        N = len(counts)
+        E_flat = (np.arange(m) * (2 * N) + 2 * sample)[:, None] + _XY
+        for a in (sample, edge, rows, E_flat):
+            a.setflags(write=False)
+        out = self.layouts[span_counts.tobytes()] = _Layout(sample, edge, rows, rel_us, E_flat)
+        return out
+
+
+# structures by (lo's kind, sample times and phase starts in ns from t0): the same few
+# recur from window to window and from plan to plan (a walk's step cycle); bounded
+_STRUCTURES: dict[tuple, _Structure] = {}
+_STRUCTURES_MAX = 512  # about 7 KiB each (the default walk makes 206)
+
+
+def _structure(key: tuple, t_ns: NDArray[np.int64], starts: NDArray[np.int64],
+               single: NDArray[np.bool_]) -> _Structure:
+    """The phase of each sample (indices into ``starts``, times from t0 = 0): the one that
+    holds on (t_{j-1}, t_{j+1}), or the single support among them (module docstring)."""
+    N = len(t_ns)
+    ends = np.empty(N + 2, dtype=np.int64)  # [t_0, t_1 .. t_N, t_N + 1 ns]
+    ends[0] = 0
+    ends[1:N + 1] = t_ns
+    ends[N + 1] = t_ns[-1] + 1
+    fallback = 0
+    chosen = starts.searchsorted(ends[:N], side='right') - 1  # the phase at (t_{j-1}, ..
+    last = starts.searchsorted(ends[2:], side='left') - 1  # ... and at (..., t_{j+1})
+    changes = np.flatnonzero(chosen != last)
+    if len(changes):  # a phase change nearby: the one single support among the phases
+        at = starts.searchsorted(t_ns, side='right') - 1
+        a, b = chosen[changes], last[changes]
+        one = b == a + 1  # one change (the usual case), at once
+        sa, sb = single[a], single[b]
+        pick = np.where(sa, a, b)
+        ok = one & (sa != sb)
+        chosen[changes[ok]] = pick[ok]
+        for j in changes[~one].tolist():  # several changes in the neighbourhood
+            singles = [p for p in range(int(chosen[j]), int(last[j]) + 1) if single[p]]
+            if len(singles) == 1:
+                chosen[j] = singles[0]
+            else:
+                chosen[j] = at[j]
+                fallback += 1
+        bad = changes[one & (sa == sb)]  # two singles or none: the phase at t_j
+        chosen[bad] = at[bad]
+        fallback += len(bad)
+    if len(_STRUCTURES) >= _STRUCTURES_MAX:
+        _STRUCTURES.clear()
+    out = _STRUCTURES[key] = _Structure(chosen, fallback)
+    return out

@@ -261,7 +261,6 @@ class SupportSchedule:
         self._built: dict[int, SupportPhase] = {}
         self._corners: dict[int, Array] = {}
         self._stack: PhaseStack | None = None
-        self.layouts: dict = {}  # row layouts of windows by edge counts (constraints.py)
         self.phases: Sequence[SupportPhase] = _Phases(self)
 
     @cached_property
@@ -317,7 +316,7 @@ class SupportSchedule:
 
     def index_at(self, t: float) -> int:
         """Index of the phase holding at time t (phases are half-open [start, end))."""
-        return max(int(np.searchsorted(self.starts, t, side='right')) - 1, 0)
+        return max(int(self.starts.searchsorted(t, side='right')) - 1, 0)
 
     def phase_at(self, t: float) -> SupportPhase:
         return self.phase(self.index_at(t))

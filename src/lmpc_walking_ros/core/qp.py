@@ -106,6 +106,7 @@ class SequenceQP:
         # with the 40 sequences of the variable scheme)
         self._pin_blocks: dict[int, tuple[Array, Array]] = {}
         self._tail_invs: dict[int, Array] = {}
+        self._pinned: dict[int, Array] = {}
 
     @property
     def intervals(self) -> tuple[float, ...]:
@@ -125,6 +126,15 @@ class SequenceQP:
         self._pin_blocks[P] = (S, L)
         return S, L
 
+    def pinned_index(self, p: int) -> Array:
+        """Indices of U^x_0..U^x_{p-1} and U^y_0..U^y_{p-1} in U (read-only, made once per
+        pin count)."""
+        out = self._pinned.get(p)
+        if out is None:
+            out = self._pinned[p] = np.concatenate((np.arange(p), self.N + np.arange(p)))
+            out.setflags(write=False)
+        return out
+
     def Pu_tail_inv(self, p: int) -> Array:
         """inv(Pu[p:, p:]): the ZMP of samples p.. to the free jerks when U_0..U_{p-1} are
         pinned (eq. 14 with eq. 16c; made once per pin count, kept by the sequence)."""
@@ -138,16 +148,32 @@ class SequenceQP:
             self._tail_invs[p] = out
         return out
 
-    def gradient(self, state: Array, s_ref: Array, capture_target: Array | None = None
-                 ) -> Array:
+    def gradient_parts(self, s_ref: Array, capture_target: Array | None = None
+                       ) -> tuple[Array, Array | None]:
+        """The terms of g (eq. 12) that do not depend on the state: Gr S_ref (N, 2) and, with
+        a terminal capture-point cost, Gxi xi_ref (N, 2) (read-only; a window's ticks share
+        them)."""
+        base = self.Gr @ s_ref
+        base.setflags(write=False)
+        if not self.capture_gain:
+            return base, None
+        if capture_target is None:
+            raise InputError(f'the sequence {self.label} has a terminal capture-point '
+                             'cost: its target is needed')
+        cap = np.multiply.outer(self.Gxi, capture_target)
+        cap.setflags(write=False)
+        return base, cap
+
+    def gradient(self, state: Array, s_ref: Array, capture_target: Array | None = None,
+                 parts: tuple[Array, Array | None] | None = None) -> Array:
         """g of eq. 12 (2N,) for the state (3, 2), the CoM references s_ref (N, 2) and, with
-        a terminal capture-point cost, its target xi_ref (2,)."""
-        g = self.Gs @ state + self.Gr @ s_ref
-        if self.capture_gain:
-            if capture_target is None:
-                raise InputError(f'the sequence {self.label} has a terminal capture-point '
-                                 'cost: its target is needed')
-            g += np.multiply.outer(self.Gxi, capture_target)
+        a terminal capture-point cost, its target xi_ref (2,); ``parts``: their terms made
+        beforehand (``gradient_parts`` of the same s_ref and target)."""
+        base, cap = self.gradient_parts(s_ref, capture_target) if parts is None else parts
+        g = self.Gs @ state
+        g += base
+        if cap is not None:
+            g += cap
         return g.T.ravel()
 
 
@@ -214,8 +240,8 @@ class WindowQP:
 
     @cached_property
     def pinned_vars(self) -> Array:
-        p, N = self.n_pins, self.seq.N
-        return np.concatenate((np.arange(p), N + np.arange(p)))
+        """Indices of U^x_0..U^x_{p-1}, U^y_0..U^y_{p-1} (read-only, kept by the sequence)."""
+        return self.seq.pinned_index(self.n_pins)
 
     @cached_property
     def A_eq(self) -> Array:
@@ -226,7 +252,7 @@ class WindowQP:
 
     @cached_property
     def b_eq(self) -> Array:
-        return np.concatenate((self.pins[:, 0], self.pins[:, 1]))
+        return self.pins.T.flatten()  # [pins x; pins y]
 
     @property
     def n(self) -> int:

@@ -86,6 +86,7 @@ class CaptureRegion:
         self._a = schedule.starts
         self._b = schedule.ends
         self._memo: tuple | None = None  # the last span (see ``_span``)
+        self._ab = np.stack((self._a, self._b))  # (2, phases), for ``reference``
 
     def _span(self, t_min: float, t_max: float) -> tuple[int, int]:
         """Phases [i0, i1) that weigh on V(t) for t in [t_min, t_max]. The last answer is
@@ -142,8 +143,16 @@ class CaptureRegion:
         ZMP at the support centres). Each S_ref,i lies in P_i, so xi_ref(t) lies in V(t),
         and it moves continuously with t (the weights do): the terminal target of the QP's
         capture-point cost (qp.SequenceQP)."""
+        # ``weights`` for one instant, its two exponentials in one call (every window's
+        # target: half its cost; the same floats): the phase holding t starts at or before
+        # it (weight 1 - e^-omega (b - t)), the later ones after it, and all end after it
         i0, i1 = self._span(t, t)
-        w = self.weights(np.array([t]), i0, i1)[0]
+        x = self._ab[:, i0:i1] - t
+        x[0, 0] = 0.0
+        x *= -self.omega
+        np.exp(x, out=x)  # upper, lower (k,): never above 1
+        w = x[0] - x[1]
+        w[-1] = x[0, -1]  # and all phases after it
         return w @ self.schedule.references[i0:i1]
 
     def margins(self, t: Array, xi: Array, span: tuple[float, float] | None = None) -> Array:
