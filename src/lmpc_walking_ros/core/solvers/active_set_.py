@@ -27,6 +27,7 @@ plan: the hot start's path is taken.
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -35,7 +36,7 @@ from scipy.linalg import lapack as _lapack
 
 from ..feasible import feasible_point, select_guess, shifted_feasible
 from ..lip import Array
-from ..qp import WindowQP
+from ..qp import SequenceQP, WindowQP
 from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
 
 
@@ -51,26 +52,51 @@ class ActiveSetSettings:
     dependent_tol: float = 1e-12  # relative pivot below which an added row is dependent
 
 
+class _Basis:
+    """What a solve reads of its sequence, in the solver's layout (made once per sequence).
+
+    Iterates are (2, 2N) arrays ``UZ``: row 0 the x axis, row 1 the y axis; columns 0..N-1
+    the jerks U, N..2N-1 the ZMP Z at the samples. A multiplier's effect on U and Z (the
+    step H^-1 a lam and Pu H^-1 a lam) is one row of A (a pinned jerk i: [H^-1 e_i,
+    H^-1 Pu^T e_i]) or of B (a ZMP row at sample k: [H^-1 Pu^T e_k, G e_k], times its
+    normal), so that the minimiser on W costs one product with W's rows gathered.
+    """
+
+    __slots__ = ('A', 'B', 'G', 'HinvPuT', 'N')
+
+    def __init__(self, seq: SequenceQP) -> None:
+        Hinv, HinvPuT = seq.H_inv_axis, seq.HinvPuT
+        self.N = seq.N
+        self.A = np.hstack((Hinv.T, HinvPuT))  # (N, 2N); also -g^T A = U_unc, Z_unc - Zs
+        self.B = np.hstack((HinvPuT.T, seq.G.T))  # (N, 2N)
+        self.G, self.HinvPuT = seq.G, HinvPuT
+        for arr in (self.A, self.B):
+            arr.setflags(write=False)
+
+
 class _WorkingSet:
     """W = the 2P pins (U^x_0..U^x_{P-1}, then U^y) and ZMP rows; S, its factor L and the
     right-hand side -(A_W U_unc + c_W) of the multipliers, in that order."""
 
-    def __init__(self, qp: WindowQP, z_unc: Array, u_unc: Array) -> None:
-        seq = qp.seq
-        self.G, self.HinvPuT, self.Hinv = seq.G, seq.HinvPuT, seq.H_inv_axis
+    __slots__ = ('A', 'B', 'G', 'HinvPuT', 'L', 'N', 'P', 'S', 'UZ_unc', 'e', 'k', 'kR',
+                 'members', 'n2', 'nR', 'p', 'rhs', 'BR')
+
+    def __init__(self, qp: WindowQP, basis: _Basis, UZ_unc: Array) -> None:
+        self.A, self.B, self.G, self.HinvPuT = basis.A, basis.B, basis.G, basis.HinvPuT
+        self.N = basis.N
         rows = qp.rows
         self.k, self.n2, self.e = rows.sample, rows.normals, rows.e
-        self.z_unc = z_unc
+        self.UZ_unc = UZ_unc
         self.P = P = qp.n_pins
         self.p = 2 * P
         self.members: list[int] = []
         self._set_rows(self.k[:0], self.n2[:0])
         if P:
-            self.S, self.L = seq.pin_block(P)
-            self.rhs = (u_unc[:P] - qp.pins).T.ravel()  # x pins, then y pins
+            self.S, self.L = qp.seq.pin_block(P)
+            self.rhs = (UZ_unc[:, :P] - qp.pins.T).ravel()  # x pins, then y pins
         else:
-            self.S = self.L = np.zeros((0, 0))
-            self.rhs = np.zeros(0)
+            self.S = self.L = _EMPTY2
+            self.rhs = _EMPTY
 
     @property
     def size(self) -> int:
@@ -82,8 +108,7 @@ class _WorkingSet:
 
     def _set_rows(self, k: Array, n: Array) -> None:
         self.kR, self.nR = k, n
-        self.GR = self.G.take(k, 1)  # (N, w): Pu H^-1 Pu^T at the members' samples
-        self.HR = self.HinvPuT.take(k, 1)  # (N, w): H^-1 Pu^T there
+        self.BR = self.B.take(k, 0)  # (w, 2N): the members' rows of B
 
     def _column(self, r: int) -> tuple[Array, float, float]:
         """a_r^T H^-1 a_w for the members w, a_r^T H^-1 a_r, and c_r at U_unc."""
@@ -94,20 +119,23 @@ class _WorkingSet:
             parts += [n[0] * h, n[1] * h]
         if self.members:
             parts.append(np.dot(self.nR, n) * self.G[k].take(self.kR))
-        s = np.concatenate(parts) if parts else np.zeros(0)
-        c = float(n @ self.z_unc[k]) + float(self.e[r])
+        s = np.concatenate(parts) if parts else _EMPTY
+        z = self.UZ_unc[:, self.N + k]
+        c = float(n @ z) + float(self.e[r])
         return s, float(self.G[k, k]), c
 
-    def start(self, members: list[int], tol: float) -> None:
+    def start(self, members: list[int], tol: float) -> Array | None:
         """Add ``members`` at once (one small factorisation); if one of them is dependent,
-        add them one by one instead (the dependent ones are left out)."""
+        add them one by one instead (the dependent ones are left out). Returns the
+        multipliers of the minimiser on the new W when they came with the factorisation
+        (None: call ``multipliers``)."""
         if not members:
-            return
+            return None
         r = np.array(members, dtype=np.intp)
         k, n = self.k.take(r), self.n2.take(r, 0)
         rows = np.dot(n, n.T) * self.G.take(k, 0).take(k, 1)
-        z = self.z_unc.take(k, 0)
-        c = n[:, 0] * z[:, 0] + n[:, 1] * z[:, 1] + self.e.take(r)
+        z = self.UZ_unc.take(k + self.N, 1)  # (2, |r|): Z_unc at the rows' samples
+        c = n[:, 0] * z[0] + n[:, 1] * z[1] + self.e.take(r)
         if self.p:
             p, w = self.p, self.p + len(members)
             h = self.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
@@ -117,17 +145,21 @@ class _WorkingSet:
             S[self.P:p, p:] = h * n[:, 1]
             S[p:, :p] = S[:p, p:].T
             S[p:, p:] = rows
+            rhs = np.concatenate((self.rhs, c))
         else:
-            S = rows
-        L, info = _lapack.dpotrf(S, lower=1, clean=1)
+            S, rhs = rows, c
+        # S lam = -(A_W U_unc + c_W): potrf and potrs in one call (L: the lower triangle,
+        # the only one LAPACK reads of it here)
+        L, lam, info = _posv(S, rhs, lower=1)
         if info != 0 or min(L.diagonal().tolist()) ** 2 <= tol * max(S.diagonal().tolist()):
             for m in members:
                 self.add(m, tol)
-            return
-        self.S, self.L = S, L
-        self.rhs = np.concatenate((self.rhs, c)) if self.p else c
+            return None
+        self.S, self.L, self.rhs = S, L, rhs
         self.members = list(members)
         self._set_rows(k, n)
+        lam *= -1.0
+        return lam
 
     def add(self, r: int, tol: float) -> bool:
         """Append ZMP row r (O(|W|^2)); False, and no change, if it is dependent on W."""
@@ -159,7 +191,7 @@ class _WorkingSet:
         keep = np.delete(np.arange(self.size), self.p + position)
         self.S = self.S[np.ix_(keep, keep)]
         self.rhs = self.rhs[keep]
-        self.L = np.linalg.cholesky(self.S) if len(keep) else np.zeros((0, 0))
+        self.L = np.linalg.cholesky(self.S) if len(keep) else _EMPTY2
         del self.members[position]
         self._refresh()
 
@@ -168,18 +200,21 @@ class _WorkingSet:
         lam, _ = _lapack.dpotrs(self.L, self.rhs, lower=1)
         return -lam
 
-    def effect(self, lam: Array) -> tuple[Array, Array]:
-        """(N, 2) each: Pu_bar H^-1 A_W^T lam and H^-1 A_W^T lam, the changes of Z and U
-        from the unconstrained minimiser."""
-        P, p = self.P, self.p
-        weighted = self.nR * lam[p:, None]  # (w, 2): n_r lam_r
-        dZ = np.dot(self.GR, weighted)
-        dU = np.dot(self.HR, weighted)
-        if P:
-            lam_p = lam[:p].reshape(2, P).T  # (P, 2): x pins, y pins
-            dZ += self.HinvPuT[:P].T @ lam_p
-            dU += self.Hinv[:, :P] @ lam_p
-        return dZ, dU
+    def minimiser(self, lam: Array) -> Array:
+        """(2, 2N): U and Z of the minimiser on W, U_unc + H^-1 A_W^T lam and its ZMP."""
+        weighted = self.nR * lam[self.p:, None]  # (w, 2): n_r lam_r
+        UZ = np.dot(weighted.T, self.BR)
+        if self.P:  # x pins, then y pins
+            UZ += np.dot(lam[:self.p].reshape(2, self.P), self.A[:self.P])
+        UZ += self.UZ_unc
+        return UZ
+
+
+_EMPTY = np.zeros(0)
+_EMPTY2 = np.zeros((0, 0))
+for _arr in (_EMPTY, _EMPTY2):
+    _arr.setflags(write=False)
+_posv = _lapack.dposv
 
 
 class ActiveSetSolver:
@@ -207,34 +242,63 @@ class ActiveSetSolver:
                 changes['time_limit'] = options.time_limit
             settings = replace(settings, **changes)
         self.settings = settings
+        # per sampling sequence (weakly: a rebuild's new sequences replace the old ones)
+        self._bases: weakref.WeakKeyDictionary[SequenceQP, _Basis] = \
+            weakref.WeakKeyDictionary()
+
+    def prepare(self, scheme) -> None:
+        """Make what a solve reads of each sequence of ``scheme`` ahead of the first tick."""
+        for seq in scheme.sequences:
+            self._basis(seq)
+
+    def _basis(self, seq: SequenceQP) -> _Basis:
+        basis = self._bases.get(seq)
+        if basis is None:
+            basis = self._bases[seq] = _Basis(seq)
+        return basis
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
-        rows = qp.rows
-        E, e = qp.E_interleaved, rows.e  # problem data, like E_bar for the dense backends
         cfg = self.settings
         clock = cfg.clock
         t_start = clock()
+        rows = qp.rows
         guess: list[int] = []
-        if warm is not None and warm.active_rows is not None:
-            guess = warm.active_rows.tolist()  # a working set of this window: usable as it is
-        elif warm is not None and warm.active_keys:
-            index = rows.index
-            found = [index.get(k) for k in warm.active_keys]
-            guess = select_guess(qp, [r for r in found if r is not None])
-        shifted = warm.U if warm is not None and cfg.anchored else None
+        if warm is not None:
+            if warm.active_rows is not None:
+                guess = warm.active_rows.tolist()  # a working set of this window, as it is
+            elif warm.active_keys:
+                get = rows.index.get
+                found = [r for r in map(get, warm.active_keys) if r is not None]
+                guess = select_guess(qp, found)
+            shifted = warm.U if cfg.anchored else None
+        else:
+            shifted = None
         seq, p = qp.seq, qp.n_eq
-        N = seq.N
-        Pu = seq.prediction.Pu
-        H, g2 = seq.H_axis, qp.g.reshape(2, N).T
-        # the unconstrained minimiser and its ZMP, as (N, 2) arrays
-        U_unc = -(seq.H_inv_axis @ g2)
-        Z_unc = qp.Zs2 + Pu @ U_unc
+        basis = self._bases.get(seq) or self._basis(seq)
+        N = basis.N
+        k_all, e = rows.sample, rows.e
+        kz = k_all + N  # the rows' ZMP columns in UZ
+        nT = rows.normals.T  # (2, m)
+        g2 = qp.g.reshape(2, N)
+        Zs2 = qp.Zs2
 
-        def values(Z: Array) -> Array:  # E Z + e (eq. 9), all rows at once
-            return np.dot(E, Z.ravel()) + e
+        def values(UZ: Array) -> Array:  # E Z + e (eq. 9), all rows at once
+            z = UZ.take(kz, 1)  # (2, m)
+            z *= nT
+            c = z[0] + z[1]
+            c += e
+            return c
 
-        def objective(U2: Array) -> float:  # eq. 12 on (N, 2) jerks
-            return float(0.5 * np.vdot(U2, H @ U2) + np.vdot(g2, U2))
+        def objective(UZ: Array) -> float:  # eq. 12 on (N, 2) jerks
+            U2 = UZ[:, :N].T
+            return float(0.5 * np.vdot(U2, seq.H_axis @ U2) + np.vdot(g2.T, U2))
+
+        def at(U: Array) -> Array:  # (2, 2N): jerks U (2N,) and their ZMP
+            U2 = U.reshape(2, N).T
+            UZ = np.empty((2, 2 * N))
+            UZ[:, :N] = U2.T
+            UZ[:, N:] = (Zs2 + seq.prediction.Pu @ U2).T
+            return UZ
 
         anchor: _Anchor | None = None
 
@@ -242,29 +306,30 @@ class ActiveSetSolver:
             nonlocal anchor
             if anchor is None:
                 U0, tight = shifted_feasible(qp, shifted)
-                U2 = U0.reshape(2, N).T
-                anchor = _Anchor(U2, qp.Zs2 + Pu @ U2, objective(U2), tight)
+                UZ = at(U0)
+                anchor = _Anchor(UZ, objective(UZ), tight)
             return anchor
 
-        ws = _WorkingSet(qp, Z_unc, U_unc)
-        ws.start(guess, cfg.dependent_tol)
-        excluded = np.zeros(qp.m, dtype=bool)  # rows in W, or found dependent on W
-        excluded.put(ws.members, True)
+        # the unconstrained minimiser and its ZMP: U_unc = -H^-1 g, Z_unc = Zs + Pu U_unc
+        UZ_unc = np.dot(g2, basis.A)
+        UZ_unc *= -1.0
+        UZ_unc[:, N:] += Zs2.T
+        ws = _WorkingSet(qp, basis, UZ_unc)
+        lam_start = ws.start(guess, cfg.dependent_tol)
+        excluded: Array | None = None  # rows in W, or found dependent on W (made on demand)
 
-        def restart(a: _Anchor) -> tuple[_WorkingSet, Array]:
+        def restart(a: _Anchor) -> _WorkingSet:
             """W := the rows tight at the anchored point (a valid primal start)."""
-            w = _WorkingSet(qp, Z_unc, U_unc)
+            w = _WorkingSet(qp, basis, UZ_unc)
             w.start(a.tight.tolist(), cfg.dependent_tol)
-            ex = np.zeros(qp.m, dtype=bool)
-            ex.put(w.members, True)
-            return w, ex
+            return w
 
         tol = cfg.primal_tol
-        U: Array | None = None
-        Z = c = Z_unc
+        UZ: Array | None = None  # the iterate
+        c = _EMPTY
         changes = iterations = 0
         status = SolverStatus.MAX_ITER
-        lam = np.zeros(0)
+        lam = _EMPTY
         while iterations < cfg.max_iter:
             # at least one step, whatever the time: else a budget below the cost of one
             # iteration would freeze the plan at the shifted previous one, tick after tick
@@ -273,25 +338,30 @@ class ActiveSetSolver:
                 break
             iterations += 1
             if ws.size:  # the minimiser on W: U_W = U_unc + H^-1 A_W^T lam
-                lam = ws.multipliers()
-                dZ, dU = ws.effect(lam)
-                Z_w = Z_unc + dZ
+                if lam_start is not None:
+                    lam, lam_start = lam_start, None
+                else:
+                    lam = ws.multipliers()
+                UZ_w = ws.minimiser(lam)
             else:
-                lam = np.zeros(0)
-                Z_w, dU = Z_unc, None
-            c_w = values(Z_w)
+                lam, UZ_w = _EMPTY, UZ_unc
+            c_w = values(UZ_w)
             r, alpha = -1, 1.0
             # rows in W sit at zero, so one minimum tells whether the step is blocked
-            violated = None if c_w.min() >= -tol else (c_w < -tol) & ~excluded
-            blocked = violated is not None and bool(violated.any())
-            start = U is None  # the first step, from the hot start
-            U_from = U
+            blocked = False
+            if float(c_w.min()) < -tol:
+                if excluded is None:
+                    excluded = np.zeros(qp.m, dtype=bool)
+                    excluded.put(ws.members, True)
+                violated = (c_w < -tol) & ~excluded
+                blocked = bool(violated.any())
+            start = UZ is None  # the first step, from the hot start
+            UZ_from = UZ
             if blocked:  # the step towards U_W is blocked
-                if U_from is None:  # U_0 of eq. 14 with the guess active
+                if UZ_from is None:  # U_0 of eq. 14 with the guess active
                     U0, _ = feasible_point(qp, ws.members)
-                    U_from = U0.reshape(2, N).T
-                    Z = qp.Zs2 + Pu @ U_from
-                    c = values(Z)
+                    UZ_from = at(U0)
+                    c = values(UZ_from)
                 decrease = c - c_w
                 idx = np.flatnonzero(violated & (decrease > 0.0))
                 if len(idx):
@@ -299,14 +369,13 @@ class ActiveSetSolver:
                     j = int(ratios.argmin())
                     alpha = min(1.0, max(0.0, float(ratios[j])))
                     r = int(idx[j])
-            U_w = U_unc if dU is None else U_unc + dU
             if alpha == 1.0:
-                U_new, Z_new, c_new = U_w, Z_w, c_w
+                UZ_new, c_new = UZ_w, c_w
             elif alpha > 0.0:
-                U_new = U_from + alpha * (U_w - U_from)
-                Z_new, c_new = Z + alpha * (Z_w - Z), c + alpha * (c_w - c)
+                UZ_new = UZ_from + alpha * (UZ_w - UZ_from)
+                c_new = c + alpha * (c_w - c)
             else:
-                U_new, Z_new, c_new = U_from, Z, c
+                UZ_new, c_new = UZ_from, c
             if start and shifted is not None and (blocked or not self._optimal(lam, p)):
                 # Anytime safety: the hot start did not end at the optimum. Iterate from
                 # the better of its first step and the shifted previous plan made feasible,
@@ -316,50 +385,57 @@ class ActiveSetSolver:
                 # 44(3), 1999). From a point off W's affine set the step towards U_W need
                 # not descend, hence the restart with a new W rather than a step.
                 a = anchored()
-                if objective(U_new) > a.q:
-                    ws, excluded = restart(a)
-                    U, Z, c = a.U.copy(), a.Z, values(a.Z)
-                    lam = np.zeros(0)
+                if objective(UZ_new) > a.q:
+                    ws = restart(a)
+                    excluded = np.zeros(qp.m, dtype=bool)
+                    excluded.put(ws.members, True)
+                    UZ, c = a.UZ.copy(), values(a.UZ)
+                    lam = _EMPTY
                     iterations -= 1  # the hot start made no step
                     continue
-            U, Z, c = U_new, Z_new, c_new
+            UZ, c = UZ_new, c_new
             if r >= 0:  # a blocking row joins W (or is dependent on it and cannot block)
                 changes += ws.add(r, cfg.dependent_tol)
-                excluded[r] = True
+                excluded[r] = True  # type: ignore[index]  (made when a row was violated)
                 continue
             if self._optimal(lam, p):
                 status = SolverStatus.OPTIMAL
                 break
             lam_in = lam[p:].tolist()
             worst = lam_in.index(min(lam_in))
+            if excluded is None:
+                excluded = np.zeros(qp.m, dtype=bool)
+                excluded.put(ws.members, True)
             excluded[ws.members[worst]] = False  # the most negative multiplier leaves W
             ws.remove(worst)
             changes += 1
-        if U is None:  # stopped before the first step
+        if UZ is None:  # stopped before the first step
             if shifted is not None:  # the shifted plan, made feasible, with its tight rows
                 a = anchored()
-                ws, _ = restart(a)
-                U = a.U
+                ws = restart(a)
+                UZ = a.UZ
             else:  # U_0 of eq. 14 with the guess active
                 U0, _ = feasible_point(qp, ws.members)
-                U = U0.reshape(2, N).T
-            lam = np.zeros(0)
+                UZ = at(U0)
+            lam = _EMPTY
         multipliers = np.zeros(qp.m)
-        eq = np.zeros(p)
+        eq = _EMPTY
+        members = ws.members
         if len(lam) == ws.size:  # the multipliers of the last minimiser, for the final W
-            multipliers.put(ws.members, lam[p:])
+            if members:
+                multipliers.put(members, lam[p:])
             eq = lam[:p]
-        return QPSolution(U=U.T.ravel(), multipliers=multipliers,
-                          active=np.array(sorted(ws.members), dtype=np.intp), status=status,
+        return QPSolution(U=UZ[:, :N].ravel(), multipliers=multipliers,
+                          active=np.array(sorted(members), dtype=np.intp), status=status,
                           iterations=iterations, solve_time=clock() - t_start,
                           solver=self.name, active_set_changes=changes, eq_multipliers=eq)
 
     def _optimal(self, lam: Array, p: int) -> bool:
         """The minimiser on W is optimal: no multiplier of a ZMP row is negative."""
-        lam_in = lam[p:]
-        if not len(lam_in):
+        if len(lam) <= p:
             return True
-        low, high = float(lam_in.min()), float(lam_in.max())
+        lam_in = lam[p:].tolist()
+        low, high = min(lam_in), max(lam_in)
         return low >= -self.settings.dual_tol * max(1.0, high, -low)
 
 
@@ -367,7 +443,6 @@ class ActiveSetSolver:
 class _Anchor:
     """The shifted previous plan made feasible (``feasible.shifted_feasible``)."""
 
-    U: Array  # (N, 2)
-    Z: Array  # (N, 2) its ZMP
+    UZ: Array  # (2, 2N): its jerks and ZMP
     q: float  # its objective (eq. 12)
     tight: Array  # rows tight at it
