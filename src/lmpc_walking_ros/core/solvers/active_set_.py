@@ -27,7 +27,6 @@ plan: the hot start's path is taken.
 from __future__ import annotations
 
 import time
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -62,15 +61,17 @@ class _Basis:
     normal), so that the minimiser on W costs one product with W's rows gathered.
     """
 
-    __slots__ = ('A', 'B', 'G', 'HinvPuT', 'N')
+    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'N')
 
     def __init__(self, seq: SequenceQP) -> None:
         Hinv, HinvPuT = seq.H_inv_axis, seq.HinvPuT
         self.N = seq.N
-        self.A = np.hstack((Hinv.T, HinvPuT))  # (N, 2N); also -g^T A = U_unc, Z_unc - Zs
+        self.A = np.hstack((Hinv.T, HinvPuT))  # (N, 2N)
+        self.A_neg = -self.A  # g^T A_neg = [U_unc, Z_unc - Zs] (one axis a row)
         self.B = np.hstack((HinvPuT.T, seq.G.T))  # (N, 2N)
+        self.B0 = self.B[:0]  # B's rows of an empty W
         self.G, self.HinvPuT = seq.G, HinvPuT
-        for arr in (self.A, self.B):
+        for arr in (self.A, self.A_neg, self.B):
             arr.setflags(write=False)
 
 
@@ -78,19 +79,18 @@ class _WorkingSet:
     """W = the 2P pins (U^x_0..U^x_{P-1}, then U^y) and ZMP rows; S, its factor L and the
     right-hand side -(A_W U_unc + c_W) of the multipliers, in that order."""
 
-    __slots__ = ('A', 'B', 'G', 'HinvPuT', 'L', 'N', 'P', 'S', 'UZ_unc', 'e', 'k', 'kR',
-                 'members', 'n2', 'nR', 'p', 'rhs', 'BR')
+    __slots__ = ('BR', 'L', 'P', 'S', 'UZ_unc', 'basis', 'e', 'k', 'kR', 'members', 'n2',
+                 'nR', 'p', 'rhs')
 
     def __init__(self, qp: WindowQP, basis: _Basis, UZ_unc: Array) -> None:
-        self.A, self.B, self.G, self.HinvPuT = basis.A, basis.B, basis.G, basis.HinvPuT
-        self.N = basis.N
+        self.basis = basis
         rows = qp.rows
         self.k, self.n2, self.e = rows.sample, rows.normals, rows.e
         self.UZ_unc = UZ_unc
-        self.P = P = qp.n_pins
+        self.P = P = len(qp.pins)
         self.p = 2 * P
         self.members: list[int] = []
-        self._set_rows(self.k[:0], self.n2[:0])
+        self.kR, self.nR, self.BR = _EMPTY_K, _EMPTY_N, basis.B0
         if P:
             self.S, self.L = qp.seq.pin_block(P)
             self.rhs = (UZ_unc[:, :P] - qp.pins.T).ravel()  # x pins, then y pins
@@ -108,21 +108,21 @@ class _WorkingSet:
 
     def _set_rows(self, k: Array, n: Array) -> None:
         self.kR, self.nR = k, n
-        self.BR = self.B.take(k, 0)  # (w, 2N): the members' rows of B
+        self.BR = self.basis.B.take(k, 0)  # (w, 2N): the members' rows of B
 
     def _column(self, r: int) -> tuple[Array, float, float]:
         """a_r^T H^-1 a_w for the members w, a_r^T H^-1 a_r, and c_r at U_unc."""
-        k, n = int(self.k[r]), self.n2[r]
+        k, n, G = int(self.k[r]), self.n2[r], self.basis.G
         parts = []
         if self.P:
-            h = self.HinvPuT[:self.P, k]
+            h = self.basis.HinvPuT[:self.P, k]
             parts += [n[0] * h, n[1] * h]
         if self.members:
-            parts.append(np.dot(self.nR, n) * self.G[k].take(self.kR))
+            parts.append(np.dot(self.nR, n) * G[k].take(self.kR))
         s = np.concatenate(parts) if parts else _EMPTY
-        z = self.UZ_unc[:, self.N + k]
+        z = self.UZ_unc[:, self.basis.N + k]
         c = float(n @ z) + float(self.e[r])
-        return s, float(self.G[k, k]), c
+        return s, float(G[k, k]), c
 
     def start(self, members: list[int], tol: float) -> Array | None:
         """Add ``members`` at once (one small factorisation); if one of them is dependent,
@@ -131,14 +131,15 @@ class _WorkingSet:
         (None: call ``multipliers``)."""
         if not members:
             return None
+        basis = self.basis
         r = np.array(members, dtype=np.intp)
         k, n = self.k.take(r), self.n2.take(r, 0)
-        rows = np.dot(n, n.T) * self.G.take(k, 0).take(k, 1)
-        z = self.UZ_unc.take(k + self.N, 1)  # (2, |r|): Z_unc at the rows' samples
+        rows = np.dot(n, n.T) * basis.G.take(k, 0).take(k, 1)
+        z = self.UZ_unc.take(k + basis.N, 1)  # (2, |r|): Z_unc at the rows' samples
         c = n[:, 0] * z[0] + n[:, 1] * z[1] + self.e.take(r)
         if self.p:
             p, w = self.p, self.p + len(members)
-            h = self.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
+            h = basis.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
             S = np.empty((w, w))
             S[:p, :p] = self.S
             S[:self.P, p:] = h * n[:, 0]
@@ -205,16 +206,19 @@ class _WorkingSet:
         weighted = self.nR * lam[self.p:, None]  # (w, 2): n_r lam_r
         UZ = np.dot(weighted.T, self.BR)
         if self.P:  # x pins, then y pins
-            UZ += np.dot(lam[:self.p].reshape(2, self.P), self.A[:self.P])
+            UZ += np.dot(lam[:self.p].reshape(2, self.P), self.basis.A[:self.P])
         UZ += self.UZ_unc
         return UZ
 
 
 _EMPTY = np.zeros(0)
 _EMPTY2 = np.zeros((0, 0))
-for _arr in (_EMPTY, _EMPTY2):
+_EMPTY_K = np.zeros(0, dtype=np.intp)
+_EMPTY_N = np.zeros((0, 2))
+for _arr in (_EMPTY, _EMPTY2, _EMPTY_K, _EMPTY_N):
     _arr.setflags(write=False)
 _posv = _lapack.dposv
+_MAX_BASES = 256  # sequences whose _Basis a solver keeps (40 in the shipped scheme)
 
 
 class ActiveSetSolver:
@@ -242,9 +246,9 @@ class ActiveSetSolver:
                 changes['time_limit'] = options.time_limit
             settings = replace(settings, **changes)
         self.settings = settings
-        # per sampling sequence (weakly: a rebuild's new sequences replace the old ones)
-        self._bases: weakref.WeakKeyDictionary[SequenceQP, _Basis] = \
-            weakref.WeakKeyDictionary()
+        # per sampling sequence (a plain dict, read every solve; emptied when a rebuild's new
+        # sequences have pushed it past _MAX_BASES, so that old ones are not kept)
+        self._bases: dict[SequenceQP, _Basis] = {}
 
     def prepare(self, scheme) -> None:
         """Make what a solve reads of each sequence of ``scheme`` ahead of the first tick."""
@@ -254,6 +258,8 @@ class ActiveSetSolver:
     def _basis(self, seq: SequenceQP) -> _Basis:
         basis = self._bases.get(seq)
         if basis is None:
+            if len(self._bases) >= _MAX_BASES:
+                self._bases.clear()
             basis = self._bases[seq] = _Basis(seq)
         return basis
 
@@ -311,8 +317,7 @@ class ActiveSetSolver:
             return anchor
 
         # the unconstrained minimiser and its ZMP: U_unc = -H^-1 g, Z_unc = Zs + Pu U_unc
-        UZ_unc = np.dot(g2, basis.A)
-        UZ_unc *= -1.0
+        UZ_unc = np.dot(g2, basis.A_neg)
         UZ_unc[:, N:] += Zs2.T
         ws = _WorkingSet(qp, basis, UZ_unc)
         lam_start = ws.start(guess, cfg.dependent_tol)
