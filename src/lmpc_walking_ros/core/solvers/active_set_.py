@@ -134,9 +134,13 @@ class _WorkingSet:
         basis = self.basis
         r = np.array(members, dtype=np.intp)
         k, n = self.k.take(r), self.n2.take(r, 0)
-        rows = np.dot(n, n.T) * basis.G.take(k, 0).take(k, 1)
-        z = self.UZ_unc.take(k + basis.N, 1)  # (2, |r|): Z_unc at the rows' samples
-        c = n[:, 0] * z[0] + n[:, 1] * z[1] + self.e.take(r)
+        BR = basis.B.take(k, 0)  # (|r|, 2N)
+        N = basis.N
+        rows = np.dot(n, n.T) * BR[:, N:].take(k, 1)  # (n_r . n_s) G[k_s, k_r]
+        z = self.UZ_unc[:, N:].take(k, 1)  # (2, |r|): Z_unc at the rows' samples
+        z *= n.T
+        c = z[0] + z[1]
+        c += self.e.take(r)
         if self.p:
             p, w = self.p, self.p + len(members)
             h = basis.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
@@ -158,7 +162,7 @@ class _WorkingSet:
             return None
         self.S, self.L, self.rhs = S, L, rhs
         self.members = list(members)
-        self._set_rows(k, n)
+        self.kR, self.nR, self.BR = k, n, BR
         lam *= -1.0
         return lam
 
@@ -283,13 +287,12 @@ class ActiveSetSolver:
         basis = self._bases.get(seq) or self._basis(seq)
         N = basis.N
         k_all, e = rows.sample, rows.e
-        kz = k_all + N  # the rows' ZMP columns in UZ
         nT = rows.normals.T  # (2, m)
         g2 = qp.g.reshape(2, N)
         Zs2 = qp.Zs2
 
         def values(UZ: Array) -> Array:  # E Z + e (eq. 9), all rows at once
-            z = UZ.take(kz, 1)  # (2, m)
+            z = UZ[:, N:].take(k_all, 1)  # (2, m): the ZMP at the rows' samples
             z *= nT
             c = z[0] + z[1]
             c += e
@@ -381,7 +384,8 @@ class ActiveSetSolver:
                 c_new = c + alpha * (c_w - c)
             else:
                 UZ_new, c_new = UZ_from, c
-            if start and shifted is not None and (blocked or not self._optimal(lam, p)):
+            optimal = self._optimal(lam, p)
+            if start and shifted is not None and (blocked or not optimal):
                 # Anytime safety: the hot start did not end at the optimum. Iterate from
                 # the better of its first step and the shifted previous plan made feasible,
                 # with the rows tight there as W: every later step descends on its own W,
@@ -403,7 +407,7 @@ class ActiveSetSolver:
                 changes += ws.add(r, cfg.dependent_tol)
                 excluded[r] = True  # type: ignore[index]  (made when a row was violated)
                 continue
-            if self._optimal(lam, p):
+            if optimal:
                 status = SolverStatus.OPTIMAL
                 break
             lam_in = lam[p:].tolist()
