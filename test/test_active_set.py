@@ -97,3 +97,19 @@ def test_a_wrong_guess_is_corrected(oracle_walk):
     sol = ActiveSetSolver().solve(qp, WarmStart(active_keys=wrong))
     assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-8
     assert sol.active_set_changes > 0
+
+
+def test_products_per_sequence_are_kept_bounded_and_rebuilt_the_same(variable_oracle_walk,
+                                                                      monkeypatch):
+    from lmpc_walking_ros.core.solvers import active_set_
+    steps = variable_oracle_walk.steps[::7][:40]
+    assert len({id(s.qp.seq) for s in steps}) > 2
+    kept = ActiveSetSolver()
+    kept.prepare(type('Scheme', (), {'sequences': [s.qp.seq for s in steps]}))
+    monkeypatch.setattr(active_set_, '_MAX_BASES', 2)
+    bounded = ActiveSetSolver()
+    for step in steps:
+        warm = WarmStart(active_keys=step.solution.active_keys(step.qp))
+        a, b = kept.solve(step.qp, warm), bounded.solve(step.qp, warm)
+        assert len(bounded._bases) <= 2
+        assert np.array_equal(a.U, b.U) and a.iterations == b.iterations == 1

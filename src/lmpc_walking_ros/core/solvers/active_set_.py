@@ -9,8 +9,12 @@ is solved through its Schur complement S = A_W H^-1 A_W^T, whose entries are rea
 (S_rs = (n_r . n_s) G[k_r, k_s] for two ZMP rows with unit normals n at samples k) and off
 H^-1 Pu^T for the pinned jerks (eq. 16c). The Cholesky factor of S is extended by one row per
 added constraint (O(|W|^2)) and rebuilt only when a constraint is dropped: no factorisation of
-H or of the full KKT system during a solve. Everything is tracked through the ZMP, as (N, 2)
-arrays (columns x, y), so that one step evaluates all m rows with one gather.
+H or of the full KKT system during a solve. Iterates are (2, 2N) arrays of the jerks and the
+ZMP (rows x, y), so that one step evaluates all m rows with one gather, and the minimiser on W
+is one product with W's rows of a per-sequence matrix (``_Basis``, made by ``prepare`` at
+configure). The fixed cost per solve is that of its few dozen numpy and LAPACK calls: the hot
+start's S lam = -c is one ``dposv``, and nothing of the anytime-safety path below is computed
+when the hot start is optimal.
 
 Anytime safety. The first iteration is the hot start: the minimiser U_W on the guessed W.
 When it is feasible with no negative multiplier it is the optimum (a right guess). Otherwise
@@ -33,6 +37,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
+from ..constraints import WindowConstraints
 from ..feasible import feasible_point, select_guess, shifted_feasible
 from ..lip import Array
 from ..qp import SequenceQP, WindowQP
@@ -215,6 +220,15 @@ class _WorkingSet:
         return UZ
 
 
+def _values(UZ: Array, N: int, rows: WindowConstraints) -> Array:
+    """E Z + e (eq. 9) of every row at the ZMP of UZ (2, 2N): one gather."""
+    z = UZ[:, N:].take(rows.sample, 1)  # (2, m): the ZMP at the rows' samples
+    z *= rows.normals.T
+    c = z[0] + z[1]
+    c += rows.e
+    return c
+
+
 _EMPTY = np.zeros(0)
 _EMPTY2 = np.zeros((0, 0))
 _EMPTY_K = np.zeros(0, dtype=np.intp)
@@ -269,10 +283,10 @@ class ActiveSetSolver:
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
         cfg = self.settings
-        clock = cfg.clock
-        t_start = clock()
+        t_start = cfg.clock()
         rows = qp.rows
         guess: list[int] = []
+        shifted = None
         if warm is not None:
             if warm.active_rows is not None:
                 guess = warm.active_rows.tolist()  # a working set of this window, as it is
@@ -280,23 +294,44 @@ class ActiveSetSolver:
                 get = rows.index.get
                 found = [r for r in map(get, warm.active_keys) if r is not None]
                 guess = select_guess(qp, found)
-            shifted = warm.U if cfg.anchored else None
-        else:
-            shifted = None
-        seq, p = qp.seq, qp.n_eq
+            if cfg.anchored:
+                shifted = warm.U
+        seq = qp.seq
         basis = self._bases.get(seq) or self._basis(seq)
         N = basis.N
-        k_all, e = rows.sample, rows.e
-        nT = rows.normals.T  # (2, m)
+        # the unconstrained minimiser and its ZMP: U_unc = -H^-1 g, Z_unc = Zs + Pu U_unc
+        UZ_unc = np.dot(qp.g.reshape(2, N), basis.A_neg)
+        UZ_unc[:, N:] += qp.Zs2.T
+        ws = _WorkingSet(qp, basis, UZ_unc)
+        lam = ws.start(guess, cfg.dependent_tol)
+        # the hot start: the minimiser on the guessed W, U_W = U_unc + H^-1 A_W^T lam
+        if ws.size:
+            if lam is None:
+                lam = ws.multipliers()
+            UZ_w = ws.minimiser(lam)
+        else:
+            lam, UZ_w = _EMPTY, UZ_unc
+        c_w = _values(UZ_w, N, rows)
+        if (cfg.max_iter > 0 and float(c_w.min()) >= -cfg.primal_tol
+                and self._optimal(lam, ws.p)):
+            # feasible with no negative multiplier: the optimum at once (a right guess);
+            # the iterations below would stop there, with nothing of the anytime path made
+            return self._solution(qp, ws, UZ_w, lam, SolverStatus.OPTIMAL, 1, 0, t_start)
+        return self._iterate(qp, ws, shifted, (lam, UZ_w, c_w), t_start)
+
+    def _iterate(self, qp: WindowQP, ws: _WorkingSet, shifted: Array | None,
+                 first: tuple[Array, Array, Array] | None, t_start: float) -> QPSolution:
+        """The iterations from the hot start, whose multipliers, minimiser and row values
+        on the guessed W are ``first``."""
+        cfg = self.settings
+        clock = cfg.clock
+        rows, seq, basis, UZ_unc = qp.rows, qp.seq, ws.basis, ws.UZ_unc
+        N, p = basis.N, ws.p
         g2 = qp.g.reshape(2, N)
         Zs2 = qp.Zs2
 
         def values(UZ: Array) -> Array:  # E Z + e (eq. 9), all rows at once
-            z = UZ[:, N:].take(k_all, 1)  # (2, m): the ZMP at the rows' samples
-            z *= nT
-            c = z[0] + z[1]
-            c += e
-            return c
+            return _values(UZ, N, rows)
 
         def objective(UZ: Array) -> float:  # eq. 12 on (N, 2) jerks
             U2 = UZ[:, :N].T
@@ -319,19 +354,13 @@ class ActiveSetSolver:
                 anchor = _Anchor(UZ, objective(UZ), tight)
             return anchor
 
-        # the unconstrained minimiser and its ZMP: U_unc = -H^-1 g, Z_unc = Zs + Pu U_unc
-        UZ_unc = np.dot(g2, basis.A_neg)
-        UZ_unc[:, N:] += Zs2.T
-        ws = _WorkingSet(qp, basis, UZ_unc)
-        lam_start = ws.start(guess, cfg.dependent_tol)
-        excluded: Array | None = None  # rows in W, or found dependent on W (made on demand)
-
         def restart(a: _Anchor) -> _WorkingSet:
             """W := the rows tight at the anchored point (a valid primal start)."""
             w = _WorkingSet(qp, basis, UZ_unc)
             w.start(a.tight.tolist(), cfg.dependent_tol)
             return w
 
+        excluded: Array | None = None  # rows in W, or found dependent on W (made on demand)
         tol = cfg.primal_tol
         UZ: Array | None = None  # the iterate
         c = _EMPTY
@@ -345,15 +374,15 @@ class ActiveSetSolver:
                 status = SolverStatus.TIME_LIMIT
                 break
             iterations += 1
-            if ws.size:  # the minimiser on W: U_W = U_unc + H^-1 A_W^T lam
-                if lam_start is not None:
-                    lam, lam_start = lam_start, None
-                else:
-                    lam = ws.multipliers()
-                UZ_w = ws.minimiser(lam)
+            if first is not None:  # the hot start, made by solve
+                (lam, UZ_w, c_w), first = first, None
             else:
-                lam, UZ_w = _EMPTY, UZ_unc
-            c_w = values(UZ_w)
+                if ws.size:  # the minimiser on W: U_W = U_unc + H^-1 A_W^T lam
+                    lam = ws.multipliers()
+                    UZ_w = ws.minimiser(lam)
+                else:
+                    lam, UZ_w = _EMPTY, UZ_unc
+                c_w = values(UZ_w)
             r, alpha = -1, 1.0
             # rows in W sit at zero, so one minimum tells whether the step is blocked
             blocked = False
@@ -427,16 +456,23 @@ class ActiveSetSolver:
                 U0, _ = feasible_point(qp, ws.members)
                 UZ = at(U0)
             lam = _EMPTY
+        return self._solution(qp, ws, UZ, lam, status, iterations, changes, t_start)
+
+    def _solution(self, qp: WindowQP, ws: _WorkingSet, UZ: Array, lam: Array,
+                  status: SolverStatus, iterations: int, changes: int,
+                  t_start: float) -> QPSolution:
+        """The result at the iterate UZ on W, with the multipliers ``lam`` of the last
+        minimiser if they are W's."""
         multipliers = np.zeros(qp.m)
         eq = _EMPTY
-        members = ws.members
+        members, p = ws.members, ws.p
         if len(lam) == ws.size:  # the multipliers of the last minimiser, for the final W
             if members:
                 multipliers.put(members, lam[p:])
             eq = lam[:p]
-        return QPSolution(U=UZ[:, :N].ravel(), multipliers=multipliers,
+        return QPSolution(U=UZ[:, :ws.basis.N].ravel(), multipliers=multipliers,
                           active=np.array(sorted(members), dtype=np.intp), status=status,
-                          iterations=iterations, solve_time=clock() - t_start,
+                          iterations=iterations, solve_time=self.settings.clock() - t_start,
                           solver=self.name, active_set_changes=changes, eq_multipliers=eq)
 
     def _optimal(self, lam: Array, p: int) -> bool:
