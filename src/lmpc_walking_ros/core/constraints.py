@@ -92,12 +92,17 @@ class WindowConstraints:
         pinned jerks, eq. 16c, and lies in the past)."""
         if first <= 0:
             return self
+        tails = self.__dict__.setdefault('_tails', {})  # each window's ticks ask the same
+        tail = tails.get(first)
+        if tail is not None:
+            return tail
         r0 = int(self.sample.searchsorted(first))  # rows are ordered by sample
-        tail = WindowConstraints(
+        tail = tails[first] = WindowConstraints(
             sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
             e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
             fallback_samples=self.fallback_samples, references=self.references)
-        tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]  # the same rows of E
+        if 'E_interleaved' in self.__dict__:  # the same rows of E, if made (else when read)
+            tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]
         tail.__dict__['index'] = _TailIndex(self.index, r0, self.m)  # no new dict per tick
         return tail
 

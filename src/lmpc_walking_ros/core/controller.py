@@ -142,7 +142,7 @@ def check_state(state: object) -> Array:
     if arr.shape != (3, 2):
         raise InputError(f'state must have shape (3, 2) [pos, vel, acc] x [x, y], '
                          f'got {arr.shape}')
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InputError(f'state has a non-finite value: {arr.tolist()}')
     return arr
 
@@ -234,7 +234,7 @@ class RecedingHorizonController:
         t0 = self._clock_start(t)
         seq = self.scheme.sequence_at(t0, schedule)
         rows = window_constraints(schedule, t0, seq.prediction.times)
-        rows.index, rows.E_interleaved  # noqa: B018 (built now, read by that tick)
+        rows.index  # noqa: B018 (built now, read by that tick)
         target = self._capture_target(t0, seq, CaptureRegion(schedule, self.params.lip.omega))
         self._prepared_rows = _window_data(t0, seq, schedule, rows, target)
         return schedule
@@ -310,7 +310,7 @@ class RecedingHorizonController:
         ahead = self._next_rows
         if ahead is None or ahead[:3] != (t0, seq, self.schedule):
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
-            rows.index, rows.E_interleaved  # noqa: B018 (built now, used by the first tick)
+            rows.index  # noqa: B018 (built now, used by the first tick)
             ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
                                                    self._capture_target(t0, seq))
         if last.tick == S - 1:  # the window's last tick: the next one's warm start
@@ -397,7 +397,7 @@ class RecedingHorizonController:
         ZMP), else the feasible point of eq. 14.
         """
         tol = 1e-6
-        finite = bool(np.all(np.isfinite(sol.U)))
+        finite = bool(np.isfinite(sol.U).all())
         if finite and sol.ok:
             return sol.U, ControlMode.HARD, '', sol
         shifted = self._shifted(qp)
@@ -414,7 +414,7 @@ class RecedingHorizonController:
                 reason += f', recovery QP failed ({exc})'
             else:
                 r = rec.solution
-                usable = r.ok and bool(np.all(np.isfinite(r.U)))
+                usable = r.ok and bool(np.isfinite(r.U).all())
                 if usable and (rec.violation <= tol or shifted is None
                                or not _feasible(qp, shifted, tol)):
                     what = ('hard solution' if rec.violation <= tol else
@@ -465,7 +465,7 @@ def _objective_bound(qp: WindowQP, U: Array) -> float:
 
 
 def _feasible(qp: WindowQP, U: Array, tol: float) -> bool:
-    if not np.all(np.isfinite(U)):
+    if not np.isfinite(U).all():
         return False
     ok = bool(np.min(qp.constraint_values(U), initial=0.0) >= -tol)
     return ok and (not qp.n_eq or bool(np.max(np.abs(U[qp.pinned_vars] - qp.b_eq)) <= tol))

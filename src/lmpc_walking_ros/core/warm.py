@@ -86,7 +86,8 @@ class WarmStarter:
             shift = prev.m - qp.m
             kept = sol.active[sol.active >= shift]
             U = sol.U.copy()
-            U[qp.pinned_vars] = qp.b_eq
+            p, N = qp.n_pins, qp.seq.N  # the pins (eq. 16c): U^x_0..p-1, U^y_0..p-1
+            U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
             lam = np.zeros(qp.m)
             lam[kept - shift] = sol.multipliers[kept]
             return WarmStart(U=U, multipliers=lam, active_rows=kept - shift)

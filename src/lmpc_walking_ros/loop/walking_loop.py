@@ -709,7 +709,8 @@ class WalkingLoop:
 
     def _references(self, t_ns: int, state: Array, step: ControlStep) -> References | None:
         period = self.engine.control_period_ns
-        ref = integrate(state, step.jerk, period * 1e-9)
+        ref = (step.next_state if abs(step.interval - period * 1e-9) < 1e-12  # (the core's)
+               else integrate(state, step.jerk, period * 1e-9))
         offs, keep = reference_points(step.times, step.t, period,
                                       self.settings.reference_preview_points)
         previews = step.states_at(keep)  # (k, 3, 2)
