@@ -304,9 +304,7 @@ class RecedingHorizonController:
         if last is None or last.t0 != self._window_t0 or last.tick < S - 2:
             return
         started = time.perf_counter()
-        T1 = self.scheme.period
-        t0 = (round(last.t0 / T1) + 1) * T1  # the same float as _clock gives
-        seq = self._sequence_at(t0)
+        t0, seq = self.window_after(last.t0)
         ahead = self._next_rows
         if ahead is None or ahead[:3] != (t0, seq, self.schedule):
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
@@ -318,6 +316,13 @@ class RecedingHorizonController:
             if self.warm_starter:
                 self.warm_starter.prepare(t0, seq, ahead[3])
         self.prepare_time = time.perf_counter() - started
+
+    def window_after(self, t0: float) -> tuple[float, SequenceQP]:
+        """(start, sampling sequence) of the window after the one starting at t0 on the grid,
+        on the schedule in use (the start the same float as ``_clock`` gives)."""
+        T1 = self.scheme.period
+        t0 = (round(t0 / T1) + 1) * T1
+        return t0, self._sequence_at(t0)
 
     def _clock_start(self, t: float) -> float:
         """The start of the window holding time t (the float ``_clock`` gives)."""

@@ -43,7 +43,7 @@ from ..core.footsteps import SupportSchedule
 from ..core.lip import Array
 from ..core.params import LipParams
 from ..core.polygons import Polygon
-from ..core.viability import CaptureRegion, distance_to_polygon
+from ..core.viability import CaptureRegion, capture_point, distance_to_polygon
 from .handover import on_ground
 from .settings import Settings
 
@@ -108,13 +108,21 @@ class Monitor:
         support polygon at t as well: a check of those very times then only takes the
         capture points' margins."""
         region = self.region(schedule)
-        region.prepare(t, t + self._length)
         self._ahead = None
-        if times is not None:
-            first = float(times[0])
-            u, hv = region.support_values(times, (first, first + max(
-                self._length, float(times[-1]) - first)))
-            self._ahead = (schedule, times, u, hv, schedule.phase_at(first).polygon)
+        if times is None:
+            region.prepare(t, t + self._length)
+            return
+        u, hv = region.support_values(times, self._span(times))
+        self._ahead = (schedule, times, u, hv, schedule.phase_at(float(times[0])).polygon)
+
+    def _span(self, times: Array) -> tuple[float, float]:
+        """The span of phases a check of ``times`` (ascending) reads: [t, t + L], L the
+        longest span of times a check has read (at least SPAN). A region caches its support
+        values by span, so the ones made off the tick (``prepare`` with a new plan, ``warm``
+        after the tick before) are the ones the check uses."""
+        first = float(times[0])
+        self._length = max(self._length, float(times[-1]) - first)
+        return first, first + self._length
 
     def check(self, times: Array, states: Array, schedule: SupportSchedule,
               settings: Settings | None) -> tuple[str | None, float]:
@@ -124,18 +132,13 @@ class Monitor:
         are those the loop publishes (its point 0 and previews), checked as one batch."""
         if not np.isfinite(states).all():
             return 'a state is not finite', -math.inf
-        xi = states[:, 0] + states[:, 1] / self.omega  # the capture points (viability.py)
-        # every check of an instant t reads the phases of [t, t + L], L the longest span of
-        # times a check has read (at least SPAN): a region caches its support values by span,
-        # so the ones made off the tick (``prepare`` with a new plan, ``warm`` after the tick
-        # before) are the ones the check uses (times ascending)
-        first = float(times[0])
-        self._length = max(self._length, float(times[-1]) - first)
+        xi = capture_point(states, self.omega)
+        span = self._span(times)
         ahead, self._ahead = self._ahead, None
         if ahead is not None and ahead[0] is schedule and np.array_equal(ahead[1], times):
             u, hv, polygon = ahead[2:]  # made by ``warm``
         else:
-            u, hv = self.region(schedule).support_values(times, (first, first + self._length))
+            u, hv = self.region(schedule).support_values(times, span)
             polygon = None
         m = np.min(hv - xi @ u.T, axis=1)
         if settings is None:  # (prepare)
@@ -148,9 +151,9 @@ class Monitor:
             reasons.append(f'the capture point of {what} is {-worst * 1e3:.1f} mm outside the '
                            'region the footsteps can still reach (viability_tolerance '
                            f'{settings.viability_tolerance * 1e3:g} mm)')
-        far = self._com_distance(states[0, 0], polygon if polygon is not None
-                                 else schedule.phase_at(first).polygon,
-                                 settings.max_com_distance)
+        if polygon is None:
+            polygon = schedule.phase_at(span[0]).polygon
+        far = self._com_distance(states[0, 0], polygon, settings.max_com_distance)
         if far is not None and not far <= settings.max_com_distance:
             reasons.append(f'the CoM is {far:.3f} m from the support polygon '
                            f'{schedule.phase_at(float(times[0])).label} (max_com_distance '

@@ -128,7 +128,6 @@ class WalkingLoop:
         self._stale_reported = False
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
         self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
-        self._step_now: ControlStep | None = None  # this tick's window, if its references went out
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -588,7 +587,6 @@ class WalkingLoop:
         if self.controller is None:
             return None
         timing = TickTiming()
-        self._step_now = None
         mark = time.perf_counter()
         state, age, mode = self._state_at(t_ns)
         timing.state_read = time.perf_counter() - mark
@@ -678,17 +676,16 @@ class WalkingLoop:
         (None if this tick published none): the next sub-interval of this tick's window, or
         the first of the next window (at the start the controller gives it; its sequence by
         the scheme)."""
-        step, ctrl = self._step_now, self.controller
-        if step is None:
+        step, ctrl = self.last_step, self.controller
+        if step is None or step.t != self._last_t * 1e-9:  # (the tick's own t, the same float)
             return None
         period = self.engine.control_period_ns
         t_ns = self._last_t + period
         if step.tick + 1 < ctrl.sub_intervals:
             times = step.times
         else:
-            T1 = ctrl.scheme.period
-            t0 = (round(step.qp.t0 / T1) + 1) * T1  # the window start the controller computes
-            times = t0 + ctrl.scheme.sequence_at(t0, ctrl.schedule).prediction.times
+            t0, seq = ctrl.window_after(step.qp.t0)
+            times = t0 + seq.prediction.times
         return reference_points(times, t_ns * 1e-9, period,
                                 self.settings.reference_preview_points)[0]
 
@@ -727,7 +724,7 @@ class WalkingLoop:
             return None
         refs = self._out(t_ns, step.jerk, offs, states)
         if refs is not None:
-            self.last_step = self._step_now = step
+            self.last_step = step
         return refs
 
     def _fallback_references(self, t_ns: int, state: Array) -> References | None:
