@@ -1,17 +1,22 @@
 """In-process harness for the node tests: its own rclpy.Context, a SingleThreadedExecutor, the
 node under test on simulated time (so its timers stay still and the tests drive the ticks),
-and a probe node that publishes the inputs and records every output."""
+and a probe node that publishes the inputs and records every output; ``sim_clock`` does the
+same for any other node of the package (a probe driving its clock)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import rclpy
 from nav_msgs.msg import Path
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from lmpc_walking_ros.bench_cdr import trajectory_msg
@@ -35,6 +40,44 @@ def spin_until(executor, cond: Callable[[], bool], max_spins: int = MAX_SPINS) -
             return True
         executor.spin_once(timeout_sec=0.01)
     return cond()
+
+
+@dataclass
+class SimClock:
+    """A node under test on simulated time, and a probe node that drives its clock."""
+
+    node: Node
+    probe: Node
+    executor: SingleThreadedExecutor
+    clock: Any  # the probe's /clock publisher
+
+    def spin_until(self, cond: Callable[[], bool], max_spins: int = 500) -> bool:
+        return spin_until(self.executor, cond, max_spins)
+
+    def at(self, ns: int) -> None:
+        """Set the clock to ``ns`` and spin until the node's clock reads it."""
+        self.clock.publish(Clock(clock=cv.time_msg(ns)))
+        assert self.spin_until(lambda: self.node.get_clock().now().nanoseconds == ns)
+
+
+@contextmanager
+def sim_clock(make_node: Callable[..., Node], *parameters: Parameter) -> Iterator[SimClock]:
+    """``make_node(context=, parameter_overrides=)`` in its own context, on simulated time
+    with ``parameters``, beside a probe that publishes /clock; both destroyed after."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        node = make_node(context=ctx, parameter_overrides=[
+            Parameter('use_sim_time', value=True), *parameters])
+        probe = rclpy.create_node('probe', context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        for n in (node, probe):
+            ex.add_node(n)
+        yield SimClock(node, probe, ex, probe.create_publisher(Clock, '/clock', 10))
+        node.destroy_node()
+        probe.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
 
 
 # what the probe records of each output (interface.py), by a short key

@@ -5,10 +5,7 @@ a late reference, and a push parameter pushes it."""
 from __future__ import annotations
 
 import numpy as np
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
 
 import ros_harness as harness
 from lmpc_walking_ros.bench_cdr import trajectory_msg
@@ -21,28 +18,16 @@ MS = 1_000_000
 
 
 def test_standalone_robot_on_its_clock():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    try:
-        robot = StandaloneRobot(context=ctx, parameter_overrides=[
-            Parameter('use_sim_time', value=True), Parameter('start_y', value=0.1)])
-        probe = rclpy.create_node('probe', context=ctx)
+    with harness.sim_clock(StandaloneRobot, Parameter('start_y', value=0.1)) as sim:
+        robot, probe, spin_until = sim.node, sim.probe, sim.spin_until
         states = []
         probe.create_subscription(io.COM_STATE.type, io.COM_STATE.name, states.append,
                                   io.COM_STATE.listener_qos(50))
-        clock = probe.create_publisher(Clock, '/clock', 10)
         refs = probe.create_publisher(io.COM_REFERENCE.type, io.COM_REFERENCE.name,
                                       io.COM_REFERENCE.qos)
-        ex = SingleThreadedExecutor(context=ctx)
-        for n in (robot, probe):
-            ex.add_node(n)
-
-        def spin_until(cond):
-            return harness.spin_until(ex, cond, 500)
 
         def at(ns: int) -> None:
-            clock.publish(Clock(clock=cv.time_msg(ns)))
-            assert spin_until(lambda: robot.get_clock().now().nanoseconds == ns)
+            sim.at(ns)
             robot.step_to_now()
 
         at(T0)
@@ -74,7 +59,3 @@ def test_standalone_robot_on_its_clock():
         assert robot.set_parameters([Parameter('push', value=[0.0, -0.1])])[0].successful
         assert np.allclose(robot.state[1] - before, [0.0, -0.1])
         assert not robot.set_parameters([Parameter('push', value=[1.0])])[0].successful
-        robot.destroy_node()
-        probe.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)

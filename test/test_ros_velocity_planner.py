@@ -6,12 +6,9 @@ from __future__ import annotations
 
 import math
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
 
 import ros_harness as harness
 from lmpc_walking_ros.ros import conversions as cv
@@ -23,28 +20,15 @@ START = 2 * cv.NS
 
 
 def test_cmd_vel_to_plans_clamped_and_stale_commands():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    try:
-        node = VelocityFootstepPlanner(context=ctx, parameter_overrides=[
-            Parameter('use_sim_time', value=True), Parameter('update_rate', value=0.0)])
-        probe = rclpy.create_node('probe', context=ctx)
+    with harness.sim_clock(VelocityFootstepPlanner, Parameter('update_rate', value=0.0)) as sim:
+        node, probe, spin_until = sim.node, sim.probe, sim.spin_until
         plans = []
         probe.create_subscription(io.FOOTSTEP_PLAN.type, io.FOOTSTEP_PLAN.name, plans.append,
                                   io.FOOTSTEP_PLAN.listener_qos(10))
-        clock = probe.create_publisher(Clock, '/clock', 10)
         cmd = probe.create_publisher(io.CMD_VEL.type, io.CMD_VEL.name, 10)
-        ex = SingleThreadedExecutor(context=ctx)
-        for n in (node, probe):
-            ex.add_node(n)
-
-        def spin_until(cond):
-            return harness.spin_until(ex, cond, 500)
 
         def at(t: float) -> None:
-            ns = START + round(t * 1e9)
-            clock.publish(Clock(clock=cv.time_msg(ns)))
-            assert spin_until(lambda: node.get_clock().now().nanoseconds == ns)
+            sim.at(START + round(t * 1e9))
 
         def send(vx=0.0, vy=0.0, wz=0.0):
             msg, n = Twist(), node.received
@@ -82,7 +66,3 @@ def test_cmd_vel_to_plans_clamped_and_stale_commands():
         assert not node.set_parameters([Parameter('max_step_yaw', value=5.0)])[0].successful
         assert node.set_parameters([Parameter('steps_ahead', value=2)])[0].successful
         assert node.planner.steps_ahead == 2
-        node.destroy_node()
-        probe.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)
