@@ -67,6 +67,7 @@
     realtime_priority: 0       # SCHED_FIFO priority of the control thread, 1-99; 0 = off
     cpu_affinity: -1           # CPU the control thread is pinned to; -1 = any
     lock_memory: false         # mlockall: no page faults on the control path
+    cpu_dma_latency: -1        # [us] idle exit latency asked of the CPUs; 0 = poll; -1 = off
     blas_threads: 1            # BLAS/OpenMP threads of the process; 0 = the libraries' default
     gc_control: true           # gc.freeze after configure, collections between ticks
     rebuild_switch_interval: 0.0002   # [s] thread switch interval while a rebuild builds

@@ -9,6 +9,7 @@ import ctypes
 import errno
 import gc
 import os
+import struct
 import threading
 
 import pytest
@@ -88,6 +89,27 @@ def test_memory_lock_is_applied_or_refused_with_how_to_grant():
     assert not refused.ok and 'Operation not permitted' in refused.text
 
 
+def test_cpu_latency_request_is_held_replaced_and_given_back_or_refused(tmp_path):
+    device = tmp_path / 'cpu_dma_latency'  # a stand-in: what the node writes, and when
+    device.write_bytes(b'')
+    try:
+        first = realtime.set_cpu_latency(0, str(device))
+        assert first.ok and realtime.cpu_latency_held() and 'idle CPUs poll' in first.text
+        assert realtime.set_cpu_latency(20, str(device)).ok  # the same request, a new bound
+        assert device.read_bytes() == struct.pack('=i', 0) + struct.pack('=i', 20)
+        off = realtime.set_cpu_latency(-1, str(device))
+        assert off.ok and not realtime.cpu_latency_held()
+        refused = realtime.set_cpu_latency(0, str(tmp_path / 'missing' / 'device'))
+        assert not refused.ok and not realtime.cpu_latency_held()
+        assert 'cpu_dma_latency: 0 us refused' in refused.text and 'udev' in refused.text
+        real = realtime.set_cpu_latency(0)  # the kernel's own device: root, or a WARN
+        assert real.ok is realtime.cpu_latency_held()
+        assert real.ok or 'refused' in real.text
+    finally:
+        realtime.release_cpu_latency()
+    assert not realtime.cpu_latency_held()
+
+
 def test_blas_threads_are_limited_and_given_back():
     import numpy  # noqa: F401 - its BLAS is loaded
 
@@ -117,8 +139,8 @@ def test_the_collector_collects_between_ticks_only():
 def test_apply_covers_every_setting_of_the_table_in_order():
     s = Settings()
     values = {n: getattr(s, n) for n in realtime.NAMES}
-    assert values == {'blas_threads': 1, 'lock_memory': False, 'cpu_affinity': -1,
-                      'realtime_priority': 0, 'gc_control': True}
+    assert values == {'blas_threads': 1, 'lock_memory': False, 'cpu_dma_latency': -1,
+                      'cpu_affinity': -1, 'realtime_priority': 0, 'gc_control': True}
     collector = realtime.Collector()
     try:
         outcomes = in_thread(lambda: realtime.apply(values, collector))
@@ -134,8 +156,8 @@ def test_apply_covers_every_setting_of_the_table_in_order():
 
 
 @pytest.mark.parametrize('name, value', [('realtime_priority', 50), ('lock_memory', True),
-                                         ('cpu_affinity', 0), ('blas_threads', 1),
-                                         ('gc_control', True)])
+                                         ('cpu_dma_latency', 0), ('cpu_affinity', 0),
+                                         ('blas_threads', 1), ('gc_control', True)])
 def test_the_node_applies_each_setting_from_its_control_thread_or_warns(monkeypatch, name,
                                                                         value):
     """Each parameter: applied (INFO) or, where the system refuses it, a WARN, and the node
@@ -144,6 +166,7 @@ def test_the_node_applies_each_setting_from_its_control_thread_or_warns(monkeypa
 
     monkeypatch.setattr(realtime.os, 'sched_setscheduler', eperm)  # refuse SCHED_FIFO
     monkeypatch.setattr(realtime, '_libc', lambda: _Libc())  # refuse mlockall
+    monkeypatch.setattr(realtime, 'CPU_DMA_LATENCY', '/nonexistent/cpu_dma_latency')
     h = Harness({name: value})
     try:
         h.send_plan()
@@ -151,7 +174,7 @@ def test_the_node_applies_each_setting_from_its_control_thread_or_warns(monkeypa
         outcomes = in_thread(h.node.apply_realtime)  # what activate left due
         mine = [o for o in outcomes if o.name == name]
         assert len(mine) == 1
-        refusable = name in ('realtime_priority', 'lock_memory')
+        refusable = name in ('realtime_priority', 'lock_memory', 'cpu_dma_latency')
         assert mine[0].ok is not refusable
         if refusable:
             assert 'refused' in mine[0].text
@@ -213,3 +236,28 @@ def test_the_control_timer_is_moved_onto_the_control_grid():
     finally:
         h.node.loop_timers.running.pop('control', None)
         h.close()
+
+
+def test_the_node_holds_the_cpu_latency_request_only_while_active(monkeypatch, tmp_path):
+    from ros_harness import Harness
+
+    device = tmp_path / 'cpu_dma_latency'
+    device.write_bytes(b'')
+    monkeypatch.setattr(realtime, 'CPU_DMA_LATENCY', str(device))
+    h = Harness({'cpu_dma_latency': 0})
+    try:
+        h.send_plan()
+        h.tick(0)
+        in_thread(h.node.apply_realtime)
+        assert realtime.cpu_latency_held() and device.read_bytes() == struct.pack('=i', 0)
+        h.node.trigger_deactivate()
+        assert not realtime.cpu_latency_held()  # inactive: the CPUs may halt again
+        h.node.trigger_activate()
+        in_thread(h.node.apply_realtime)  # activate makes every setting due again
+        assert realtime.cpu_latency_held()
+    finally:
+        h.node.collector.stop()
+        gc.unfreeze()
+        realtime.limit_blas_threads(0)
+        h.close()
+    assert not realtime.cpu_latency_held()  # destroyed: given back

@@ -9,6 +9,11 @@ here raises on a refusal):
 - ``cpu_affinity``: the calling thread pinned to one CPU (-1: any CPU of the process);
 - ``lock_memory``: ``mlockall(MCL_CURRENT | MCL_FUTURE)`` (ctypes on libc), no page faults on
   the control path; ``munlockall`` when turned off;
+- ``cpu_dma_latency``: a PM QoS request on ``/dev/cpu_dma_latency`` (the CPUs' idle exit
+  latency bound, in us; held while the file is open): 0 keeps idle CPUs polling instead of
+  halting, so the control thread wakes on a CPU whose caches the halt (a VM's vCPU exit, a
+  deep C-state) did not turn cold; -1 leaves the system's own. Process-wide (it binds every
+  CPU), and given back on deactivate (:func:`release_cpu_latency`);
 - ``blas_threads``: the BLAS and OpenMP thread pools of the process limited (threadpoolctl);
   0 leaves the libraries' own default. The walking QP's products are far too small to gain
   from threads, and an idle BLAS worker spins on the other core after each call;
@@ -28,6 +33,7 @@ import ctypes.util
 import errno
 import gc
 import os
+import struct
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -43,9 +49,14 @@ GRANT = {
                    'unlimited") or CAP_IPC_LOCK (setcap cap_ipc_lock+ep on the interpreter)',
     'cpu_affinity': 'the CPU must be one the process may run on (taskset, cgroup cpuset)',
     'blas_threads': 'install threadpoolctl (a dependency of the package)',
+    'cpu_dma_latency': 'grant it with write access to /dev/cpu_dma_latency (a udev rule, e.g. '
+                       'KERNEL=="cpu_dma_latency", GROUP="realtime", MODE="0660") or run as '
+                       'root',
 }
+CPU_DMA_LATENCY = '/dev/cpu_dma_latency'  # the kernel's PM QoS device (pm_qos_interface)
 # the parameters this module applies, in the order it applies them
-NAMES = ('blas_threads', 'lock_memory', 'cpu_affinity', 'realtime_priority', 'gc_control')
+NAMES = ('blas_threads', 'lock_memory', 'cpu_dma_latency', 'cpu_affinity', 'realtime_priority',
+         'gc_control')
 
 
 @dataclass(frozen=True)
@@ -113,6 +124,42 @@ def lock_memory(on: bool, libc: Any = None) -> Outcome:
         return _refused(name, 'mlockall' if on else 'munlockall', os.strerror(err))
     return Outcome(name, True, f'{name}: process memory locked (mlockall)' if on
                    else f'{name}: process memory unlocked')
+
+
+_latency_fd: int | None = None  # the open /dev/cpu_dma_latency (the request lasts while open)
+
+
+def set_cpu_latency(microseconds: int, device: str | None = None) -> Outcome:
+    """Ask the kernel to keep every CPU's idle exit latency at most ``microseconds`` (0: idle
+    CPUs poll) for as long as the process holds the request; -1: the request given back."""
+    global _latency_fd
+    name = 'cpu_dma_latency'
+    if microseconds < 0:
+        release_cpu_latency()
+        return Outcome(name, True, f"{name}: the system's own idle states")
+    try:
+        fd = _latency_fd if _latency_fd is not None else os.open(device or CPU_DMA_LATENCY,
+                                                                 os.O_WRONLY)
+        _latency_fd = fd
+        # a binary s32 (the kernel also reads ASCII hex): the new bound replaces the old one
+        os.write(fd, struct.pack('=i', microseconds))
+    except OSError as exc:
+        release_cpu_latency()
+        return _refused(name, f'{microseconds} us', exc)
+    what = 'idle CPUs poll (no halt)' if microseconds == 0 else 'idle exit latency bound'
+    return Outcome(name, True, f'{name}: {microseconds} us in force ({what})')
+
+
+def release_cpu_latency() -> None:
+    """Give back the request of :func:`set_cpu_latency` (closing the device ends it)."""
+    global _latency_fd
+    if _latency_fd is not None:
+        fd, _latency_fd = _latency_fd, None
+        os.close(fd)
+
+
+def cpu_latency_held() -> bool:
+    return _latency_fd is not None
 
 
 _limiter: Any = None  # threadpoolctl's limiter in force (kept so that a later call replaces it)
@@ -211,6 +258,7 @@ def apply(values: dict[str, Any], collector: Collector,
     steps: dict[str, Callable[[], Outcome]] = {
         'blas_threads': lambda: limit_blas_threads(int(values['blas_threads'])),
         'lock_memory': lambda: lock_memory(bool(values['lock_memory'])),
+        'cpu_dma_latency': lambda: set_cpu_latency(int(values['cpu_dma_latency'])),
         'cpu_affinity': lambda: set_affinity(int(values['cpu_affinity'])),
         'realtime_priority': lambda: set_priority(int(values['realtime_priority'])),
         'gc_control': lambda: _gc(bool(values['gc_control']), collector),

@@ -189,6 +189,11 @@ class Settings:
         False, 'lock the process memory (mlockall current and future pages: no page faults on '
         'the control path). Needs a memlock limit or CAP_IPC_LOCK; refused with a WARN '
         'otherwise')
+    cpu_dma_latency: int = _setting(
+        -1, 'idle exit latency bound [us] asked of every CPU while the node is active (PM QoS, '
+        '/dev/cpu_dma_latency): 0 keeps idle CPUs polling, so a tick does not start on a CPU '
+        "whose halt turned its caches cold (costs a busy CPU when idle); -1: the system's own. "
+        'Needs write access to the device; refused with a WARN otherwise', -1, 1_000_000)
     blas_threads: int = _setting(
         1, 'threads of the BLAS and OpenMP pools of the process (threadpoolctl); 0 leaves the '
         "libraries' default (one per core)", 0, 1024)

@@ -164,6 +164,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         for name in ('control', 'visualization'):
             self.loop_timers.drop(name)
         self.collector.stop()  # no ticks to collect between: automatic collection again
+        realtime.release_cpu_latency()  # no ticks to wake for: the CPUs may halt again
         self.get_logger().info('inactive: holding')
         return super().on_deactivate(state)
 
@@ -196,11 +197,13 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self._latest = self._feet_cdr = None
         self.stats = TickStats()
         self.collector.stop()
+        realtime.release_cpu_latency()
 
     def destroy_node(self) -> None:
         if self.loop is not None:
             self.loop.close()
         self.collector.stop()
+        realtime.release_cpu_latency()
         super().destroy_node()
 
     def start(self) -> bool:
