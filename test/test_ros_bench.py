@@ -4,6 +4,7 @@ options: parameter variants, rebuilds during the run, per-tick records."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from lmpc_walking_ros import bench_node
 from lmpc_walking_ros.loop.record import NAMES
@@ -43,9 +44,13 @@ def test_variants_rebuilds_and_records(tmp_path):
     assert len(lines) == row['ticks'] + 1
 
 
-def test_driven_ticks_back_to_back():
-    """The driven mode: ticks back to back on simulated time, every instant ticked."""
-    row = bench_node.measure('driven', 200.0, 0.5, None)
+@pytest.mark.parametrize('mode', ['driven', 'paced'])
+def test_driven_ticks_back_to_back_or_paced(mode):
+    """The driven mode: ticks back to back on simulated time, every instant ticked; paced:
+    the same ticks one period apart on the wall clock."""
+    row = bench_node.measure(mode, 200.0, 0.5, None)
     assert row['ticks'] == 100 and row['missed_instants'] == 0
     assert row['tick_cpu_ms']['p50'] > 0.0 and row['fallback_ticks'] == 0
+    if mode == 'paced':  # a period between tick starts, not back to back
+        assert row['period_ms']['p50'] > 2.5
 

@@ -102,7 +102,10 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
     rows = TickTable(math.ceil((duration + 2.0) * rate * 1.2) + 100)
     swaps: list[int] = []  # indices in rows of the ticks that swapped an engine in
     requests: list[int] = []
-    driven = executor_name == 'driven'  # ticks back to back on simulated time (CPU figures)
+    # 'driven': ticks back to back on simulated time (CPU figures); 'paced': the same ticks
+    # one period apart on the wall clock, a sleep between them (no timer, no dispatch)
+    driven = executor_name in ('driven', 'paced')
+    paced = executor_name == 'paced'
     try:
         values = {'sub_intervals': sub} | ({'solver': solver} if solver else {})
         values |= overrides or {}
@@ -164,8 +167,13 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
                 every_diag = max(1, round(rate / cfg.diagnostics_rate))
                 every_viz = (max(1, round(rate / cfg.visualization_rate))
                              if cfg.visualization_rate > 0 else 0)
+                deadline = time.perf_counter()
                 for k in range(round(rate), round(rate * (duration + 1.0))):
                     node.tick(now + k * period_ns)
+                    if paced:  # the executor's work between ticks, then a sleep
+                        executor.spin_once(timeout_sec=0.0)
+                        deadline += period
+                        time.sleep(max(0.0, deadline - time.perf_counter()))
                     if k % every_diag == 0:
                         node.publish_diagnostics()
                     if every_viz and k % every_viz == 0:
@@ -464,7 +472,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--executors', default='single,events',
                         help="rclpy executors to run the node with; 'driven': no executor, "
                         'the ticks back to back on simulated time (thread CPU time figures, '
-                        'independent of the timer: period and lateness mean nothing there)')
+                        "independent of the timer: period and lateness mean nothing there); "
+                        "'paced': those ticks one period apart on the wall clock, the "
+                        "executor spun once after each and a sleep until the next (a tick's "
+                        "cost after its thread slept, without the timer's dispatch)")
     parser.add_argument('--loads', default='idle,busy',
                         help='idle, busy (a busy loop on the other core), busy2 (two)')
     parser.add_argument('--solver', default=None,
