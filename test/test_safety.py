@@ -217,6 +217,35 @@ def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine):
         lp.close()
 
 
+def test_a_resume_its_own_references_refuse_does_not_end_the_hold(engine):
+    """A robot whose estimator reports no acceleration (zeros) and stands still once the
+    loop holds: at each window start its state alone passes the check, but the references
+    from it do not. The hold goes on as it began (one ERROR in the log, not a resume and a
+    new hold every 20 ms), and the refusal is kept for the diagnostics."""
+    lp = make_loop(engine)
+    try:
+        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
+        period = lp.engine.control_period_ns
+        state = None
+        outs = []
+        for k in range(round(1.5e9) // period):
+            out = lp.tick(EPOCH + k * period)
+            lp.prepare_next()
+            outs.append(out)
+            if out.references is not None:
+                state = out.references.states[0].copy()
+                state[2] = 0.0  # no acceleration estimated
+            lp.offer_state(state, EPOCH + (k + 1) * period, 'world')
+        safety = [e.text for e in lp.events if e.source is Source.SAFETY]
+        assert len(safety) == 1 and safety[0].startswith('holding from t = 0.850 s')
+        assert lp.safety is Safety.HOLDING and lp.hold.since == pytest.approx(0.85)
+        assert lp.hold.retried.startswith('a resume at t = 0.880 s was refused: the capture')
+        assert all(o.references is None for o in outs[round(0.85e9) // period:])
+        assert_viable(lp, outs)
+    finally:
+        lp.close()
+
+
 def test_in_hold_a_new_plan_from_the_robots_stance_resumes(engine):
     """In hold without a measured state, a plan still on its initial stance restarts the
     loop's model at rest on it (as after configure); a late one is refused."""

@@ -69,6 +69,7 @@ class Hold:
     reason: str
     support: str  # the phase's label (e.g. SS3)
     feet: tuple  # the footsteps on the ground then (core Footsteps, oldest first)
+    retried: str = ''  # the last resume its own references refused: when, and why
 
 
 class Monitor:

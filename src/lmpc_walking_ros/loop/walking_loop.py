@@ -15,6 +15,7 @@ gives is in ``inout.py``.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
@@ -112,6 +113,7 @@ class WalkingLoop:
         self._plan_stamp: int | None = None
         self._pending: _Candidate | None = None  # the plan offered, prepared
         self.hold: Hold | None = None  # the safe mode (safety.py): no reference published
+        self._resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
         self.monitor = Monitor(engine.params.lip)
         self._rejoin: tuple | None = None  # after a pause: the support it was on
         self._margin: float | None = None  # capture-point margin checked at this tick
@@ -401,23 +403,31 @@ class WalkingLoop:
         return Safety.WALKING if self.hold is None else Safety.HOLDING
 
     def _enter_hold(self, t: float, reason: str) -> None:
-        self.hold = hold_at(self.controller.schedule, t, reason)
         self.jerk = np.zeros(2)  # nothing is applied from here
         self._jerks.append((round(t * 1e9), self.jerk))
+        if self._resuming is not None:  # this tick's resume refused by its own references:
+            # the hold goes on, as it began (since, support), the refusal kept for diagnostics
+            self.hold = dataclasses.replace(
+                self._resuming, retried=f'a resume at t = {t:.3f} s was refused: {reason}')
+            self._resuming = None
+            return
+        self.hold = hold_at(self.controller.schedule, t, reason)
         self._report(Level.ERROR, Source.SAFETY, f'holding from t = {t:.3f} s on '
                      f'{self.hold.support}: {reason}. No reference is published until the '
                      'robot can follow one: a measured state that can follow this plan on '
                      'this support, a new plan it can join, or cleanup and configure')
 
-    def _resume(self, t: float, why: str) -> None:
-        held = t - self.hold.since
+    def _resume(self, t: float, why: str, hold: Hold | None = None) -> None:
+        held = t - (hold or self.hold).since
         self.hold = None
         self._report(Level.WARN, Source.SAFETY, f'resumed at t = {t:.3f} s after holding '
                      f'{held:.3f} s: {why}')
 
     def _may_resume(self, t_ns: int, state: Array, mode: LoopMode) -> bool:
         """In hold, at a window start: whether a fresh measured state can follow the plan in
-        use on the support the hold began on (then the loop resumes)."""
+        use on the support the hold began on. Then the tick solves, and the loop resumes only
+        if the references it makes pass the viability check too (``tick``); otherwise the hold
+        goes on as it was, without a resume and a new hold in the log at every window start."""
         if mode is not LoopMode.CLOSED_LOOP or t_ns % self.engine.window_period_ns:
             return False
         t = t_ns * 1e-9
@@ -430,7 +440,7 @@ class WalkingLoop:
         reason, self._margin = self.monitor.state_error(state, t, schedule, cfg)
         if reason:
             return False
-        self._resume(t, 'the measured state can follow the plan again')
+        self._resuming, self.hold = self.hold, None
         return True
 
     def _rejoin_check(self, t: float, state: Array, mode: LoopMode) -> None:
@@ -614,6 +624,12 @@ class WalkingLoop:
         else:
             refs = self._references(t_ns, state, step)
         self._last_t = t_ns
+        if self._resuming is not None:  # a resume this tick tried, not refused by a check
+            held, self._resuming = self._resuming, None
+            if refs is not None:
+                self._resume(t, 'the measured state can follow the plan again', held)
+            else:  # (non-finite references: reported below)
+                self.hold = held
         if refs is None and self.hold is None:
             self._report(Level.ERROR, Source.LOOP,
                          f'non-finite references at t = {t:.3f} s were not published')

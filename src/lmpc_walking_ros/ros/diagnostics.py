@@ -46,7 +46,8 @@ def walking_status(loop: WalkingLoop | None, stats: TickStats, active: bool, nam
         context['problem'] = 'no footstep plan: not publishing'
     elif active and hold is not None:
         context['problem'] = (f'holding since t = {hold.since:.3f} s, no reference '
-                              f'published: {hold.reason}')
+                              f'published: {hold.reason}'
+                              + (f'; {hold.retried}' if hold.retried else ''))
     status = diagnostic_status(stats.report(context, reset), f'{name}: walking pattern generator',
                                name)
     if not active and status.level == DiagnosticStatus.OK:
