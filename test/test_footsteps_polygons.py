@@ -127,6 +127,30 @@ def test_schedule_builds_only_the_phases_the_preview_reaches():
         p.label for p in dict.fromkeys(rows.phases)]
 
 
+def test_a_plan_walked_far_keeps_only_the_phases_near_its_windows():
+    """Walking a long plan, the phases and soles behind the windows are dropped (memory does
+    not grow with the distance walked); one read again is built again, the same."""
+    from lmpc_walking_ros.core.constraints import window_constraints
+
+    plan = walking_plan(600)
+    sch = SupportSchedule(plan, 0.1, FOOT)
+    first = sch.phase(5)
+    kept = []
+    times = np.arange(1, 76) * 0.02
+    for t0 in np.arange(0.0, plan[590].time, 0.02):  # every window start of the walk
+        rows = window_constraints(sch, t0, times)
+        kept.append(len(sch._built))
+        built = {id(p) for p in sch._built.values()}
+        assert all(id(p) in built for p in rows.phases)  # the window's phases are kept
+    assert max(kept) <= 4 * SupportSchedule.AHEAD + SupportSchedule.BEHIND
+    assert len(sch._corners) <= max(kept) and 5 not in sch._built
+    again = sch.phase(5)  # dropped, read again: the same phase
+    assert again is not first and again.label == first.label
+    assert (again.start, again.end, again.polygon.edge_ids) == (
+        first.start, first.end, first.polygon.edge_ids)
+    np.testing.assert_array_equal(again.polygon.normals, first.polygon.normals)
+
+
 def test_controller_takes_a_schedule_built_beforehand(params):
     from lmpc_walking_ros.core.controller import RecedingHorizonController
     from lmpc_walking_ros.core.errors import InputError

@@ -226,12 +226,15 @@ class SupportSchedule:
     in integer nanoseconds, so that comparing them with sample times is exact) and kinds
     (``single``) are arrays made at once from the plan's array; a phase's polygon and
     reference are built when the phase is first read (``phases[j]``, ``phase_at``) and then
-    kept, so a plan of any length costs only the phases the preview reaches. ``stacked``
+    kept while they can still be read: those more than BEHIND phases before the span a window
+    stacks last are dropped (built again, the same, if read again), so a plan of any length
+    costs only the phases the preview reaches, however far it is walked. ``stacked``
     gives the edges of a span of phases as arrays for the window's rows (constraints.py),
     built for a few steps ahead and rebuilt as time advances.
     """
 
     AHEAD = 4  # phases stacked beyond those a window asks for (2 steps)
+    BEHIND = 8  # phases kept before the span stacked last (4 steps: the window before, ...)
 
     def __init__(self, plan: FootstepPlan, double_support: float, foot: FootGeometry) -> None:
         arr = plan.array
@@ -305,8 +308,19 @@ class SupportSchedule:
         s = self._stack
         if s is None or lo < s.lo or hi > s.hi:
             hi = min(len(self.starts), max(hi, lo + self.AHEAD))
+            self._forget_before(lo - self.BEHIND)
             s = self._stack = PhaseStack.of([self.phase(j) for j in range(lo, hi)], lo)
         return s
+
+    def _forget_before(self, j0: int) -> None:
+        """Drop the built phases before j0 and the soles only they use (phase j stands on
+        footsteps j // 2 and j // 2 + 1)."""
+        if j0 <= 0 or not self._built or min(self._built) >= j0:
+            return
+        for j in [j for j in self._built if j < j0]:
+            del self._built[j]
+        for i in [i for i in self._corners if i < j0 // 2]:
+            del self._corners[i]
 
     def prepare(self, t0: float, t1: float) -> None:
         """Build the phases that overlap [t0, t1] and stack their edges now (off the control
