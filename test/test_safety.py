@@ -217,6 +217,34 @@ def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine):
         lp.close()
 
 
+@pytest.mark.parametrize('resume_margin', [0.01, 0.2])
+def test_a_hold_ends_only_with_resume_margin_to_spare(engine, resume_margin):
+    """The hysteresis of the safe mode: the same good state resumes with the shipped margin
+    and does not with one larger than its capture points' (the hold goes on, quietly)."""
+    lp = make_loop(engine, resume_margin=resume_margin)
+    try:
+        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
+        walk(lp, 0.0, 1.2, track=True)
+        good = lp._measured[1].copy()
+        bad = good.copy()
+        bad[1, 1] += 0.5
+        lp.offer_state(bad, ns(1.2), 'world')
+        walk(lp, 1.2, 1.25)
+        lp.offer_state(good, ns(1.25), 'world')
+        outs = walk(lp, 1.25, 1.4, track=True)
+        if resume_margin == 0.01:
+            assert lp.safety is Safety.WALKING and outs[2].references is not None
+            assert outs[2].record.capture_margin >= 0.01
+        else:
+            assert lp.safety is Safety.HOLDING and all(o.references is None for o in outs)
+            assert 'mm inside the region the footsteps can still reach (resume_margin 200 mm)' \
+                in lp.hold.retried
+            assert [e.text for e in lp.events if e.source is Source.SAFETY][-1].startswith(
+                'holding from t = 1.200 s')
+    finally:
+        lp.close()
+
+
 def test_a_resume_its_own_references_refuse_does_not_end_the_hold(engine):
     """A robot whose estimator reports no acceleration (zeros) and stands still once the
     loop holds: at each window start its state alone passes the check, but the references

@@ -146,8 +146,8 @@ def set_cpu_latency(microseconds: int, device: str | None = None) -> Outcome:
     except OSError as exc:
         release_cpu_latency()
         return _refused(name, f'{microseconds} us', exc)
-    what = 'idle CPUs poll (no halt)' if microseconds == 0 else 'idle exit latency bound'
-    return Outcome(name, True, f'{name}: {microseconds} us in force ({what})')
+    what = ': idle CPUs poll instead of halting' if microseconds == 0 else ''
+    return Outcome(name, True, f'{name}: {microseconds} us in force{what}')
 
 
 def release_cpu_latency() -> None:

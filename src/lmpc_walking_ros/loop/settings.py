@@ -174,6 +174,11 @@ class Settings:
         "points) may lie outside the region the footsteps can still reach (the model's "
         "rounding); negative: a margin required inside (the robot's tracking error)", -0.2,
         0.2)
+    resume_margin: float = _setting(
+        0.01, 'how far [m] inside that region the capture points of the measured state and of '
+        "the window's references must lie for the loop to leave a hold (a hysteresis over "
+        'viability_tolerance: a state that only just passes does not resume to hold again a '
+        'tick later)', 0.0, 0.2)
     retime_late_plans: bool = _setting(
         False, 'a plan that starts in the past while no plan is walked (the first one, or in '
         'hold) is shifted to start now instead of refused')

@@ -735,6 +735,11 @@ class WalkingLoop:
         reason, self._margin = self.monitor.check(
             check_times(t_ns, offs), np.concatenate((state[None], states)),
             self.controller.schedule, self.settings)
+        if not reason and self._resuming is not None and not (
+                self._margin >= self.settings.resume_margin):  # leaving a hold: a hysteresis
+            reason = (f'the capture points are only {self._margin * 1e3:.1f} mm inside the '
+                      'region the footsteps can still reach (resume_margin '
+                      f'{self.settings.resume_margin * 1e3:g} mm)')
         if reason:
             self._enter_hold(t, reason)
             return None
