@@ -194,8 +194,12 @@ def test_capped_solves_that_do_not_stabilise_hold_before_the_walk_is_lost(engine
         lp.close()
 
 
-def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine):
-    lp = make_loop(engine)
+@pytest.mark.parametrize('resume_margin', [SHIPPED.resume_margin, 0.2])
+def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine, resume_margin):
+    """... with ``resume_margin`` to spare (the safe mode's hysteresis): the same good state
+    resumes with the shipped margin, not with one larger than its capture points' (the hold
+    then goes on, quietly, the refusal kept for the diagnostics)."""
+    lp = make_loop(engine, resume_margin=resume_margin)
     try:
         lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
         walk(lp, 0.0, 1.2, track=True)
@@ -207,40 +211,19 @@ def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine):
         assert lp.safety is Safety.HOLDING
         lp.offer_state(good, ns(1.25), 'world')  # the robot's controller caught it
         outs = walk(lp, 1.25, 1.4, track=True)
-        first = next(o for o in outs if o.references is not None)
-        assert first.t_ns == round(1.26e9)  # the next window start (T_1 = 20 ms)
-        assert lp.safety is Safety.WALKING
-        assert 'resumed at t = 1.260 s' in [e.text for e in lp.events
-                                            if e.source is Source.SAFETY][-1]
+        safety = [e.text for e in lp.events if e.source is Source.SAFETY]
         assert_viable(lp, outs)
-    finally:
-        lp.close()
-
-
-@pytest.mark.parametrize('resume_margin', [0.01, 0.2])
-def test_a_hold_ends_only_with_resume_margin_to_spare(engine, resume_margin):
-    """The hysteresis of the safe mode: the same good state resumes with the shipped margin
-    and does not with one larger than its capture points' (the hold goes on, quietly)."""
-    lp = make_loop(engine, resume_margin=resume_margin)
-    try:
-        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
-        walk(lp, 0.0, 1.2, track=True)
-        good = lp._measured[1].copy()
-        bad = good.copy()
-        bad[1, 1] += 0.5
-        lp.offer_state(bad, ns(1.2), 'world')
-        walk(lp, 1.2, 1.25)
-        lp.offer_state(good, ns(1.25), 'world')
-        outs = walk(lp, 1.25, 1.4, track=True)
-        if resume_margin == 0.01:
-            assert lp.safety is Safety.WALKING and outs[2].references is not None
-            assert outs[2].record.capture_margin >= 0.01
-        else:
+        if resume_margin == 0.2:
             assert lp.safety is Safety.HOLDING and all(o.references is None for o in outs)
             assert 'mm inside the region the footsteps can still reach (resume_margin 200 mm)' \
                 in lp.hold.retried
-            assert [e.text for e in lp.events if e.source is Source.SAFETY][-1].startswith(
-                'holding from t = 1.200 s')
+            assert safety[-1].startswith('holding from t = 1.200 s')
+            return
+        first = next(o for o in outs if o.references is not None)
+        assert first.t_ns == round(1.26e9)  # the next window start (T_1 = 20 ms)
+        assert first.record.capture_margin >= resume_margin
+        assert lp.safety is Safety.WALKING
+        assert 'resumed at t = 1.260 s' in safety[-1]
     finally:
         lp.close()
 
