@@ -315,3 +315,70 @@ def test_after_a_stall_the_open_loop_model_follows_the_last_plan(loop):
     later = walk(loop, range(121, 200))
     assert all(o.step.solution.ok and not o.record.fallback for o in later)
 
+
+
+def test_what_is_made_after_the_tick_before_is_what_the_tick_would_make(monkeypatch):
+    """The shipped 5 ms loop preparing the next tick (``prepare_next``: its points, their
+    check times and h_V, the feet) publishes, checks and records exactly what a loop making
+    them on each tick does, through pushes, a setting change and a new plan; and its ticks
+    took the points made ahead (but after a skipped tick or a change of the points)."""
+    import math
+
+    from lmpc_walking_ros.core.solvers import SolverOptions, make_solver
+    from lmpc_walking_ros.loop import points
+    from lmpc_walking_ros.loop.settings import default_values
+
+    shipped = Settings.from_values(default_values())
+    engine = build_engine(shipped)  # solves without a time limit: the same on a busy machine
+    engine = dataclasses.replace(engine, solver=make_solver(shipped.solver, SolverOptions(
+        tolerance=shipped.solver_tolerance, max_iterations=shipped.solver_max_iterations,
+        time_limit=math.inf)))
+    ahead, alone = WalkingLoop(engine), WalkingLoop(engine)
+    made = []  # the ticks that made their points themselves, per loop
+    reference_points = points.reference_points
+    monkeypatch.setattr(points, 'reference_points',
+                        lambda *a: made.append(current[0]) or reference_points(*a))
+    current = [None]
+    period = shipped.control_period_ns
+    plan = walking_plan(8)
+    try:
+        for lp in (ahead, alone):
+            assert lp.offer_plan(StampedPlan.of(plan, EPOCH), EPOCH) is None
+        for k in range(600):  # 3 s: supports change, windows start, pushes, changes
+            if k in (401, 442):  # a tick skipped (not run): in a window, at its end
+                continue
+            outs = []
+            for lp in (ahead, alone):
+                current[0] = lp
+                out = lp.tick(EPOCH + k * period)
+                current[0] = None
+                outs.append(out)
+                if lp is ahead:
+                    lp.prepare_next()
+                else:  # the controller's own preparation only
+                    lp.controller.prepare_next()
+                refs = out.references
+                if 100 <= k < 160 and refs is not None:  # measured states, pushed at 0.6 s
+                    state = refs.states[0].copy()
+                    state[1, 1] += 0.05 if k == 120 else 0.0
+                    lp.offer_state(state, EPOCH + (k + 1) * period, 'world')
+                if k == 200:  # settings that apply at once: the feet retarget, fewer points
+                    lp.apply(lp.settings.replace(step_height=0.07,
+                                                 reference_preview_points=5))
+                if k == 300:  # a new plan taking over
+                    assert lp.offer_plan(StampedPlan.of(walking_plan(10), EPOCH),
+                                         EPOCH + k * period) is None
+            a, b = outs
+            assert a.step.qp.t0 == b.step.qp.t0 and np.array_equal(a.step.U, b.step.U), k
+            ra, rb = a.references, b.references
+            assert (ra is None) == (rb is None), k
+            if ra is not None:
+                for name in ('offsets_ns', 'states', 'jerk', 'zmp', 'feet'):
+                    assert np.array_equal(getattr(ra, name), getattr(rb, name)), (k, name)
+                assert ra.support == rb.support, k
+            for name in ('capture_margin', 'zmp_margin', 'safety', 'mode'):
+                assert getattr(a.record, name) == getattr(b.record, name), (k, name)
+        assert made.count(alone) == 598 and made.count(ahead) <= 6, made.count(ahead)
+    finally:
+        ahead.close()
+        alone.close()

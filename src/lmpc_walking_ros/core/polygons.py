@@ -92,7 +92,7 @@ class Polygon:
 
     def margin(self, z: Array) -> Array | float:
         """Smallest signed distance of point(s) z (..., 2) to the edges; >= 0 inside."""
-        return np.min(np.asarray(z) @ self.normals.T + self.offsets, axis=-1)
+        return np.minimum.reduce(np.asarray(z) @ self.normals.T + self.offsets, axis=-1)
 
     def contains(self, z: Array, tol: float = 0.0) -> bool | Array:
         return self.margin(z) >= -tol

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 from ..core.controller import RecedingHorizonController
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
@@ -37,11 +38,11 @@ class Engine:
     def control_period(self) -> float:
         return self.settings.control_period
 
-    @property
+    @cached_property  # (read several times a tick; the settings are frozen)
     def control_period_ns(self) -> int:
         return self.settings.control_period_ns
 
-    @property
+    @cached_property
     def window_period_ns(self) -> int:
         """T_1 [ns]: windows start on its multiples (a swap waits for one)."""
         return round(self.scheme.period * 1e9)

@@ -142,8 +142,15 @@ class Preview:
 
 
 def all_finite(*arrays: Array) -> bool:
-    """Whether every value of every array is finite."""
-    return all(np.isfinite(a).all() for a in arrays)
+    """Whether every value of every array is finite (two numpy calls an array, a tick's few
+    small arrays: no wrapper, no generator)."""
+    for a in arrays:
+        if not _ALL(np.isfinite(a), None):
+            return False
+    return True
+
+
+_ALL = np.logical_and.reduce  # (ndarray.all without its Python wrapper)
 
 
 def active_edges(step: ControlStep) -> list[tuple[Array, Array]]:

@@ -2,6 +2,10 @@
 that), the times its viability check reads, and the feet's references at the points, made a
 tick ahead.
 
+The points and their check times depend on the window (its start and sampling sequence) and
+the tick's instant only: :class:`PointsAhead` makes them after the tick before, for the window
+the next tick is expected to solve, and that tick takes them when its window is that one.
+
 The feet depend on the plan in use and on time only, not on the measured state or the solve
 (``core/feet.py``). So once a tick's references are out, :meth:`FeetAhead.prepare` samples
 them at the points the next tick will publish if it solves the window expected, and that tick
@@ -25,7 +29,7 @@ def reference_points(times: Array, t: float, period_ns: int,
     then the window's samples (absolute ``times`` [s]) later than that, at most ``count``;
     the indices of those samples in the window)."""
     offsets = np.rint((times - t) * 1e9).astype(np.int64)
-    keep = np.flatnonzero(offsets > period_ns)[:count]
+    keep = (offsets > period_ns).nonzero()[0][:count]  # (np.flatnonzero, 1-D)
     return np.concatenate(([period_ns], offsets[keep])), keep
 
 
@@ -45,6 +49,41 @@ def sample_feet(feet: FootTrajectories, t_ns: int,
     if not all_finite(out):
         return None
     return out, feet.support(float(times[0]))
+
+
+class PointsAhead:
+    """The points of the next tick, made after the tick before: the tick at ``t_ns`` of the
+    window starting at ``t0`` with sampling sequence ``seq`` publishes ``reference_points`` of
+    its sample times ``t0 + seq.prediction.times`` and checks them at ``check_times``; all of
+    it depends on that key only (and on the period and the count of preview points), so a
+    tick whose window has that very key takes them instead of computing them."""
+
+    def __init__(self) -> None:
+        # (t_ns, t [s], t0, seq, period_ns, count, offsets, samples, check times)
+        self.prepared: tuple | None = None
+
+    def prepare(self, t_ns: int, t0: float, seq, period_ns: int,
+                count: int) -> tuple[NDArray[np.int64], Array]:
+        """Make the points of a tick at ``t_ns`` of the window (t0, seq); returns (offsets,
+        check times)."""
+        t = t_ns * 1e-9
+        offsets, keep = reference_points(t0 + seq.prediction.times, t, period_ns, count)
+        times = check_times(t_ns, offsets)
+        self.prepared = (t_ns, t, t0, seq, period_ns, count, offsets, keep, times)
+        return offsets, times
+
+    def take(self, t_ns: int, step, period_ns: int,
+             count: int) -> tuple[NDArray[np.int64], NDArray[np.intp], Array]:
+        """(offsets, the window's sample indices, check times) of the tick at ``t_ns`` that
+        solved ``step`` (a ``ControlStep``): those made ahead if made for its very window, its
+        time, period and count, else computed now (the same function of the same values)."""
+        ready, self.prepared = self.prepared, None
+        qp = step.qp
+        if (ready is not None and ready[0] == t_ns and ready[1] == step.t and ready[2] == qp.t0
+                and ready[3] is qp.seq and ready[4] == period_ns and ready[5] == count):
+            return ready[6], ready[7], ready[8]
+        offsets, keep = reference_points(step.times, step.t, period_ns, count)
+        return offsets, keep, check_times(t_ns, offsets)
 
 
 class FeetAhead:
@@ -72,6 +111,6 @@ class FeetAhead:
         ready, key = self.prepared, self._key
         self.clear()
         if (ready is None or ready[0] != t_ns or key[0] is not feet or key[1] != feet.version
-                or not np.array_equal(ready[1], offsets)):
+                or not (ready[1] is offsets or np.array_equal(ready[1], offsets))):
             return None
         return ready[2], ready[3]

@@ -48,6 +48,7 @@ from .handover import on_ground
 from .settings import Settings
 
 SPAN = 0.2  # [s] the span of phases a check reads (the node's previews: 0.12 s shipped)
+_SQRT2 = math.sqrt(2.0)
 
 
 class Safety(enum.Enum):
@@ -77,6 +78,7 @@ class Monitor:
 
     def __init__(self, lip: LipParams) -> None:
         self.lip = lip
+        self._omega = lip.omega  # (LipParams is frozen)
         self._length = SPAN  # [s] the longest span of times a check has read
         self._regions: dict[int, tuple[SupportSchedule, CaptureRegion]] = {}
         # (schedule, times, u, hv, polygon): the next check's support values made ahead
@@ -84,7 +86,7 @@ class Monitor:
 
     @property
     def omega(self) -> float:
-        return self.lip.omega
+        return self._omega
 
     def region(self, schedule: SupportSchedule) -> CaptureRegion:
         """The capture region of ``schedule`` (made once; cheap: its phases are read as the
@@ -125,25 +127,27 @@ class Monitor:
         return first, first + self._length
 
     def check(self, times: Array, states: Array, schedule: SupportSchedule,
-              settings: Settings | None) -> tuple[str | None, float]:
+              settings: Settings | None, finite: bool = False) -> tuple[str | None, float]:
         """(why the states (k, 3, 2) at ``times`` (k,) cannot be followed on ``schedule``, or
         None; the worst capture-point margin [m]). State 0 is the one at the control instant:
         its CoM must also be within ``max_com_distance`` of the support polygon. The states
-        are those the loop publishes (its point 0 and previews), checked as one batch."""
-        if not np.isfinite(states).all():
+        are those the loop publishes (its point 0 and previews), checked as one batch
+        (``finite``: the caller found them all finite)."""
+        if not (finite or np.isfinite(states).all()):
             return 'a state is not finite', -math.inf
-        xi = capture_point(states, self.omega)
+        xi = capture_point(states, self._omega)
         span = self._span(times)
         ahead, self._ahead = self._ahead, None
-        if ahead is not None and ahead[0] is schedule and np.array_equal(ahead[1], times):
+        if (ahead is not None and ahead[0] is schedule
+                and (ahead[1] is times or np.array_equal(ahead[1], times))):
             u, hv, polygon = ahead[2:]  # made by ``warm``
         else:
             u, hv = self.region(schedule).support_values(times, span)
             polygon = None
-        m = np.min(hv - xi @ u.T, axis=1)
+        m = np.minimum.reduce(hv - xi @ u.T, axis=1)  # (np.min)
         if settings is None:  # (prepare)
             return None, 0.0
-        k = int(np.argmin(m))
+        k = int(m.argmin())
         worst = float(m[k])
         reasons = []
         if not worst >= -settings.viability_tolerance:
@@ -169,7 +173,7 @@ class Monitor:
         v = -float(polygon.margin(com))
         if not math.isfinite(v):
             return math.inf
-        if v * math.sqrt(2.0) <= limit:
+        if v * _SQRT2 <= limit:
             return None
         return float(distance_to_polygon(polygon, com))
 

@@ -42,7 +42,7 @@ from .inout import (
     active_edges,
     all_finite,
 )
-from .points import FeetAhead, check_times, reference_points, sample_feet
+from .points import FeetAhead, PointsAhead, sample_feet
 from .rebuild import Rebuild, RebuildError
 from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
 from .safety import Hold, Monitor, Safety, hold_at, same_feet
@@ -128,6 +128,7 @@ class WalkingLoop:
         self._stale_reported = False
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
         self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
+        self._points_ahead = PointsAhead()  # the next tick's points and check times, likewise
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -575,11 +576,13 @@ class WalkingLoop:
         if self.epoch_ns is None and self._pending is None:
             self._swap_engine(0)  # nothing walks: a finished rebuild is taken at once
             return None
-        period = self.engine.control_period_ns
+        engine = self.engine
+        period = engine.control_period_ns
         t_ns = (now_ns - self._epoch()) // period * period
         self._swap_engine(t_ns)
-        period = self.engine.control_period_ns
-        t_ns = (now_ns - self._epoch()) // period * period
+        if self.engine is not engine:
+            period = self.engine.control_period_ns
+            t_ns = (now_ns - self._epoch()) // period * period
         if self._last_t is not None and t_ns <= self._last_t:
             return None
         if self._pending is not None:
@@ -658,11 +661,11 @@ class WalkingLoop:
             return
         self.controller.prepare_next()
         t_ns = self._last_t + self.engine.control_period_ns
-        offsets = self._next_points()
+        points = self._next_points()
         self.monitor.warm(self.controller.schedule, t_ns * 1e-9,
-                          None if offsets is None else check_times(t_ns, offsets))
-        if offsets is not None and self.feet is not None and self.settings.publish_feet:
-            self._feet_ahead.prepare(self.feet, t_ns, offsets)
+                          None if points is None else points[1])
+        if points is not None and self.feet is not None and self.settings.publish_feet:
+            self._feet_ahead.prepare(self.feet, t_ns, points[0])
 
     @property
     def feet_prepared(self) -> tuple | None:
@@ -671,23 +674,22 @@ class WalkingLoop:
         gives that very ``feet`` array in its references when it takes them)."""
         return self._feet_ahead.prepared
 
-    def _next_points(self) -> NDArray[np.int64] | None:
-        """The offsets [ns] of the points the next tick publishes if it goes on as expected
-        (None if this tick published none): the next sub-interval of this tick's window, or
-        the first of the next window (at the start the controller gives it; its sequence by
-        the scheme)."""
+    def _next_points(self) -> tuple[NDArray[np.int64], Array] | None:
+        """(offsets [ns], check times [s]) of the points the next tick publishes if it goes
+        on as expected (None if this tick published none), kept for that tick
+        (``PointsAhead``): the next sub-interval of this tick's window, or the first of the
+        next window (at the start the controller gives it; its sequence by the scheme)."""
         step, ctrl = self.last_step, self.controller
         if step is None or step.t != self._last_t * 1e-9:  # (the tick's own t, the same float)
+            self._points_ahead.prepared = None
             return None
         period = self.engine.control_period_ns
-        t_ns = self._last_t + period
         if step.tick + 1 < ctrl.sub_intervals:
-            times = step.times
+            t0, seq = step.qp.t0, step.qp.seq
         else:
             t0, seq = ctrl.window_after(step.qp.t0)
-            times = t0 + seq.prediction.times
-        return reference_points(times, t_ns * 1e-9, period,
-                                self.settings.reference_preview_points)[0]
+        return self._points_ahead.prepare(self._last_t + period, t0, seq, period,
+                                          self.settings.reference_preview_points)
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
         """(step, '') when the solver's jerks are used; (step, why) when the core replaced
@@ -708,21 +710,26 @@ class WalkingLoop:
         period = self.engine.control_period_ns
         ref = (step.next_state if abs(step.interval - period * 1e-9) < 1e-12  # (the core's)
                else integrate(state, step.jerk, period * 1e-9))
-        offs, keep = reference_points(step.times, step.t, period,
-                                      self.settings.reference_preview_points)
+        # the points (made after the tick before, if for this window)
+        offs, keep, times = self._points_ahead.take(t_ns, step, period,
+                                                    self.settings.reference_preview_points)
         previews = step.states_at(keep)  # (k, 3, 2)
-        if not all_finite(previews):
-            return None
-        states = np.concatenate((ref[None], previews))
         # what is published must be followable: the state now, point 0, the previews
+        checked = np.empty((len(keep) + 2, 3, 2))
+        checked[0] = state
+        checked[1] = ref
+        checked[2:] = previews
+        states = checked[1:]
+        finite = all_finite(checked)  # (jerk: by _solve) else the previews first, as before
+        if not finite and not all_finite(previews):
+            return None
         t = t_ns * 1e-9
-        reason, self._margin = self.monitor.check(
-            check_times(t_ns, offs), np.concatenate((state[None], states)),
-            self.controller.schedule, self.settings)
+        reason, self._margin = self.monitor.check(times, checked, self.controller.schedule,
+                                                  self.settings, finite=finite)
         if reason:
             self._enter_hold(t, reason)
             return None
-        refs = self._out(t_ns, step.jerk, offs, states)
+        refs = self._out(t_ns, step.jerk, offs, states, finite=finite)
         if refs is not None:
             self.last_step = step
         return refs
@@ -752,16 +759,17 @@ class WalkingLoop:
         return self._out(t_ns, jerks[0], np.array([period]), states[1:])
 
     def _out(self, t_ns: int, jerk: Array, offsets: NDArray[np.int64],
-             states: Array) -> References | None:
+             states: Array, finite: bool = False) -> References | None:
         """The references (points at ``offsets`` [ns] after t_ns, ``states`` (k, 3, 2), point
-        0 the next control instant) unless something is non-finite; the loop's model moves to
-        the next control instant."""
+        0 the next control instant) unless something is non-finite (``finite``: the caller
+        checked them all, and the jerk); the loop's model moves to the next control
+        instant."""
         ref = states[0]
         zmp = ref[0] - self.engine.params.lip.zeta * ref[2]
-        if not all_finite(jerk, ref):  # (the previews were checked by the caller)
+        if not (finite or all_finite(jerk, ref)):  # (the previews were checked by the caller)
             return None
         first = int(offsets[0])
-        self.jerk = np.asarray(jerk, dtype=float).copy()
+        self.jerk = np.array(jerk, dtype=float)  # (a copy)
         self._jerks.append((t_ns, self.jerk))
         self._model = ref.copy()
         self._model_t = t_ns + first
