@@ -128,16 +128,25 @@ class SwingTable:
         rate = np.where(single, 1.0 / (schedule.ends - schedule.starts), 0.0)
         return cls(schedule.starts, pose[rows, order], delta[rows, order], start, rate)
 
+    def __post_init__(self) -> None:
+        # every phase's values in one row, for one look-up per call of ``at``: [start, rate,
+        # rate^0, rate^1, rate^2, delta (8), origin (8)]; row 0 repeats phase 0, so that row
+        # searchsorted(starts, t, 'right') is phase max(that - 1, 0)
+        rows = np.concatenate((self.start[:, None], self.rate[:, None],
+                               np.power.outer(self.rate, _RATES),
+                               self.delta.reshape(-1, 8), self.origin.reshape(-1, 8)), axis=1)
+        rows = np.concatenate((rows[:1], rows))
+        rows.setflags(write=False)
+        object.__setattr__(self, '_rows', rows)
+
     def at(self, t: Array) -> Array:
         """(k, 3, 2, 4): pose, velocity, acceleration of both feet at times t (k,)."""
-        j = np.searchsorted(self.starts, t, side='right') - 1
-        np.maximum(j, 0, out=j)
-        rate = self.rate[j]
-        tau = (t - self.start[j]) * rate  # in [0, 1) inside a swing, 0 outside
+        row = self._rows.take(self.starts.searchsorted(t, side='right'), 0)
+        tau = (t - row[:, 0]) * row[:, 1]  # in [0, 1) inside a swing, 0 outside
         shape = (np.power.outer(tau, _POWERS) @ _SHAPES).reshape(-1, 3, 1, 4)
-        shape *= np.power.outer(rate, _RATES)[:, :, None, None]  # d/dt = rate d/dtau
-        out = self.delta[j][:, None] * shape
-        out[:, 0] += self.origin[j]
+        shape *= row[:, 2:5, None, None]  # d/dt = rate d/dtau
+        out = row[:, None, 5:13].reshape(-1, 1, 2, 4) * shape  # delta
+        out[:, 0] += row[:, 13:21].reshape(-1, 2, 4)  # origin
         return out
 
 

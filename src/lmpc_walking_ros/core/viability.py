@@ -127,13 +127,15 @@ class CaptureRegion:
     def weights(self, t: Array, i0: int, i1: int) -> Array:
         """w_i(t) (k, i1 - i0) of phases i0..i1-1; the weight of the phases after i1 - 1 is
         added to the last one, so each row sums to 1."""
-        t = np.asarray(t, dtype=float)[:, None]
-        a, b = self._a[i0:i1], self._b[i0:i1]
-        # exponents <= 0 (omega > 0): no overflow, whatever t
-        upper = np.exp(-self.omega * np.maximum(a - t, 0.0))
-        lower = np.exp(-self.omega * np.maximum(b - t, 0.0))
-        w = np.where(b > t, upper - lower, 0.0)
-        w[:, -1] = np.where(b[-1] > t[:, 0], upper[:, -1], 0.0)  # and all phases after it
+        t = np.asarray(t, dtype=float)
+        # upper, lower (2, k, n) = e^(-omega (a - t)^+), e^(-omega (b - t)^+), in one array
+        # (exponents <= 0, omega > 0: no overflow, whatever t)
+        x = self._ab[:, None, i0:i1] - t[:, None]
+        np.maximum(x, 0.0, out=x)
+        x *= -self.omega
+        np.exp(x, out=x)
+        w = x[0] - x[1]  # 0 where b <= t (a <= b: both are 1)
+        w[:, -1] = np.where(self._b[i1 - 1] > t, x[0, :, -1], 0.0)  # and all phases after it
         return w
 
     def reference(self, t: float) -> Array:
