@@ -129,7 +129,10 @@ def _or(value: float | None, missing: float = -1.0) -> float:
 
 def mode_code(mode: ControlMode | None) -> int:
     """The wire code of a control mode: its index in the core's ``ControlMode``."""
-    return NOT_SOLVED if mode is None else list(ControlMode).index(mode)
+    return NOT_SOLVED if mode is None else _MODE_CODES[mode]
+
+
+_MODE_CODES = {m: i for i, m in enumerate(ControlMode)}
 
 
 def _modes() -> str:

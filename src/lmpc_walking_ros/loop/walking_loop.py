@@ -75,13 +75,14 @@ def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
     of the next (Sec. III-C), whatever the solver."""
     if prev is None:
         return len(step.solution.active)
-    lo = round(step.times[0] * 1e6)
-    hi = min(round(prev.times[-1] * 1e6), round(step.times[-1] * 1e6))
-
-    def keys(s: ControlStep) -> set:
-        return {k for k in s.solution.active_keys(s.qp) if lo <= k[0] <= hi}  # (time_us, edge)
-
-    return len(keys(prev) ^ keys(step))
+    times = step.qp.seq.prediction.times  # (step.times without making them: the same floats)
+    lo = round((step.qp.t0 + times[0]) * 1e6)
+    hi = min(round((prev.qp.t0 + prev.qp.seq.prediction.times[-1]) * 1e6),
+             round((step.qp.t0 + times[-1]) * 1e6))
+    # the keys (time_us, edge) of both windows' samples in one set and not the other: the
+    # difference's keys on those samples (one pass over the few that changed)
+    changed = prev.solution.active_keys(prev.qp) ^ step.solution.active_keys(step.qp)
+    return sum(1 for k in changed if lo <= k[0] <= hi)
 
 
 # -- the loop ----------------------------------------------------------------------------------
