@@ -215,3 +215,26 @@ def test_the_feet_made_a_tick_ahead_are_those_of_its_points(monkeypatch):
         assert ticks == 400 and on_path == [0]  # only the first tick sampled them itself
     finally:
         loop.close()
+
+
+def test_the_swing_table_gives_the_formula_to_the_last_bit(params):
+    """``SwingTable.at`` (one look-up of a row per time) gives the very floats of origin +
+    delta * shape(tau) with each derivative times rate^d, tau = (t - start) * rate, in the
+    phase holding t (the first before any), on turning walks, at phase bounds."""
+    from lmpc_walking_ros.core.feet import _POWERS, _RATES, _SHAPES, SwingTable
+
+    rng = np.random.default_rng(0)
+    for plan in (walking_plan(8), walking_plan(8, turn=0.3)):
+        schedule = schedule_of(plan, params)
+        table = SwingTable.of(schedule, 0.06)
+        for case in range(200):
+            t = np.sort(rng.uniform(-0.5, plan.array[-1, 3] + 0.5, int(rng.integers(1, 10))))
+            if case % 3 == 0:
+                t[0] = schedule.starts[int(rng.integers(1, len(schedule.starts)))]
+            j = np.maximum(np.searchsorted(table.starts, t, side='right') - 1, 0)
+            rate = table.rate[j]
+            shape = (np.power.outer((t - table.start[j]) * rate, _POWERS) @ _SHAPES
+                     ).reshape(-1, 3, 1, 4) * np.power.outer(rate, _RATES)[:, :, None, None]
+            expected = table.delta[j][:, None] * shape
+            expected[:, 0] += table.origin[j]
+            assert np.array_equal(table.at(t), expected), case

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from lmpc_walking_ros.core.controller import RecedingHorizonController
+from lmpc_walking_ros.core.footsteps import SupportSchedule
 from lmpc_walking_ros.core.params import WalkingParams
 from lmpc_walking_ros.core.plans import default_plan, walking_plan
 from lmpc_walking_ros.core.polygons import Polygon
@@ -181,3 +182,26 @@ def _with_state(step, state):
     from dataclasses import replace
 
     return replace(step, state=state)
+
+
+def test_the_weights_are_the_formula_to_the_last_bit(params):
+    """``weights`` (both exponentials in one array) gives the very floats of w_i(t) written
+    out: e^(-omega (a_i - t)^+) - e^(-omega (b_i - t)^+) where b_i > t (else 0), and the
+    last phase kept e^(-omega (a - t)^+) (all the phases after it), at times in phases, on
+    their bounds and past the spans."""
+    schedule = SupportSchedule(walking_plan(12), params.timing.double_support_duration,
+                               params.foot)
+    region = CaptureRegion(schedule, params.lip.omega)
+    n, rng = len(schedule.starts), np.random.default_rng(0)
+    for case in range(300):
+        t = np.sort(rng.uniform(-0.5, 12.0, int(rng.integers(1, 10))))
+        if case % 3 == 0:
+            t[0] = schedule.starts[int(rng.integers(1, n))]
+        i0 = int(rng.integers(0, n - 1))
+        i1 = int(rng.integers(i0 + 1, n + 1))
+        a, b, col = schedule.starts[i0:i1], schedule.ends[i0:i1], t[:, None]
+        upper = np.exp(-region.omega * np.maximum(a - col, 0.0))
+        lower = np.exp(-region.omega * np.maximum(b - col, 0.0))
+        expected = np.where(b > col, upper - lower, 0.0)
+        expected[:, -1] = np.where(b[-1] > t, upper[:, -1], 0.0)
+        assert np.array_equal(region.weights(t, i0, i1), expected), case

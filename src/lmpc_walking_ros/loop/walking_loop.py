@@ -534,7 +534,8 @@ class WalkingLoop:
         while i > 0 and jerks[i - 1][0] > t:  # the first jerk in force at t
             i -= 1
         jerk = jerks[i - 1][1] if i > 0 else (jerks[0][1] if jerks else self.jerk)
-        for start, nxt in list(jerks)[i:]:
+        for j in range(i, len(jerks)):  # (indexed from the near end, not copied)
+            start, nxt = jerks[j]
             if start >= t_ns:
                 break
             out = integrate(out, jerk, (start - t) * 1e-9)
