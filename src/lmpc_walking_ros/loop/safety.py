@@ -136,12 +136,12 @@ class Monitor:
         if not (finite or np.isfinite(states).all()):
             return 'a state is not finite', -math.inf
         xi = capture_point(states, self._omega)
-        span = self._span(times)
         ahead, self._ahead = self._ahead, None
         if (ahead is not None and ahead[0] is schedule
                 and (ahead[1] is times or np.array_equal(ahead[1], times))):
-            u, hv, polygon = ahead[2:]  # made by ``warm``
+            u, hv, polygon = ahead[2:]  # made by ``warm`` (which took these times' span)
         else:
+            span = self._span(times)
             u, hv = self.region(schedule).support_values(times, span)
             polygon = None
         m = np.minimum.reduce(hv - xi @ u.T, axis=1)  # (np.min)
