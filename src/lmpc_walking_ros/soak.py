@@ -312,18 +312,19 @@ class Driver:
             return
         stamp, offset, ref = cv.reference_from_msg(msg)
         t = (stamp - self.epoch_ns) * 1e-9
+        gap = t - self.last_ref_t if self.last_ref_t is not None else math.inf
         if self.held:  # references again: the robot follows them from where it stands
             self.advance_to(t)
             self.held = False
             self.on_time = False
-        # its ZMP is judged while it tracks references that come on time (not while it rides
-        # out a late tick on a held jerk, or its saturated tracking catches up)
-        self.advance_to(t, tracking=self.on_time)
+        # its ZMP is judged while it tracks references that come on time: the last one came
+        # on time, unsaturated, and this one within 2.5 periods of it (not while it rides out
+        # missed instants on a held jerk, or its saturated tracking catches up)
+        self.advance_to(t, tracking=self.on_time and gap <= 2.5 * offset * 1e-9)
         jerk = (ref[2] - self.sim.state[2]) / (offset * 1e-9)
         saturated = bool(np.abs(jerk).max() > JERK_LIMIT)
         self.fig.jerk_limited += saturated
         self.jerk = np.clip(jerk, -JERK_LIMIT, JERK_LIMIT)
-        gap = t - self.last_ref_t if self.last_ref_t is not None else math.inf
         self.on_time = not saturated and gap <= 2.5 * offset * 1e-9
         self.fig.references_on_time += self.on_time
         self.last_ref_t = t
