@@ -189,6 +189,11 @@ class RecedingHorizonController:
         self._prepared_rows: tuple | None = None
         self._next_rows: tuple | None = None
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
+        # the solver's hot start made ahead (``ActiveSetSolver.hot_start``; None: none)
+        self.hot_start = getattr(solver, 'hot_start', None) if warm_start else None
+        # (t0, tick, the jerks applied before it, their pins array) of the next tick, made
+        # by prepare_next: that tick's QP takes that array, which its hot start was made for
+        self._pins_ahead: tuple | None = None
         self._sequence: tuple | None = None  # (t0, schedule, its sequence), the last looked up
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -301,21 +306,46 @@ class RecedingHorizonController:
         does nothing at other ticks."""
         last = self._last
         S = self.sub_intervals
-        if last is None or last.t0 != self._window_t0 or last.tick < S - 2:
+        if last is None or last.t0 != self._window_t0:
             return
         started = time.perf_counter()
-        t0, seq = self.window_after(last.t0)
-        ahead = self._next_rows
-        if ahead is None or ahead[:3] != (t0, seq, self.schedule):
-            rows = window_constraints(self.schedule, t0, seq.prediction.times)
-            rows.index  # noqa: B018 (built now, used by the first tick)
-            ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
-                                                   self._capture_target(t0, seq))
-        if last.tick == S - 1:  # the window's last tick: the next one's warm start
-            self._rows, self._next_rows = ahead, None
-            if self.warm_starter:
-                self.warm_starter.prepare(t0, seq, ahead[3])
+        if last.tick < S - 1:  # the next tick of this window: its warm (and hot) start
+            self._prepare_tick(last)
+        if last.tick >= S - 2:
+            t0, seq = self.window_after(last.t0)
+            ahead = self._next_rows
+            if ahead is None or ahead[:3] != (t0, seq, self.schedule):
+                rows = window_constraints(self.schedule, t0, seq.prediction.times)
+                rows.index  # noqa: B018 (built now, used by the first tick)
+                ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
+                                                       self._capture_target(t0, seq))
+            if last.tick == S - 1:  # the window's last tick: the next one's warm start
+                self._rows, self._next_rows = ahead, None
+                if self.warm_starter:
+                    self.warm_starter.prepare(t0, seq, ahead[3], self._hot(ahead, _NO_PINS))
         self.prepare_time = time.perf_counter() - started
+
+    def _prepare_tick(self, last: ControlStep) -> None:
+        """The warm start of the tick after ``last`` in its window, and the solver's hot
+        start from it (the rows of that tick and its pins: the jerks applied so far)."""
+        data, j = self._rows, last.tick + 1
+        if (not self.warm_starter or data is None or data[0] != last.t0
+                or data[1] is not last.qp.seq or data[2] is not self.schedule
+                or len(self._applied) != j):
+            return
+        pins = np.array(self._applied)
+        self._pins_ahead = (last.t0, j, tuple(self._applied), pins)
+        self.warm_starter.prepare_tick(data[3].after(j), pins, self._hot(data, pins))
+
+    def _hot(self, data: tuple, pins: Array):
+        """What makes the solver's hot start of a warm start for the window of ``data``
+        (``_window_data``) with ``pins`` (None: no solver hot start)."""
+        make = self.hot_start
+        if make is None:
+            return None
+        t0, seq, schedule, rows, target, s_ref, parts = data
+        rows = rows.after(len(pins))
+        return lambda warm: make(seq, rows, pins, s_ref, target, parts, warm)
 
     def window_after(self, t0: float) -> tuple[float, SequenceQP]:
         """(start, sampling sequence) of the window after the one starting at t0 on the grid,
@@ -359,7 +389,7 @@ class RecedingHorizonController:
             t0, j, pins = t, 0, None
             self._window_t0, self._applied = None, []
         else:
-            pins = np.array(self._applied[:j]) if j else None
+            pins = self._pins(t0, j) if j else None
             for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
                 window_state = integrate(window_state, jerk, -tau)
         t_build = time.perf_counter()
@@ -386,6 +416,16 @@ class RecedingHorizonController:
             self._applied = self._applied[:j] + [out.jerk]
         self._last = out
         return out
+
+    def _pins(self, t0: float, j: int) -> Array:
+        """(j, 2): the jerks applied over the window's first j sub-intervals (eq. 16c), the
+        array prepare_next made if they are the ones it was made of."""
+        ahead, applied = self._pins_ahead, self._applied
+        if ahead is not None and ahead[0] == t0 and ahead[1] == j:
+            made = ahead[2]
+            if all(a is b for a, b in zip(made, applied, strict=False)):
+                return ahead[3]
+        return np.array(applied[:j])
 
     def _usable(self, qp: WindowQP, sol: QPSolution
                 ) -> tuple[Array, ControlMode, str, QPSolution | None]:
@@ -451,6 +491,10 @@ class RecedingHorizonController:
             interval=tau, next_state=integrate(state, jerk, tau), solution=sol, qp=qp, U=U,
             guess_exact=exact, fallback=fallback, sequence=seq.label, mode=mode,
             window_time=window_time)
+
+
+_NO_PINS = np.zeros((0, 2))
+_NO_PINS.setflags(write=False)
 
 
 def _window_data(t0: float, seq: SequenceQP, schedule: SupportSchedule,

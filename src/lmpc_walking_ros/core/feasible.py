@@ -17,6 +17,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from .constraints import WindowConstraints
 from .lip import Array
 from .qp import WindowQP
 
@@ -32,8 +33,12 @@ def _by_sample(qp: WindowQP, rows: Iterable[int]) -> dict[int, list[int]]:
 def select_guess(qp: WindowQP, guess: Iterable[int]) -> list[int]:
     """The guessed rows that can be active together: per sample one row, or two rows on
     adjacent edges (a vertex); the first ones are kept."""
+    return select_rows(qp.rows, guess)
+
+
+def select_rows(rows: WindowConstraints, guess: Iterable[int]) -> list[int]:
+    """``select_guess`` on a window's rows (what it reads of the QP)."""
     guess = sorted(set(guess))
-    rows = qp.rows
     samples = rows.sample.take(guess).tolist()
     if len(set(samples)) == len(guess):  # one row per sample
         return guess

@@ -10,6 +10,7 @@ as they are.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -54,17 +55,38 @@ class WarmStarter:
     _qp: WindowQP | None = None
     _sol: QPSolution | None = None
     _guess: frozenset | None = None  # the guess given to the last solve (None: same window)
-    _prepared: tuple | None = None  # (rows, solution it came from, warm start)
+    # (rows, solution it came from, warm start, pins: None for a window's first tick)
+    _prepared: tuple | None = None
 
     def reset(self) -> None:
         self._qp = self._sol = self._guess = self._prepared = None
         self.guesser.reset()
 
-    def prepare(self, t0: float, seq: SequenceQP, rows: WindowConstraints) -> None:
-        """Form the warm start of the window (t0, seq) with these rows, from the last solve."""
+    def prepare(self, t0: float, seq: SequenceQP, rows: WindowConstraints,
+                hot: Callable[[WarmStart], object] | None = None) -> WarmStart | None:
+        """Form the warm start of the window (t0, seq) with these rows, from the last solve;
+        ``hot``: what the solver makes of it ahead (``WarmStart.hot``)."""
         if self._qp is None or self._sol is None:
-            return
-        self._prepared = (rows, self._sol, self._new_window(t0, seq, rows))
+            return None
+        warm = self._new_window(t0, seq, rows)
+        if hot is not None:
+            warm = replace(warm, hot=hot(warm))
+        self._prepared = (rows, self._sol, warm, None)
+        return warm
+
+    def prepare_tick(self, rows: WindowConstraints, pins: Array,
+                     hot: Callable[[WarmStart], object] | None = None) -> WarmStart | None:
+        """Form the warm start of the next tick of the last solve's window, whose rows are
+        these (``rows.after(len(pins))`` of the window's) and whose pinned jerks are ``pins``
+        (this very array: ``warm`` takes it for a QP with these rows and pins)."""
+        prev, sol = self._qp, self._sol
+        if prev is None or sol is None:
+            return None
+        warm = _same_window(prev, sol, rows, pins)
+        if hot is not None:
+            warm = replace(warm, hot=hot(warm))
+        self._prepared = (rows, sol, warm, pins)
+        return warm
 
     def _new_window(self, t0: float, seq: SequenceQP, rows: WindowConstraints) -> WarmStart:
         prev, sol = self._qp, self._sol
@@ -79,20 +101,16 @@ class WarmStarter:
         if prev is None or sol is None:
             self._guess = self.guesser.guess(qp.rows, qp.t0)
             return WarmStart(active_keys=self._guess)
-        if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq and qp.n_pins >= prev.n_pins:
-            # a later tick of the same window: the previous working set, as it is; the rows
-            # are the previous ones without those of the newly pinned samples
-            self._guess = None
-            shift = prev.m - qp.m
-            kept = sol.active[sol.active >= shift]
-            U = sol.U.copy()
-            p, N = qp.n_pins, qp.seq.N  # the pins (eq. 16c): U^x_0..p-1, U^y_0..p-1
-            U[:p], U[N:N + p] = qp.pins[:, 0], qp.pins[:, 1]
-            lam = np.zeros(qp.m)
-            lam[kept - shift] = sol.multipliers[kept]
-            return WarmStart(U=U, multipliers=lam, active_rows=kept - shift)
         prepared = self._prepared
-        if prepared is not None and prepared[0] is qp.rows and prepared[1] is sol:
+        if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq and qp.n_pins >= prev.n_pins:
+            self._guess = None
+            if (prepared is not None and prepared[0] is qp.rows and prepared[1] is sol
+                    and prepared[3] is qp.pins):  # made by prepare_tick
+                self._prepared = None
+                return prepared[2]
+            return _same_window(prev, sol, qp.rows, qp.pins)
+        if (prepared is not None and prepared[0] is qp.rows and prepared[1] is sol
+                and prepared[3] is None):
             warm = prepared[2]
         else:
             warm = self._new_window(qp.t0, qp.seq, qp.rows)
@@ -113,6 +131,20 @@ class WarmStarter:
         if self._guess is None or not sol.ok:
             return None
         return self.guesser.stats.record(self._guess, sol.active_keys(qp))
+
+
+def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,
+                 pins: Array) -> WarmStart:
+    """A later tick of the same window: the previous working set, as it is; the rows are
+    the previous ones without those of the newly pinned samples."""
+    shift = prev.m - rows.m
+    kept = sol.active[sol.active >= shift]
+    U = sol.U.copy()
+    p, N = len(pins), prev.seq.N  # the pins (eq. 16c): U^x_0..p-1, U^y_0..p-1
+    U[:p], U[N:N + p] = pins[:, 0], pins[:, 1]
+    lam = np.zeros(rows.m)
+    lam[kept - shift] = sol.multipliers[kept]
+    return WarmStart(U=U, multipliers=lam, active_rows=kept - shift)
 
 
 def _carry(sol: QPSolution, prev: WindowQP, rows: WindowConstraints,

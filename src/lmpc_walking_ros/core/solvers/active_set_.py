@@ -38,7 +38,7 @@ import numpy as np
 from scipy.linalg import lapack as _lapack
 
 from ..constraints import WindowConstraints
-from ..feasible import feasible_point, select_guess, shifted_feasible
+from ..feasible import feasible_point, select_rows, shifted_feasible
 from ..lip import Array
 from ..qp import SequenceQP, WindowQP
 from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
@@ -66,7 +66,7 @@ class _Basis:
     normal), so that the minimiser on W costs one product with W's rows gathered.
     """
 
-    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'N')
+    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'M_pins', 'N', 'X_state')
 
     def __init__(self, seq: SequenceQP) -> None:
         Hinv, HinvPuT = seq.H_inv_axis, seq.HinvPuT
@@ -76,7 +76,21 @@ class _Basis:
         self.B = np.hstack((HinvPuT.T, seq.G.T))  # (N, 2N)
         self.B0 = self.B[:0]  # B's rows of an empty W
         self.G, self.HinvPuT = seq.G, HinvPuT
-        for arr in (self.A, self.A_neg, self.B):
+        # For ``ActiveSetSolver.hot_start``, in the layout v = [U^x, U^y, Z^x, Z^y] (4N):
+        # U_unc and Z_unc per unit of each entry of the state (3, 2) raveled (entry i of
+        # axis a is column 2i + a), without g's state-free terms (g_axis = Gs x_hat + ...,
+        # Z_unc = Ps x_hat + Pu U_unc, eq. 7, 12), and the rows of A so laid out: row
+        # aN + i is the change of U and Z per unit multiplier of the pin U^a_i
+        N = self.N
+        Ks = np.dot(seq.Gs.T, self.A_neg)  # (3, 2N) per axis: [U, Z]
+        Ks[:, N:] += seq.prediction.Ps.T
+        X = np.zeros((2, 2, N, 3, 2))  # [U/Z, axis, sample, state entry, its axis]
+        M = np.zeros((2, N, 2, 2, N))  # [axis, pin, U/Z, axis, sample]
+        for a in range(2):
+            X[:, a, :, :, a] = Ks.reshape(3, 2, N).transpose(1, 2, 0)
+            M[a, :, :, a] = self.A.reshape(N, 2, N)
+        self.X_state, self.M_pins = X.reshape(4 * N, 6), M.reshape(2 * N, 4 * N)
+        for arr in (self.A, self.A_neg, self.B, self.X_state, self.M_pins):
             arr.setflags(write=False)
 
 
@@ -236,6 +250,8 @@ _EMPTY_N = np.zeros((0, 2))
 for _arr in (_EMPTY, _EMPTY2, _EMPTY_K, _EMPTY_N):
     _arr.setflags(write=False)
 _posv = _lapack.dposv
+_potrf = _lapack.dpotrf
+_potrs = _lapack.dpotrs
 _MAX_BASES = 256  # sequences whose _Basis a solver keeps (40 in the shipped scheme)
 
 
@@ -288,12 +304,16 @@ class ActiveSetSolver:
         guess: list[int] = []
         shifted = None
         if warm is not None:
-            if warm.active_rows is not None:
-                guess = warm.active_rows.tolist()  # a working set of this window, as it is
-            elif warm.active_keys:
-                get = rows.index.get
-                found = [r for r in map(get, warm.active_keys) if r is not None]
-                guess = select_guess(qp, found)
+            hot = warm.hot
+            if type(hot) is _HotStart and hot.fits(qp):
+                # the hot start made ahead (``hot_start``): optimal at once, or the same
+                # solve as without it from the same guess
+                sol = self._hot(qp, hot, t_start)
+                if sol is not None:
+                    return sol
+                guess = list(hot.members)
+            else:
+                guess = _guess_rows(rows, warm)
             if cfg.anchored:
                 shifted = warm.U
         seq = qp.seq
@@ -318,6 +338,115 @@ class ActiveSetSolver:
             # the iterations below would stop there, with nothing of the anytime path made
             return self._solution(qp, ws, UZ_w, lam, SolverStatus.OPTIMAL, 1, 0, t_start)
         return self._iterate(qp, ws, shifted, (lam, UZ_w, c_w), t_start)
+
+    def hot_start(self, seq: SequenceQP, rows: WindowConstraints, pins: Array,
+                  s_ref: Array, capture_target: Array | None,
+                  parts: tuple[Array, Array | None], warm: WarmStart) -> _HotStart | None:
+        """The hot start of a solve of the window (seq, rows, pins; g's state-free terms
+        ``parts``, of ``s_ref`` and ``capture_target``) from ``warm``, made ahead of it.
+
+        On the guessed W, the multipliers of the minimiser, its jerks and every row's value
+        at it are affine in the window's state (3, 2): the range-space solve of ``solve``
+        (S lam = -(A_W U_unc + c_W), U_W = U_unc + H^-1 A_W^T lam, eq. 9) done here on the
+        state's six unit vectors and on its state-free part, with S factorised here. The
+        solve of a QP with these rows, pins, s_ref and capture target whose g is
+        ``seq.gradient(state, s_ref, capture_target, parts)`` (as the controller's) then
+        costs one small product; if the result is not optimal at once it goes on as without
+        it. None when there is nothing to make ahead (no iterations, or a guessed row
+        dependent on the others: ``solve`` then adds them one by one).
+        """
+        if self.settings.max_iter <= 0:
+            return None
+        members = _guess_rows(rows, warm)
+        basis = self._bases.get(seq) or self._basis(seq)
+        N, P = basis.N, len(pins)
+        p, m, n_w = 2 * P, rows.m, len(members)
+        w = p + n_w
+        # Q = [X | M^T] in the layout v of _Basis: X (4N, 7) U_unc and Z_unc per unit of
+        # each state entry, then of g's state-free terms; M^T (4N, w) the change of U and
+        # Z per unit multiplier of each member of W (pins, then ZMP rows)
+        Q = np.empty((4 * N, 7 + w))
+        Q[:, :6] = basis.X_state
+        g0 = parts[0] if parts[1] is None else parts[0] + parts[1]  # (N, 2)
+        Q[:, 6].reshape(2, 2, N)[...] = np.dot(g0.T, basis.A_neg).reshape(2, 2, N).transpose(
+            1, 0, 2)
+        V = Q[:, :7]
+        lam = _EMPTY2
+        r = _EMPTY_K
+        if w:
+            MT = Q[:, 7:]
+            pin_rows = seq.pinned_index(P)  # U^x_0.., U^y_0..: the same indices in v
+            if P:
+                MT[:, :p] = basis.M_pins.take(pin_rows, 0).T
+            G = np.empty((w, 7 + w))  # E_W Q: W's rows of each column
+            if n_w:
+                r = np.array(members, dtype=np.intp)
+                k, n = rows.sample.take(r), rows.normals.take(r, 0)
+                # a ZMP row's multiplier moves U and Z by n_a B[k] on axis a
+                MT[:, p:].reshape(2, 2, N, n_w)[...] = (
+                    basis.B.take(k, 0).T.reshape(2, 1, N, n_w) * n.T.reshape(1, 2, 1, n_w))
+                kz = k + 2 * N  # Z^x at the rows' samples in v (Z^y: N further)
+                zx = Q.take(kz, 0)
+                zx *= n[:, 0:1]
+                zy = Q.take(kz + N, 0)
+                zy *= n[:, 1:2]
+                np.add(zx, zy, out=G[p:])
+            if P:
+                np.take(Q, pin_rows, 0, out=G[:p])
+            S = G[:, 7:]  # A_W H^-1 A_W^T (the lower triangle is read)
+            L, info = _potrf(S, lower=1, clean=1)
+            tol = self.settings.dependent_tol
+            if info != 0 or (n_w and min(L.diagonal().tolist()) ** 2
+                             <= tol * max(S.diagonal().tolist())):
+                return None
+            rhs = G[:, :7]  # A_W U_unc + c_W per column: S lam = -rhs
+            if P:
+                rhs[:p, 6] -= pins.T.ravel()
+            if n_w:
+                rhs[p:, 6] += rows.e.take(r)
+            lam, info = _potrs(L, rhs, lower=1)
+            if info != 0:
+                return None
+            np.negative(lam, out=lam)  # (w, 7)
+            V = np.dot(MT, lam)
+            V += Q[:, :7]
+        out = np.zeros((p + 2 * m + 2 * N, 7))  # [eq. multipliers, lam, U, E Z + e]
+        if w:
+            out[:p] = lam[:p]
+            out[p + r] = lam[p:]
+        a = p + m
+        out[a:a + 2 * N] = V[:2 * N]
+        c = out[a + 2 * N:]
+        kz = rows.sample + 2 * N
+        np.multiply(V.take(kz, 0), rows.normals[:, 0:1], out=c)
+        zy = V.take(kz + N, 0)
+        zy *= rows.normals[:, 1:2]
+        c += zy
+        c[:, 6] += rows.e
+        active = np.array(members, dtype=np.intp)
+        K, k0 = out[:, :6].T, out[:, 6].copy()
+        for arr in (active, K, k0):
+            arr.setflags(write=False)
+        return _HotStart(seq, rows, pins, s_ref, capture_target, members, active, K, k0,
+                         p, m, N)
+
+    def _hot(self, qp: WindowQP, hot: _HotStart, t_start: float) -> QPSolution | None:
+        """The solution from the hot start made ahead, if it is optimal at once."""
+        res = np.dot(qp.state.reshape(6), hot.K)
+        res += hot.k0
+        p, m, cfg = hot.p, hot.m, self.settings
+        a = p + m
+        b = a + 2 * hot.N
+        if float(res[b:].min()) < -cfg.primal_tol:
+            return None
+        lam = res[p:a]  # zero outside W: its extremes are W's or zero (see _optimal)
+        low, high = float(lam.min()), float(lam.max())
+        if low < -cfg.dual_tol * max(1.0, high, -low):
+            return None
+        return QPSolution(U=res[a:b], multipliers=lam, active=hot.active,
+                          status=SolverStatus.OPTIMAL, iterations=1,
+                          solve_time=cfg.clock() - t_start, solver=self.name,
+                          active_set_changes=0, eq_multipliers=res[:p])
 
     def _iterate(self, qp: WindowQP, ws: _WorkingSet, shifted: Array | None,
                  first: tuple[Array, Array, Array] | None, t_start: float) -> QPSolution:
@@ -482,6 +611,39 @@ class ActiveSetSolver:
         lam_in = lam[p:].tolist()
         low, high = min(lam_in), max(lam_in)
         return low >= -self.settings.dual_tol * max(1.0, high, -low)
+
+
+def _guess_rows(rows: WindowConstraints, warm: WarmStart) -> list[int]:
+    """The guessed W of ``warm`` in these rows: its rows as they are, or its keys found in
+    them (``select_rows``)."""
+    if warm.active_rows is not None:
+        return warm.active_rows.tolist()  # a working set of this window, as it is
+    if warm.active_keys:
+        get = rows.index.get
+        return select_rows(rows, [r for r in map(get, warm.active_keys) if r is not None])
+    return []
+
+
+class _HotStart:
+    """A hot start made ahead (``ActiveSetSolver.hot_start``): for the window's state x
+    (3, 2), x.ravel() @ K + k0 is [eq. multipliers (p), lam (m, zero outside W), U (2N),
+    E Z + e (m)] of the minimiser on W = the pins and ``members``."""
+
+    __slots__ = ('K', 'N', 'P', 'active', 'k0', 'm', 'members', 'p', 'pins', 'rows', 's_ref',
+                 'seq', 'target')
+
+    def __init__(self, seq: SequenceQP, rows: WindowConstraints, pins: Array, s_ref: Array,
+                 target: Array | None, members: list[int], active: Array, K: Array,
+                 k0: Array, p: int, m: int, N: int) -> None:
+        self.seq, self.rows, self.pins, self.s_ref, self.target = seq, rows, pins, s_ref, target
+        self.members, self.active, self.K, self.k0 = members, active, K, k0
+        self.p, self.P, self.m, self.N = p, p // 2, m, N
+
+    def fits(self, qp: WindowQP) -> bool:
+        """Made for this QP's rows, pins, references and sequence (by identity)."""
+        return (qp.rows is self.rows and qp.seq is self.seq and qp.s_ref is self.s_ref
+                and qp.capture_target is self.target
+                and (qp.pins is self.pins or not (self.P or len(qp.pins))))
 
 
 @dataclass(frozen=True, eq=False)

@@ -93,6 +93,9 @@ class WarmStart:
     U: Array | None = None
     multipliers: Array | None = None  # (m,) for the rows of the new window
     active_rows: NDArray[np.intp] | None = None  # the same working set as row indices
+    # what a backend made ahead of the solve from the above and the window's state-free
+    # data (``ActiveSetSolver.hot_start``); backends that did not make it ignore it
+    hot: object | None = None
 
 
 @dataclass(frozen=True)
