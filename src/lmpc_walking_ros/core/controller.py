@@ -74,12 +74,12 @@ class ControlStep:
     def states_at(self, samples: Array) -> Array:
         """(k, 3, 2): previewed CoM position, velocity and acceleration at the window's
         ``samples`` (indices), eq. 6-8 restricted to those rows."""
-        p, N = self.qp.seq.prediction, self.qp.seq.N
-        U = self.U.reshape(2, N).T
-        out = np.empty((len(samples), 3, 2))
-        for i, (Ps, Pu) in enumerate(((p.Pps, p.Ppu), (p.Pvs, p.Pvu), (p.Pas, p.Pau))):
-            out[:, i] = Ps.take(samples, 0) @ self.window_state + Pu.take(samples, 0) @ U
-        return out
+        samples = np.asarray(samples, dtype=np.intp)
+        seq = self.qp.seq
+        Ps, Pu = seq.state_rows(samples)  # the three blocks of rows stacked
+        out = np.dot(Ps, self.window_state)
+        out += np.dot(Pu, self.U.reshape(2, seq.N).T)
+        return out.reshape(3, len(samples), 2).swapaxes(0, 1)
 
     def state_at(self, t: Array) -> tuple[Array, Array]:
         """The planned trajectory at absolute times t (k,): states (k, 3, 2) and the jerks
@@ -194,6 +194,7 @@ class RecedingHorizonController:
         # (t0, tick, the jerks applied before it, their pins array) of the next tick, made
         # by prepare_next: that tick's QP takes that array, which its hot start was made for
         self._pins_ahead: tuple | None = None
+        self._phi: dict[int, Array] = {}  # A(-tau)^j of the back-estimate, per j (eq. 16)
         self._sequence: tuple | None = None  # (t0, schedule, its sequence), the last looked up
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -334,7 +335,17 @@ class RecedingHorizonController:
                 or len(self._applied) != j):
             return
         pins = np.array(self._applied)
-        self._pins_ahead = (last.t0, j, tuple(self._applied), pins)
+        # S~0 = f(S_j, -U*) (eq. 16) is affine in S_j: Phi = A(-tau)^j, b = S~0 from zero
+        tau = self.control_period
+        b = np.zeros((3, 2))
+        for jerk in reversed(self._applied):
+            b = integrate(b, jerk, -tau)
+        phi = self._phi.get(j)
+        if phi is None:
+            phi = self._phi[j] = np.linalg.matrix_power(
+                integrate(np.eye(3), np.zeros(3), -tau), j)
+            phi.setflags(write=False)
+        self._pins_ahead = (last.t0, j, tuple(self._applied), pins, (phi, b))
         self.warm_starter.prepare_tick(data[3].after(j), pins, self._hot(data, pins))
 
     def _hot(self, data: tuple, pins: Array):
@@ -388,10 +399,16 @@ class RecedingHorizonController:
         if len(self._applied) < j:  # no earlier tick in this window: solve (15) from here
             t0, j, pins = t, 0, None
             self._window_t0, self._applied = None, []
+        elif j:
+            pins, back = self._pins(t0, j)
+            if back is not None:  # S~0 = Phi S_j + b (made by prepare_next)
+                window_state = np.dot(back[0], state)
+                window_state += back[1]
+            else:
+                for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
+                    window_state = integrate(window_state, jerk, -tau)
         else:
-            pins = self._pins(t0, j) if j else None
-            for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
-                window_state = integrate(window_state, jerk, -tau)
+            pins = None
         t_build = time.perf_counter()
         qp = self.window(t0, window_state, pins)
         warm = self.warm_starter.warm(qp) if self.warm_starter else None
@@ -417,15 +434,16 @@ class RecedingHorizonController:
         self._last = out
         return out
 
-    def _pins(self, t0: float, j: int) -> Array:
-        """(j, 2): the jerks applied over the window's first j sub-intervals (eq. 16c), the
-        array prepare_next made if they are the ones it was made of."""
+    def _pins(self, t0: float, j: int) -> tuple[Array, tuple[Array, Array] | None]:
+        """(j, 2): the jerks applied over the window's first j sub-intervals (eq. 16c), and
+        (Phi, b) of the back-estimate S~0 = Phi S_j + b (eq. 16): those prepare_next made if
+        they are of these jerks (else None)."""
         ahead, applied = self._pins_ahead, self._applied
         if ahead is not None and ahead[0] == t0 and ahead[1] == j:
             made = ahead[2]
             if all(a is b for a, b in zip(made, applied, strict=False)):
-                return ahead[3]
-        return np.array(applied[:j])
+                return ahead[3], ahead[4]
+        return np.array(applied[:j]), None
 
     def _usable(self, qp: WindowQP, sol: QPSolution
                 ) -> tuple[Array, ControlMode, str, QPSolution | None]:

@@ -107,6 +107,7 @@ class SequenceQP:
         self._pin_blocks: dict[int, tuple[Array, Array]] = {}
         self._tail_invs: dict[int, Array] = {}
         self._pinned: dict[int, Array] = {}
+        self._state_rows: dict[bytes, tuple[Array, Array]] = {}
 
     @property
     def intervals(self) -> tuple[float, ...]:
@@ -133,6 +134,22 @@ class SequenceQP:
         if out is None:
             out = self._pinned[p] = np.concatenate((np.arange(p), self.N + np.arange(p)))
             out.setflags(write=False)
+        return out
+
+    def state_rows(self, samples: Array) -> tuple[Array, Array]:
+        """[Pps; Pvs; Pas] (3k, 3) and [Ppu; Pvu; Pau] (3k, N) at the k ``samples`` (eq. 6-8
+        restricted to those rows; read-only, kept per samples, a few dozen at most)."""
+        key = samples.tobytes()
+        out = self._state_rows.get(key)
+        if out is None:
+            p = self.prediction
+            Ps = np.concatenate([M.take(samples, 0) for M in (p.Pps, p.Pvs, p.Pas)])
+            Pu = np.concatenate([M.take(samples, 0) for M in (p.Ppu, p.Pvu, p.Pau)])
+            Ps.setflags(write=False)
+            Pu.setflags(write=False)
+            if len(self._state_rows) >= 64:
+                self._state_rows.clear()
+            out = self._state_rows[key] = (Ps, Pu)
         return out
 
     def Pu_tail_inv(self, p: int) -> Array:

@@ -70,7 +70,7 @@ class WarmStarter:
             return None
         warm = self._new_window(t0, seq, rows)
         if hot is not None:
-            warm = replace(warm, hot=hot(warm))
+            warm = _with_hot(warm, hot(warm))
         self._prepared = (rows, self._sol, warm, None)
         return warm
 
@@ -84,7 +84,7 @@ class WarmStarter:
             return None
         warm = _same_window(prev, sol, rows, pins)
         if hot is not None:
-            warm = replace(warm, hot=hot(warm))
+            warm = _with_hot(warm, hot(warm))
         self._prepared = (rows, sol, warm, pins)
         return warm
 
@@ -131,6 +131,11 @@ class WarmStarter:
         if self._guess is None or not sol.ok:
             return None
         return self.guesser.stats.record(self._guess, sol.active_keys(qp))
+
+
+def _with_hot(warm: WarmStart, made: object) -> WarmStart:
+    return WarmStart(active_keys=warm.active_keys, U=warm.U, multipliers=warm.multipliers,
+                     active_rows=warm.active_rows, hot=made)
 
 
 def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,

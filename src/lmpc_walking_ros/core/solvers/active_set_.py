@@ -89,7 +89,8 @@ class _Basis:
         for a in range(2):
             X[:, a, :, :, a] = Ks.reshape(3, 2, N).transpose(1, 2, 0)
             M[a, :, :, a] = self.A.reshape(N, 2, N)
-        self.X_state, self.M_pins = X.reshape(4 * N, 6), M.reshape(2 * N, 4 * N)
+        self.X_state = np.ascontiguousarray(X.reshape(4 * N, 6).T)  # (6, 4N)
+        self.M_pins = M.reshape(2 * N, 4 * N)
         for arr in (self.A, self.A_neg, self.B, self.X_state, self.M_pins):
             arr.setflags(write=False)
 
@@ -283,6 +284,8 @@ class ActiveSetSolver:
         # per sampling sequence (a plain dict, read every solve; emptied when a rebuild's new
         # sequences have pushed it past _MAX_BASES, so that old ones are not kept)
         self._bases: dict[SequenceQP, _Basis] = {}
+        # (g's state-free terms, basis, their U_unc and Z_unc in v) of the last hot start
+        self._unc: tuple | None = None
 
     def prepare(self, scheme) -> None:
         """Make what a solve reads of each sequence of ``scheme`` ahead of the first tick."""
@@ -362,69 +365,70 @@ class ActiveSetSolver:
         N, P = basis.N, len(pins)
         p, m, n_w = 2 * P, rows.m, len(members)
         w = p + n_w
-        # Q = [X | M^T] in the layout v of _Basis: X (4N, 7) U_unc and Z_unc per unit of
-        # each state entry, then of g's state-free terms; M^T (4N, w) the change of U and
-        # Z per unit multiplier of each member of W (pins, then ZMP rows)
-        Q = np.empty((4 * N, 7 + w))
-        Q[:, :6] = basis.X_state
-        g0 = parts[0] if parts[1] is None else parts[0] + parts[1]  # (N, 2)
-        Q[:, 6].reshape(2, 2, N)[...] = np.dot(g0.T, basis.A_neg).reshape(2, 2, N).transpose(
-            1, 0, 2)
-        V = Q[:, :7]
-        lam = _EMPTY2
+        # XM, rows in the layout v of _Basis: U_unc and Z_unc per unit of each state entry,
+        # then of g's state-free terms (7 rows); then the change of U and Z per unit
+        # multiplier of each member of W (pins, then ZMP rows: the rows of A_W H^-1 ...)
+        XM = np.empty((7 + w, 4 * N))
+        XM[:6] = basis.X_state
+        made = self._unc
+        if made is not None and made[0] is parts and made[1] is basis:
+            XM[6] = made[2]  # the window's ticks share g's state-free terms
+        else:
+            g0 = parts[0] if parts[1] is None else parts[0] + parts[1]  # (N, 2)
+            XM[6].reshape(2, 2, N)[...] = np.dot(g0.T, basis.A_neg).reshape(
+                2, 2, N).transpose(1, 0, 2)
+            self._unc = (parts, basis, XM[6].copy())
         r = _EMPTY_K
         if w:
-            MT = Q[:, 7:]
             pin_rows = seq.pinned_index(P)  # U^x_0.., U^y_0..: the same indices in v
+            Gt = np.empty((7 + w, w))  # (E_W XM^T)^T: W's rows at each row of XM
             if P:
-                MT[:, :p] = basis.M_pins.take(pin_rows, 0).T
-            G = np.empty((w, 7 + w))  # E_W Q: W's rows of each column
+                np.take(basis.M_pins, pin_rows, 0, out=XM[7:7 + p])
             if n_w:
                 r = np.array(members, dtype=np.intp)
                 k, n = rows.sample.take(r), rows.normals.take(r, 0)
                 # a ZMP row's multiplier moves U and Z by n_a B[k] on axis a
-                MT[:, p:].reshape(2, 2, N, n_w)[...] = (
-                    basis.B.take(k, 0).T.reshape(2, 1, N, n_w) * n.T.reshape(1, 2, 1, n_w))
-                kz = k + 2 * N  # Z^x at the rows' samples in v (Z^y: N further)
-                zx = Q.take(kz, 0)
-                zx *= n[:, 0:1]
-                zy = Q.take(kz + N, 0)
-                zy *= n[:, 1:2]
-                np.add(zx, zy, out=G[p:])
+                np.multiply(basis.B.take(k, 0).reshape(n_w, 2, 1, N),
+                            n.reshape(n_w, 1, 2, 1), out=XM[7 + p:].reshape(n_w, 2, 2, N))
+                z = XM.reshape(7 + w, 2, 2, N)[:, 1].take(k, 2)  # (7 + w, 2, |r|): Z at k
+                np.multiply(z[:, 0], n[:, 0], out=Gt[:, p:])
+                z[:, 1] *= n[:, 1]
+                Gt[:, p:] += z[:, 1]
             if P:
-                np.take(Q, pin_rows, 0, out=G[:p])
-            S = G[:, 7:]  # A_W H^-1 A_W^T (the lower triangle is read)
+                np.take(XM, pin_rows, 1, out=Gt[:, :p])
+            S = Gt[7:]  # A_W H^-1 A_W^T
             L, info = _potrf(S, lower=1, clean=1)
             tol = self.settings.dependent_tol
             if info != 0 or (n_w and min(L.diagonal().tolist()) ** 2
                              <= tol * max(S.diagonal().tolist())):
                 return None
-            rhs = G[:, :7]  # A_W U_unc + c_W per column: S lam = -rhs
+            rhs = Gt[:7]  # (A_W U_unc + c_W)^T per input: S lam = -rhs
             if P:
-                rhs[:p, 6] -= pins.T.ravel()
+                rhs[6, :p] -= pins.T.ravel()
             if n_w:
-                rhs[p:, 6] += rows.e.take(r)
-            lam, info = _potrs(L, rhs, lower=1)
+                rhs[6, p:] += rows.e.take(r)
+            Y, info = _potrs(L, rhs.T, lower=1)  # -lam (w, 7)
             if info != 0:
                 return None
-            np.negative(lam, out=lam)  # (w, 7)
-            V = np.dot(MT, lam)
-            V += Q[:, :7]
-        out = np.zeros((p + 2 * m + 2 * N, 7))  # [eq. multipliers, lam, U, E Z + e]
-        if w:
-            out[:p] = lam[:p]
-            out[p + r] = lam[p:]
+            lam = np.negative(Y.T)  # (7, w)
+            VT = np.dot(lam, XM[7:])  # U_W, Z_W = U_unc, Z_unc + H^-1 A_W^T lam
+            VT += XM[:7]
+        else:
+            lam, VT = _EMPTY2, XM[:7]
         a = p + m
-        out[a:a + 2 * N] = V[:2 * N]
-        c = out[a + 2 * N:]
-        kz = rows.sample + 2 * N
-        np.multiply(V.take(kz, 0), rows.normals[:, 0:1], out=c)
-        zy = V.take(kz + N, 0)
-        zy *= rows.normals[:, 1:2]
-        c += zy
-        c[:, 6] += rows.e
+        outT = np.zeros((7, a + m + 2 * N))  # [eq. multipliers, lam, U, E Z + e] per input
+        if w:
+            outT[:, :p] = lam[:, :p]
+            outT[:, p + r] = lam[:, p:]
+        outT[:, a:a + 2 * N] = VT[:, :2 * N]
+        z = VT.reshape(7, 2, 2, N)[:, 1].take(rows.sample, 2)  # (7, 2, m): Z at the rows
+        c = outT[:, a + 2 * N:]
+        np.multiply(z[:, 0], rows.normals[:, 0], out=c)
+        z[:, 1] *= rows.normals[:, 1]
+        c += z[:, 1]
+        c[6] += rows.e
         active = np.array(members, dtype=np.intp)
-        K, k0 = out[:, :6].T, out[:, 6].copy()
+        K, k0 = outT[:6], outT[6]
         for arr in (active, K, k0):
             arr.setflags(write=False)
         return _HotStart(seq, rows, pins, s_ref, capture_target, members, active, K, k0,
