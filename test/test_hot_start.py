@@ -70,3 +70,17 @@ def test_a_hot_start_is_only_used_for_the_qp_it_was_made_for(params):
     ref.hot_start = None
     simulate(ref, 1.0)
     np.testing.assert_allclose(step.U, ref.step(t, state).U, rtol=0.0, atol=1e-12)
+
+
+def test_states_at_are_the_previews_at_those_samples(params):
+    """``states_at`` (rows of the three prediction blocks stacked, kept per samples) gives
+    the previewed position, velocity and acceleration at the samples, twice the same."""
+    p = params.with_values(sampling_scheme='variable', sub_intervals=4)
+    c = RecedingHorizonController(p, default_plan(), make_solver('active-set'))
+    step = simulate(c, 0.5).steps[-1]
+    samples = np.array([0, 2, 5, step.qp.seq.N - 1])
+    for _ in range(2):
+        out = step.states_at(samples)
+        assert out.shape == (4, 3, 2)
+        for i, preview in enumerate((step.com, step.com_velocity, step.com_acceleration)):
+            np.testing.assert_allclose(out[:, i], preview[samples], rtol=0.0, atol=1e-12)
