@@ -194,7 +194,7 @@ class RecedingHorizonController:
         # (t0, tick, the jerks applied before it, their pins array) of the next tick, made
         # by prepare_next: that tick's QP takes that array, which its hot start was made for
         self._pins_ahead: tuple | None = None
-        self._phi: dict[int, Array] = {}  # A(-tau)^j of the back-estimate, per j (eq. 16)
+        self._back: dict[int, tuple] = {}  # (A^j, [B, A B, ..]) of the back-estimate, per j
         self._sequence: tuple | None = None  # (t0, schedule, its sequence), the last looked up
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -274,7 +274,7 @@ class RecedingHorizonController:
         rows, target, s_ref, parts = data[3:]
         state = np.array(state, dtype=float)  # the window's own copy
         g = seq.gradient(state, s_ref, target, parts)
-        pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
+        pins = _NO_PINS if pins is None else np.asarray(pins, dtype=float)
         return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
                         rows=rows.after(len(pins)), pins=pins, capture_target=target)
 
@@ -335,27 +335,29 @@ class RecedingHorizonController:
                 or len(self._applied) != j):
             return
         pins = np.array(self._applied)
-        # S~0 = f(S_j, -U*) (eq. 16) is affine in S_j: Phi = A(-tau)^j, b = S~0 from zero
-        tau = self.control_period
-        b = np.zeros((3, 2))
-        for jerk in reversed(self._applied):
-            b = integrate(b, jerk, -tau)
-        phi = self._phi.get(j)
-        if phi is None:
-            phi = self._phi[j] = np.linalg.matrix_power(
-                integrate(np.eye(3), np.zeros(3), -tau), j)
-            phi.setflags(write=False)
-        self._pins_ahead = (last.t0, j, tuple(self._applied), pins, (phi, b))
-        self.warm_starter.prepare_tick(data[3].after(j), pins, self._hot(data, pins))
+        # S~0 = f(S_j, -U*) (eq. 16) is affine in S_j: A^j S_j + sum_i A^i B U*_i, with
+        # A, B of eq. 3 over -tau
+        back = self._back.get(j)
+        if back is None:
+            A, B = integrate(np.eye(3), np.zeros(3), -self.control_period), np.zeros((3, j))
+            B[:, 0] = integrate(np.zeros(3), 1.0, -self.control_period)
+            for i in range(1, j):
+                B[:, i] = A @ B[:, i - 1]
+            back = self._back[j] = (np.linalg.matrix_power(A, j), B)
+        self._pins_ahead = (last.t0, j, tuple(self._applied), pins,
+                            (back[0], np.dot(back[1], pins)))
+        rows = data[3].after(j)
+        self.warm_starter.prepare_tick(rows, pins, self._hot(data, pins, rows))
 
-    def _hot(self, data: tuple, pins: Array):
+    def _hot(self, data: tuple, pins: Array, rows: WindowConstraints | None = None):
         """What makes the solver's hot start of a warm start for the window of ``data``
-        (``_window_data``) with ``pins`` (None: no solver hot start)."""
+        (``_window_data``) with ``pins`` and its rows after them, ``rows`` (None: no solver
+        hot start)."""
         make = self.hot_start
         if make is None:
             return None
-        t0, seq, schedule, rows, target, s_ref, parts = data
-        rows = rows.after(len(pins))
+        t0, seq, schedule, all_rows, target, s_ref, parts = data
+        rows = all_rows if rows is None else rows
         return lambda warm: make(seq, rows, pins, s_ref, target, parts, warm)
 
     def window_after(self, t0: float) -> tuple[float, SequenceQP]:
@@ -502,7 +504,7 @@ class RecedingHorizonController:
                  state: Array, window_state: Array, exact: bool | None,
                  fallback: str, mode: ControlMode, window_time: float = 0.0) -> ControlStep:
         seq, N = qp.seq, qp.seq.N
-        jerk = np.array([U[j], U[N + j]])
+        jerk = U[j::N].copy()  # U^x_j, U^y_j
         tau = seq.intervals[j]
         return ControlStep(
             t=t, t0=qp.t0, tick=j, state=state, window_state=window_state, jerk=jerk,

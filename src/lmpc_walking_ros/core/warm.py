@@ -82,7 +82,8 @@ class WarmStarter:
         prev, sol = self._qp, self._sol
         if prev is None or sol is None:
             return None
-        warm = _same_window(prev, sol, rows, pins)
+        # (the multipliers are left out for a solver that makes a hot start: it reads none)
+        warm = _same_window(prev, sol, rows, pins, multipliers=hot is None)
         if hot is not None:
             warm = _with_hot(warm, hot(warm))
         self._prepared = (rows, sol, warm, pins)
@@ -139,7 +140,7 @@ def _with_hot(warm: WarmStart, made: object) -> WarmStart:
 
 
 def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,
-                 pins: Array) -> WarmStart:
+                 pins: Array, multipliers: bool = True) -> WarmStart:
     """A later tick of the same window: the previous working set, as it is; the rows are
     the previous ones without those of the newly pinned samples."""
     shift = prev.m - rows.m
@@ -147,8 +148,10 @@ def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,
     U = sol.U.copy()
     p, N = len(pins), prev.seq.N  # the pins (eq. 16c): U^x_0..p-1, U^y_0..p-1
     U[:p], U[N:N + p] = pins[:, 0], pins[:, 1]
-    lam = np.zeros(rows.m)
-    lam[kept - shift] = sol.multipliers[kept]
+    lam = None
+    if multipliers:
+        lam = np.zeros(rows.m)
+        lam[kept - shift] = sol.multipliers[kept]
     return WarmStart(U=U, multipliers=lam, active_rows=kept - shift)
 
 

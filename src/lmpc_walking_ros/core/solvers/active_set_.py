@@ -66,7 +66,7 @@ class _Basis:
     normal), so that the minimiser on W costs one product with W's rows gathered.
     """
 
-    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'M_pins', 'N', 'X_state')
+    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'N', 'X_state')
 
     def __init__(self, seq: SequenceQP) -> None:
         Hinv, HinvPuT = seq.H_inv_axis, seq.HinvPuT
@@ -79,19 +79,15 @@ class _Basis:
         # For ``ActiveSetSolver.hot_start``, in the layout v = [U^x, U^y, Z^x, Z^y] (4N):
         # U_unc and Z_unc per unit of each entry of the state (3, 2) raveled (entry i of
         # axis a is column 2i + a), without g's state-free terms (g_axis = Gs x_hat + ...,
-        # Z_unc = Ps x_hat + Pu U_unc, eq. 7, 12), and the rows of A so laid out: row
-        # aN + i is the change of U and Z per unit multiplier of the pin U^a_i
+        # Z_unc = Ps x_hat + Pu U_unc, eq. 7, 12)
         N = self.N
         Ks = np.dot(seq.Gs.T, self.A_neg)  # (3, 2N) per axis: [U, Z]
         Ks[:, N:] += seq.prediction.Ps.T
         X = np.zeros((2, 2, N, 3, 2))  # [U/Z, axis, sample, state entry, its axis]
-        M = np.zeros((2, N, 2, 2, N))  # [axis, pin, U/Z, axis, sample]
         for a in range(2):
             X[:, a, :, :, a] = Ks.reshape(3, 2, N).transpose(1, 2, 0)
-            M[a, :, :, a] = self.A.reshape(N, 2, N)
         self.X_state = np.ascontiguousarray(X.reshape(4 * N, 6).T)  # (6, 4N)
-        self.M_pins = M.reshape(2 * N, 4 * N)
-        for arr in (self.A, self.A_neg, self.B, self.X_state, self.M_pins):
+        for arr in (self.A, self.A_neg, self.B, self.X_state):
             arr.setflags(write=False)
 
 
@@ -314,7 +310,7 @@ class ActiveSetSolver:
                 sol = self._hot(qp, hot, t_start)
                 if sol is not None:
                     return sol
-                guess = list(hot.members)
+                guess = hot.active.tolist()
             else:
                 guess = _guess_rows(rows, warm)
             if cfg.anchored:
@@ -360,15 +356,18 @@ class ActiveSetSolver:
         """
         if self.settings.max_iter <= 0:
             return None
-        members = _guess_rows(rows, warm)
+        if warm.active_rows is not None:  # (as _guess_rows: this window's rows, as they are)
+            r = np.array(warm.active_rows, dtype=np.intp)
+        else:
+            r = np.array(_guess_rows(rows, warm), dtype=np.intp)
         basis = self._bases.get(seq) or self._basis(seq)
         N, P = basis.N, len(pins)
-        p, m, n_w = 2 * P, rows.m, len(members)
+        p, m, n_w = 2 * P, rows.m, len(r)
         w = p + n_w
         # XM, rows in the layout v of _Basis: U_unc and Z_unc per unit of each state entry,
         # then of g's state-free terms (7 rows); then the change of U and Z per unit
         # multiplier of each member of W (pins, then ZMP rows: the rows of A_W H^-1 ...)
-        XM = np.empty((7 + w, 4 * N))
+        XM = np.zeros((7 + w, 4 * N))
         XM[:6] = basis.X_state
         made = self._unc
         if made is not None and made[0] is parts and made[1] is basis:
@@ -378,14 +377,15 @@ class ActiveSetSolver:
             XM[6].reshape(2, 2, N)[...] = np.dot(g0.T, basis.A_neg).reshape(
                 2, 2, N).transpose(1, 0, 2)
             self._unc = (parts, basis, XM[6].copy())
-        r = _EMPTY_K
         if w:
             pin_rows = seq.pinned_index(P)  # U^x_0.., U^y_0..: the same indices in v
             Gt = np.empty((7 + w, w))  # (E_W XM^T)^T: W's rows at each row of XM
-            if P:
-                np.take(basis.M_pins, pin_rows, 0, out=XM[7:7 + p])
+            if P:  # a pin's multiplier moves U and Z of its axis by its row of A
+                pin = XM[7:7 + p].reshape(2, P, 2, 2, N)  # [axis, pin, U/Z, axis, sample]
+                A_P = basis.A[:P].reshape(P, 2, N)
+                pin[0, :, :, 0] = A_P
+                pin[1, :, :, 1] = A_P
             if n_w:
-                r = np.array(members, dtype=np.intp)
                 k, n = rows.sample.take(r), rows.normals.take(r, 0)
                 # a ZMP row's multiplier moves U and Z by n_a B[k] on axis a
                 np.multiply(basis.B.take(k, 0).reshape(n_w, 2, 1, N),
@@ -427,12 +427,10 @@ class ActiveSetSolver:
         z[:, 1] *= rows.normals[:, 1]
         c += z[:, 1]
         c[6] += rows.e
-        active = np.array(members, dtype=np.intp)
         K, k0 = outT[:6], outT[6]
-        for arr in (active, K, k0):
+        for arr in (r, K, k0):
             arr.setflags(write=False)
-        return _HotStart(seq, rows, pins, s_ref, capture_target, members, active, K, k0,
-                         p, m, N)
+        return _HotStart(seq, rows, pins, s_ref, capture_target, r, K, k0, p, m, N)
 
     def _hot(self, qp: WindowQP, hot: _HotStart, t_start: float) -> QPSolution | None:
         """The solution from the hot start made ahead, if it is optimal at once."""
@@ -444,8 +442,8 @@ class ActiveSetSolver:
         if float(res[b:].min()) < -cfg.primal_tol:
             return None
         lam = res[p:a]  # zero outside W: its extremes are W's or zero (see _optimal)
-        low, high = float(lam.min()), float(lam.max())
-        if low < -cfg.dual_tol * max(1.0, high, -low):
+        low = float(lam.min())
+        if low < 0.0 and low < -cfg.dual_tol * max(1.0, float(lam.max()), -low):
             return None
         return QPSolution(U=res[a:b], multipliers=lam, active=hot.active,
                           status=SolverStatus.OPTIMAL, iterations=1,
@@ -631,16 +629,16 @@ def _guess_rows(rows: WindowConstraints, warm: WarmStart) -> list[int]:
 class _HotStart:
     """A hot start made ahead (``ActiveSetSolver.hot_start``): for the window's state x
     (3, 2), x.ravel() @ K + k0 is [eq. multipliers (p), lam (m, zero outside W), U (2N),
-    E Z + e (m)] of the minimiser on W = the pins and ``members``."""
+    E Z + e (m)] of the minimiser on W = the pins and the rows ``active``."""
 
-    __slots__ = ('K', 'N', 'P', 'active', 'k0', 'm', 'members', 'p', 'pins', 'rows', 's_ref',
-                 'seq', 'target')
+    __slots__ = ('K', 'N', 'P', 'active', 'k0', 'm', 'p', 'pins', 'rows', 's_ref', 'seq',
+                 'target')
 
     def __init__(self, seq: SequenceQP, rows: WindowConstraints, pins: Array, s_ref: Array,
-                 target: Array | None, members: list[int], active: Array, K: Array,
-                 k0: Array, p: int, m: int, N: int) -> None:
+                 target: Array | None, active: Array, K: Array, k0: Array, p: int, m: int,
+                 N: int) -> None:
         self.seq, self.rows, self.pins, self.s_ref, self.target = seq, rows, pins, s_ref, target
-        self.members, self.active, self.K, self.k0 = members, active, K, k0
+        self.active, self.K, self.k0 = active, K, k0  # active: the members of W, sorted
         self.p, self.P, self.m, self.N = p, p // 2, m, N
 
     def fits(self, qp: WindowQP) -> bool:
