@@ -273,10 +273,9 @@ class RecedingHorizonController:
                                              self._capture_target(t0, seq))
         rows, target, s_ref, parts = data[3:]
         state = np.array(state, dtype=float)  # the window's own copy
-        g = seq.gradient(state, s_ref, target, parts)
         pins = _NO_PINS if pins is None else np.asarray(pins, dtype=float)
-        return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
-                        rows=rows.after(len(pins)), pins=pins, capture_target=target)
+        return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, rows=rows.after(len(pins)),
+                        pins=pins, capture_target=target, g_parts=parts)
 
     def _sequence_at(self, t0: float) -> SequenceQP:
         """The sampling sequence of the window starting at t0 on the schedule in use (the
@@ -356,9 +355,9 @@ class RecedingHorizonController:
         make = self.hot_start
         if make is None:
             return None
-        t0, seq, schedule, all_rows, target, s_ref, parts = data
+        seq, all_rows, parts = data[1], data[3], data[6]
         rows = all_rows if rows is None else rows
-        return lambda warm: make(seq, rows, pins, s_ref, target, parts, warm)
+        return lambda warm: make(seq, rows, pins, parts, warm)
 
     def window_after(self, t0: float) -> tuple[float, SequenceQP]:
         """(start, sampling sequence) of the window after the one starting at t0 on the grid,

@@ -202,15 +202,22 @@ class WindowQP:
     t0: float  # absolute window start [s]
     state: Array  # (3, 2): x_hat and y_hat, the state at t0, as columns
     s_ref: Array  # (N, 2)
-    g: Array  # (2N,)
     rows: WindowConstraints  # rows of samples >= n_pins only
     pins: Array = field(default_factory=lambda: np.zeros((0, 2)))  # (p, 2) jerks (eq. 16c)
     # (2,) xi_ref of the terminal capture-point cost at the last sample (None without one)
     capture_target: Array | None = None
+    # g's terms that do not depend on the state (``SequenceQP.gradient_parts`` of s_ref and
+    # capture_target), shared by a window's ticks; None: made with g
+    g_parts: tuple[Array, Array | None] | None = None
 
     def __repr__(self) -> str:
         return (f'WindowQP(t0={self.t0:.4f}, n={self.n}, m={self.m}, '
                 f'pins={self.n_pins})')
+
+    @cached_property
+    def g(self) -> Array:
+        """(2N,): g of eq. 12 at the state (made when first read)."""
+        return self.seq.gradient(self.state, self.s_ref, self.capture_target, self.g_parts)
 
     @property
     def x_hat(self) -> Array:

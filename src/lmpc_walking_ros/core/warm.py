@@ -68,7 +68,8 @@ class WarmStarter:
         ``hot``: what the solver makes of it ahead (``WarmStart.hot``)."""
         if self._qp is None or self._sol is None:
             return None
-        warm = self._new_window(t0, seq, rows)
+        # (the multipliers are left out for a solver that makes a hot start: it reads none)
+        warm = self._new_window(t0, seq, rows, multipliers=hot is None)
         if hot is not None:
             warm = _with_hot(warm, hot(warm))
         self._prepared = (rows, self._sol, warm, None)
@@ -89,12 +90,14 @@ class WarmStarter:
         self._prepared = (rows, sol, warm, pins)
         return warm
 
-    def _new_window(self, t0: float, seq: SequenceQP, rows: WindowConstraints) -> WarmStart:
+    def _new_window(self, t0: float, seq: SequenceQP, rows: WindowConstraints,
+                    multipliers: bool = True) -> WarmStart:
         prev, sol = self._qp, self._sol
         self.guesser.update(prev, sol)
         keys = self.guesser.guess(rows, t0)
         U = _shift(sol.U, prev.seq, prev.t0, t0, seq)
-        return WarmStart(active_keys=keys, U=U, multipliers=_carry(sol, prev, rows, keys))
+        lam = _carry(sol, prev, rows, keys) if multipliers else None
+        return WarmStart(active_keys=keys, U=U, multipliers=lam)
 
     def warm(self, qp: WindowQP) -> WarmStart:
         """The warm start for ``qp``."""

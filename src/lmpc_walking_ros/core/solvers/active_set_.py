@@ -339,20 +339,19 @@ class ActiveSetSolver:
         return self._iterate(qp, ws, shifted, (lam, UZ_w, c_w), t_start)
 
     def hot_start(self, seq: SequenceQP, rows: WindowConstraints, pins: Array,
-                  s_ref: Array, capture_target: Array | None,
                   parts: tuple[Array, Array | None], warm: WarmStart) -> _HotStart | None:
         """The hot start of a solve of the window (seq, rows, pins; g's state-free terms
-        ``parts``, of ``s_ref`` and ``capture_target``) from ``warm``, made ahead of it.
+        ``parts``, ``WindowQP.g_parts``) from ``warm``, made ahead of it.
 
         On the guessed W, the multipliers of the minimiser, its jerks and every row's value
         at it are affine in the window's state (3, 2): the range-space solve of ``solve``
         (S lam = -(A_W U_unc + c_W), U_W = U_unc + H^-1 A_W^T lam, eq. 9) done here on the
         state's six unit vectors and on its state-free part, with S factorised here. The
-        solve of a QP with these rows, pins, s_ref and capture target whose g is
-        ``seq.gradient(state, s_ref, capture_target, parts)`` (as the controller's) then
-        costs one small product; if the result is not optimal at once it goes on as without
-        it. None when there is nothing to make ahead (no iterations, or a guessed row
-        dependent on the others: ``solve`` then adds them one by one).
+        solve of a QP with these rows, pins and g_parts (whose g is ``seq.gradient`` of its
+        state and those parts) then costs one small product; if the result is not optimal
+        at once it goes on as without it. None when there is nothing to make ahead (no
+        iterations, or a guessed row dependent on the others: ``solve`` then adds them one
+        by one).
         """
         if self.settings.max_iter <= 0:
             return None
@@ -430,7 +429,7 @@ class ActiveSetSolver:
         K, k0 = outT[:6], outT[6]
         for arr in (r, K, k0):
             arr.setflags(write=False)
-        return _HotStart(seq, rows, pins, s_ref, capture_target, r, K, k0, p, m, N)
+        return _HotStart(seq, rows, pins, parts, r, K, k0, p, m, N)
 
     def _hot(self, qp: WindowQP, hot: _HotStart, t_start: float) -> QPSolution | None:
         """The solution from the hot start made ahead, if it is optimal at once."""
@@ -631,20 +630,18 @@ class _HotStart:
     (3, 2), x.ravel() @ K + k0 is [eq. multipliers (p), lam (m, zero outside W), U (2N),
     E Z + e (m)] of the minimiser on W = the pins and the rows ``active``."""
 
-    __slots__ = ('K', 'N', 'P', 'active', 'k0', 'm', 'p', 'pins', 'rows', 's_ref', 'seq',
-                 'target')
+    __slots__ = ('K', 'N', 'P', 'active', 'k0', 'm', 'p', 'parts', 'pins', 'rows', 'seq')
 
-    def __init__(self, seq: SequenceQP, rows: WindowConstraints, pins: Array, s_ref: Array,
-                 target: Array | None, active: Array, K: Array, k0: Array, p: int, m: int,
+    def __init__(self, seq: SequenceQP, rows: WindowConstraints, pins: Array,
+                 parts: tuple, active: Array, K: Array, k0: Array, p: int, m: int,
                  N: int) -> None:
-        self.seq, self.rows, self.pins, self.s_ref, self.target = seq, rows, pins, s_ref, target
+        self.seq, self.rows, self.pins, self.parts = seq, rows, pins, parts
         self.active, self.K, self.k0 = active, K, k0  # active: the members of W, sorted
         self.p, self.P, self.m, self.N = p, p // 2, m, N
 
     def fits(self, qp: WindowQP) -> bool:
-        """Made for this QP's rows, pins, references and sequence (by identity)."""
-        return (qp.rows is self.rows and qp.seq is self.seq and qp.s_ref is self.s_ref
-                and qp.capture_target is self.target
+        """Made for this QP's rows, pins, g's state-free terms and sequence (by identity)."""
+        return (qp.rows is self.rows and qp.g_parts is self.parts and qp.seq is self.seq
                 and (qp.pins is self.pins or not (self.P or len(qp.pins))))
 
 
