@@ -24,9 +24,10 @@ wall-clock figures: on a shared machine another process's turn on the core is no
 ``capture_weight=0``: the paper's QP).
 
 ``--window`` measures instead the window construction on the shipped configuration
-(config/hrp2.yaml: variable sampling, 5 ms ticks, 70 variables, active-set): the rows, keys
-and warm start made after a window's last tick (``prepare_next``, off the tick) and the
-tick's own share (g, the QP, the warm start: ``ControlStep.window_time``). ``--intake``
+(config/hrp2.yaml: variable sampling, 5 ms ticks, 70 variables, active-set): the rows, keys,
+warm starts and the solver's hot starts made after each tick for the next one
+(``prepare_next``, off the tick) and the tick's own share (the QP, the warm start:
+``ControlStep.window_time``). ``--intake``
 measures what a new plan costs, by plan length: the plan's array and validation, the support
 schedule, and the tick that takes it (``set_plan`` and its window construction).
 
@@ -362,7 +363,7 @@ def window_figures(quick: bool = False) -> dict:
     controller = RecedingHorizonController(params, plan, make_solver('active-set'))
     state = initial_state(controller.schedule)
     prepare, first, later, solve, whole = [], [], [], [], []
-    by_tick: dict[str, list[float]] = {'before_last': [], 'after_last': []}
+    by_tick: dict[str, list[float]] = {'within': [], 'before_last': [], 'after_last': []}
     S = controller.sub_intervals
     period = controller.control_period
     ahead = 0.0  # what prepare_next built for the next window (over the ticks before it)
@@ -377,8 +378,9 @@ def window_figures(quick: bool = False) -> dict:
         controller.prepare_next()
         if controller.prepare_time:
             prepare.append(controller.prepare_time)
-            by_tick['after_last' if step.tick == S - 1 else 'before_last'].append(
-                controller.prepare_time)
+            part = ('after_last' if step.tick == S - 1 else
+                    'before_last' if step.tick == S - 2 else 'within')
+            by_tick[part].append(controller.prepare_time)
             ahead += controller.prepare_time
         state = step.next_state
     seq = controller.scheme.sequences[0]
@@ -541,15 +543,20 @@ def _window_table(fig: dict) -> str:
     lines = [f'{fig["scheme"]}, {fig["n"]} variables, a tick every '
              f'{fig["control_period_ms"]:g} ms (config/hrp2.yaml, active-set)', '',
              '| part | p50 [us] | p90 | p99 | max | count |', '|---|---|---|---|---|---|']
-    names = {'construction_per_window_us': 'construction per window (rows, keys, g, guess)',
-             'prepare_next_us': 'prepare_next, each call: rows and keys (after the tick before '
-                                'the last), warm start (after the last)',
-             'prepare_before_last_us': '... after the tick before the last: rows, keys, row '
-                                       'index, E, capture target',
-             'prepare_after_last_us': '... after the last: warm start (the guess from the '
-                                      'last solution, shifted jerks, multipliers)',
-             'tick_window_first_us': "first tick's window: g, QP, prepared warm start",
-             'tick_window_later_us': 'later ticks: g, QP (pins), working set',
+    names = {'construction_per_window_us': 'construction per window (rows, keys, guess, '
+                                           "the hot starts of its ticks, the ticks' QPs)",
+             'prepare_next_us': "prepare_next, each call: the next tick's warm and hot start; "
+                                'rows and keys (after the tick before the last)',
+             'prepare_within_us': "... after an earlier tick: the next tick's warm start, "
+                                  'pins and hot start (ActiveSetSolver.hot_start)',
+             'prepare_before_last_us': '... after the tick before the last: the same, and the '
+                                       "next window's rows, keys, row index, E, capture "
+                                       'target',
+             'prepare_after_last_us': "... after the last: the next window's warm start (the "
+                                      'guess from the last solution, shifted jerks) and hot '
+                                      'start',
+             'tick_window_first_us': "first tick's window: QP, prepared warm start",
+             'tick_window_later_us': 'later ticks: QP (pins), prepared warm start',
              'solve_us': 'solve (every tick)'}
     for key, name in names.items():
         if key not in fig:  # one tick per window: both parts after it
