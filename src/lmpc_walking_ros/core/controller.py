@@ -298,12 +298,15 @@ class RecedingHorizonController:
         return target
 
     def prepare_next(self) -> None:
-        """After a tick, build what the next window needs that does not depend on its state,
-        spread over two ticks: its rows after the tick before a window's last one (they
-        depend only on the plan and the next window's start), its warm start from the latest
-        solution after the last one (with one tick per window, both after it). Its first tick
-        then only assembles the QP and solves it. Call it once the references are out; it
-        does nothing at other ticks."""
+        """After a tick, build what the next tick needs that does not depend on its measured
+        state: within a window, the next tick's pins, back-estimate map (eq. 16), warm start
+        and the solver's hot start (``ActiveSetSolver.hot_start``: the minimiser on the
+        guessed working set as an affine map of the state); the next window's rows after
+        the tick before a window's last one (they depend only on the plan and the next
+        window's start), its warm start (the sliding guess, Sec. III-C) and hot start after
+        the last one (with one tick per window, both after it). The next tick then only
+        assembles the QP and solves it (one small product when the guess is right). Call it
+        once the references are out."""
         last = self._last
         S = self.sub_intervals
         if last is None or last.t0 != self._window_t0:

@@ -48,7 +48,9 @@ class WarmStarter:
     """Remembers the last solve and forms the warm start of the next one.
 
     ``prepare`` forms a new window's warm start ahead of time (it needs the window's rows,
-    not its state), so that the window's first tick only assembles and solves the QP.
+    not its state), so that the window's first tick only assembles and solves the QP;
+    ``prepare_tick`` the same for the next tick of the last solve's window. Both take what
+    the solver makes of the warm start ahead (``WarmStart.hot``).
     """
 
     guesser: ActiveSetGuess = field(default_factory=ActiveSetGuess)

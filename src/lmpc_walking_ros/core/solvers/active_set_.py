@@ -16,6 +16,15 @@ configure). The fixed cost per solve is that of its few dozen numpy and LAPACK c
 start's S lam = -c is one ``dposv``, and nothing of the anytime-safety path below is computed
 when the hot start is optimal.
 
+Made ahead. The hot start depends on the state only through U_unc and Z_unc, which are affine
+in it (g = Gs x_hat + state-free terms, eq. 12): ``hot_start`` does the range-space solve on
+the guessed W for the state's six unit vectors and its state-free part at once (S factorised
+there), off the tick (the controller's ``prepare_next``), and gives the multipliers, jerks and
+row values of the minimiser as x.ravel() @ K + k0. A solve handed it (``WarmStart.hot``, for
+this QP's very rows, pins and g's state-free terms) evaluates that product and the optimality
+check; when the guess is not optimal at once it goes on from the same guess exactly as
+without it.
+
 Anytime safety. The first iteration is the hot start: the minimiser U_W on the guessed W.
 When it is feasible with no negative multiplier it is the optimum (a right guess). Otherwise
 the iterates start from the better, in objective, of the hot start's first step (to U_W if
