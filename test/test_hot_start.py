@@ -52,24 +52,27 @@ def test_the_prepared_hot_start_gives_the_ticks_the_same_iterates(params, scheme
 
 
 def test_a_hot_start_is_only_used_for_the_qp_it_was_made_for(params):
-    """The tick after a skipped one (other pins, other rows) and a plan change do not take
-    the hot start made for another QP: the solve is the full one, the result the same."""
+    """The hot start prepare_next made fits the next tick's QP and no other (other pins,
+    other rows, other g terms); the tick after a skipped one solves in full, with the same
+    result as without any hot start."""
     p = params.with_values(sampling_scheme='variable', sub_intervals=4)
     c = RecedingHorizonController(p, default_plan(), make_solver('active-set'))
-    log = simulate(c, 1.0)
+    log = simulate(c, 0.99)
     last = log.steps[-1]
-    dt = c.control_period
-    t = last.t + 2 * dt  # a tick skipped: the prepared hot start is not this QP's
-    state = last.next_state
-    prepared = c.warm_starter._prepared
-    step = c.step(t, state)
-    assert step.solution.status is SolverStatus.OPTIMAL
-    if prepared is not None and prepared[2].hot is not None:
-        assert not prepared[2].hot.fits(step.qp)
+    assert last.tick < 3  # the next tick is in the same window
+    hot = c.warm_starter._prepared[2].hot
+    qp = last.qp
+    nxt = c.window(qp.t0, last.window_state, c._pins_ahead[3])
+    assert hot is not None and hot.fits(nxt)
+    assert not hot.fits(c.window(qp.t0, last.window_state, c._pins_ahead[3].copy()))
+    assert not hot.fits(qp)  # this tick's rows and pins
     ref = RecedingHorizonController(p, default_plan(), make_solver('active-set'))
     ref.hot_start = None
-    simulate(ref, 1.0)
-    np.testing.assert_allclose(step.U, ref.step(t, state).U, rtol=0.0, atol=1e-12)
+    simulate(ref, 0.99)
+    t = last.t + 2 * c.control_period  # a tick skipped: the prepared one is not this QP's
+    step = c.step(t, last.next_state)
+    assert step.solution.status is SolverStatus.OPTIMAL and not hot.fits(step.qp)
+    np.testing.assert_allclose(step.U, ref.step(t, last.next_state).U, rtol=0.0, atol=1e-12)
 
 
 def test_states_at_are_the_previews_at_those_samples(params):
