@@ -74,12 +74,12 @@ class ControlStep:
     def states_at(self, samples: Array) -> Array:
         """(k, 3, 2): previewed CoM position, velocity and acceleration at the window's
         ``samples`` (indices), eq. 6-8 restricted to those rows."""
-        p, N = self.qp.seq.prediction, self.qp.seq.N
-        U = self.U.reshape(2, N).T
-        out = np.empty((len(samples), 3, 2))
-        for i, (Ps, Pu) in enumerate(((p.Pps, p.Ppu), (p.Pvs, p.Pvu), (p.Pas, p.Pau))):
-            out[:, i] = Ps.take(samples, 0) @ self.window_state + Pu.take(samples, 0) @ U
-        return out
+        samples = np.asarray(samples, dtype=np.intp)
+        seq = self.qp.seq
+        Ps, Pu = seq.state_rows(samples)  # the three blocks of rows stacked
+        out = np.dot(Ps, self.window_state)
+        out += np.dot(Pu, self.U.reshape(2, seq.N).T)
+        return out.reshape(3, len(samples), 2).swapaxes(0, 1)
 
     def state_at(self, t: Array) -> tuple[Array, Array]:
         """The planned trajectory at absolute times t (k,): states (k, 3, 2) and the jerks
@@ -189,6 +189,12 @@ class RecedingHorizonController:
         self._prepared_rows: tuple | None = None
         self._next_rows: tuple | None = None
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
+        # the solver's hot start made ahead (``ActiveSetSolver.hot_start``; None: none)
+        self.hot_start = getattr(solver, 'hot_start', None) if warm_start else None
+        # (t0, tick, the jerks applied before it, their pins array) of the next tick, made
+        # by prepare_next: that tick's QP takes that array, which its hot start was made for
+        self._pins_ahead: tuple | None = None
+        self._back: dict[int, tuple] = {}  # (A^j, [B, A B, ..]) of the back-estimate, per j
         self._sequence: tuple | None = None  # (t0, schedule, its sequence), the last looked up
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
@@ -267,10 +273,9 @@ class RecedingHorizonController:
                                              self._capture_target(t0, seq))
         rows, target, s_ref, parts = data[3:]
         state = np.array(state, dtype=float)  # the window's own copy
-        g = seq.gradient(state, s_ref, target, parts)
-        pins = np.zeros((0, 2)) if pins is None else np.asarray(pins, dtype=float)
-        return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, g=g,
-                        rows=rows.after(len(pins)), pins=pins, capture_target=target)
+        pins = _NO_PINS if pins is None else np.asarray(pins, dtype=float)
+        return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, rows=rows.after(len(pins)),
+                        pins=pins, capture_target=target, g_parts=parts)
 
     def _sequence_at(self, t0: float) -> SequenceQP:
         """The sampling sequence of the window starting at t0 on the schedule in use (the
@@ -293,29 +298,69 @@ class RecedingHorizonController:
         return target
 
     def prepare_next(self) -> None:
-        """After a tick, build what the next window needs that does not depend on its state,
-        spread over two ticks: its rows after the tick before a window's last one (they
-        depend only on the plan and the next window's start), its warm start from the latest
-        solution after the last one (with one tick per window, both after it). Its first tick
-        then only assembles the QP and solves it. Call it once the references are out; it
-        does nothing at other ticks."""
+        """After a tick, build what the next tick needs that does not depend on its measured
+        state: within a window, the next tick's pins, back-estimate map (eq. 16), warm start
+        and the solver's hot start (``ActiveSetSolver.hot_start``: the minimiser on the
+        guessed working set as an affine map of the state); the next window's rows after
+        the tick before a window's last one (they depend only on the plan and the next
+        window's start), its warm start (the sliding guess, Sec. III-C) and hot start after
+        the last one (with one tick per window, both after it). The next tick then only
+        assembles the QP and solves it (one small product when the guess is right). Call it
+        once the references are out."""
         last = self._last
         S = self.sub_intervals
-        if last is None or last.t0 != self._window_t0 or last.tick < S - 2:
+        if last is None or last.t0 != self._window_t0:
             return
         started = time.perf_counter()
-        t0, seq = self.window_after(last.t0)
-        ahead = self._next_rows
-        if ahead is None or ahead[:3] != (t0, seq, self.schedule):
-            rows = window_constraints(self.schedule, t0, seq.prediction.times)
-            rows.index  # noqa: B018 (built now, used by the first tick)
-            ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
-                                                   self._capture_target(t0, seq))
-        if last.tick == S - 1:  # the window's last tick: the next one's warm start
-            self._rows, self._next_rows = ahead, None
-            if self.warm_starter:
-                self.warm_starter.prepare(t0, seq, ahead[3])
+        if last.tick < S - 1:  # the next tick of this window: its warm (and hot) start
+            self._prepare_tick(last)
+        if last.tick >= S - 2:
+            t0, seq = self.window_after(last.t0)
+            ahead = self._next_rows
+            if ahead is None or ahead[:3] != (t0, seq, self.schedule):
+                rows = window_constraints(self.schedule, t0, seq.prediction.times)
+                rows.index  # noqa: B018 (built now, used by the first tick)
+                ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
+                                                       self._capture_target(t0, seq))
+            if last.tick == S - 1:  # the window's last tick: the next one's warm start
+                self._rows, self._next_rows = ahead, None
+                if self.warm_starter:
+                    self.warm_starter.prepare(t0, seq, ahead[3], self._hot(ahead, _NO_PINS))
         self.prepare_time = time.perf_counter() - started
+
+    def _prepare_tick(self, last: ControlStep) -> None:
+        """The warm start of the tick after ``last`` in its window, and the solver's hot
+        start from it (the rows of that tick and its pins: the jerks applied so far)."""
+        data, j = self._rows, last.tick + 1
+        if (not self.warm_starter or data is None or data[0] != last.t0
+                or data[1] is not last.qp.seq or data[2] is not self.schedule
+                or len(self._applied) != j):
+            return
+        pins = np.array(self._applied)
+        # S~0 = f(S_j, -U*) (eq. 16) is affine in S_j: A^j S_j + sum_i A^i B U*_i, with
+        # A, B of eq. 3 over -tau
+        back = self._back.get(j)
+        if back is None:
+            A, B = integrate(np.eye(3), np.zeros(3), -self.control_period), np.zeros((3, j))
+            B[:, 0] = integrate(np.zeros(3), 1.0, -self.control_period)
+            for i in range(1, j):
+                B[:, i] = A @ B[:, i - 1]
+            back = self._back[j] = (np.linalg.matrix_power(A, j), B)
+        self._pins_ahead = (last.t0, j, tuple(self._applied), pins,
+                            (back[0], np.dot(back[1], pins)))
+        rows = data[3].after(j)
+        self.warm_starter.prepare_tick(rows, pins, self._hot(data, pins, rows))
+
+    def _hot(self, data: tuple, pins: Array, rows: WindowConstraints | None = None):
+        """What makes the solver's hot start of a warm start for the window of ``data``
+        (``_window_data``) with ``pins`` and its rows after them, ``rows`` (None: no solver
+        hot start)."""
+        make = self.hot_start
+        if make is None:
+            return None
+        seq, all_rows, parts = data[1], data[3], data[6]
+        rows = all_rows if rows is None else rows
+        return lambda warm: make(seq, rows, pins, parts, warm)
 
     def window_after(self, t0: float) -> tuple[float, SequenceQP]:
         """(start, sampling sequence) of the window after the one starting at t0 on the grid,
@@ -358,10 +403,16 @@ class RecedingHorizonController:
         if len(self._applied) < j:  # no earlier tick in this window: solve (15) from here
             t0, j, pins = t, 0, None
             self._window_t0, self._applied = None, []
+        elif j:
+            pins, back = self._pins(t0, j)
+            if back is not None:  # S~0 = Phi S_j + b (made by prepare_next)
+                window_state = np.dot(back[0], state)
+                window_state += back[1]
+            else:
+                for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
+                    window_state = integrate(window_state, jerk, -tau)
         else:
-            pins = np.array(self._applied[:j]) if j else None
-            for jerk in reversed(self._applied[:j]):  # S~0 = f(S_j, -U*), eq. 16
-                window_state = integrate(window_state, jerk, -tau)
+            pins = None
         t_build = time.perf_counter()
         qp = self.window(t0, window_state, pins)
         warm = self.warm_starter.warm(qp) if self.warm_starter else None
@@ -386,6 +437,17 @@ class RecedingHorizonController:
             self._applied = self._applied[:j] + [out.jerk]
         self._last = out
         return out
+
+    def _pins(self, t0: float, j: int) -> tuple[Array, tuple[Array, Array] | None]:
+        """(j, 2): the jerks applied over the window's first j sub-intervals (eq. 16c), and
+        (Phi, b) of the back-estimate S~0 = Phi S_j + b (eq. 16): those prepare_next made if
+        they are of these jerks (else None)."""
+        ahead, applied = self._pins_ahead, self._applied
+        if ahead is not None and ahead[0] == t0 and ahead[1] == j:
+            made = ahead[2]
+            if all(a is b for a, b in zip(made, applied, strict=False)):
+                return ahead[3], ahead[4]
+        return np.array(applied[:j]), None
 
     def _usable(self, qp: WindowQP, sol: QPSolution
                 ) -> tuple[Array, ControlMode, str, QPSolution | None]:
@@ -444,13 +506,17 @@ class RecedingHorizonController:
                  state: Array, window_state: Array, exact: bool | None,
                  fallback: str, mode: ControlMode, window_time: float = 0.0) -> ControlStep:
         seq, N = qp.seq, qp.seq.N
-        jerk = np.array([U[j], U[N + j]])
+        jerk = U[j::N].copy()  # U^x_j, U^y_j
         tau = seq.intervals[j]
         return ControlStep(
             t=t, t0=qp.t0, tick=j, state=state, window_state=window_state, jerk=jerk,
             interval=tau, next_state=integrate(state, jerk, tau), solution=sol, qp=qp, U=U,
             guess_exact=exact, fallback=fallback, sequence=seq.label, mode=mode,
             window_time=window_time)
+
+
+_NO_PINS = np.zeros((0, 2))
+_NO_PINS.setflags(write=False)
 
 
 def _window_data(t0: float, seq: SequenceQP, schedule: SupportSchedule,

@@ -107,6 +107,7 @@ class SequenceQP:
         self._pin_blocks: dict[int, tuple[Array, Array]] = {}
         self._tail_invs: dict[int, Array] = {}
         self._pinned: dict[int, Array] = {}
+        self._state_rows: dict[bytes, tuple[Array, Array]] = {}
 
     @property
     def intervals(self) -> tuple[float, ...]:
@@ -133,6 +134,22 @@ class SequenceQP:
         if out is None:
             out = self._pinned[p] = np.concatenate((np.arange(p), self.N + np.arange(p)))
             out.setflags(write=False)
+        return out
+
+    def state_rows(self, samples: Array) -> tuple[Array, Array]:
+        """[Pps; Pvs; Pas] (3k, 3) and [Ppu; Pvu; Pau] (3k, N) at the k ``samples`` (eq. 6-8
+        restricted to those rows; read-only, kept per samples, a few dozen at most)."""
+        key = samples.tobytes()
+        out = self._state_rows.get(key)
+        if out is None:
+            p = self.prediction
+            Ps = np.concatenate([M.take(samples, 0) for M in (p.Pps, p.Pvs, p.Pas)])
+            Pu = np.concatenate([M.take(samples, 0) for M in (p.Ppu, p.Pvu, p.Pau)])
+            Ps.setflags(write=False)
+            Pu.setflags(write=False)
+            if len(self._state_rows) >= 64:
+                self._state_rows.clear()
+            out = self._state_rows[key] = (Ps, Pu)
         return out
 
     def Pu_tail_inv(self, p: int) -> Array:
@@ -185,15 +202,22 @@ class WindowQP:
     t0: float  # absolute window start [s]
     state: Array  # (3, 2): x_hat and y_hat, the state at t0, as columns
     s_ref: Array  # (N, 2)
-    g: Array  # (2N,)
     rows: WindowConstraints  # rows of samples >= n_pins only
     pins: Array = field(default_factory=lambda: np.zeros((0, 2)))  # (p, 2) jerks (eq. 16c)
     # (2,) xi_ref of the terminal capture-point cost at the last sample (None without one)
     capture_target: Array | None = None
+    # g's terms that do not depend on the state (``SequenceQP.gradient_parts`` of s_ref and
+    # capture_target), shared by a window's ticks; None: made with g
+    g_parts: tuple[Array, Array | None] | None = None
 
     def __repr__(self) -> str:
         return (f'WindowQP(t0={self.t0:.4f}, n={self.n}, m={self.m}, '
                 f'pins={self.n_pins})')
+
+    @cached_property
+    def g(self) -> Array:
+        """(2N,): g of eq. 12 at the state (made when first read)."""
+        return self.seq.gradient(self.state, self.s_ref, self.capture_target, self.g_parts)
 
     @property
     def x_hat(self) -> Array:

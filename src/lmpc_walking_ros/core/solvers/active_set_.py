@@ -16,6 +16,15 @@ configure). The fixed cost per solve is that of its few dozen numpy and LAPACK c
 start's S lam = -c is one ``dposv``, and nothing of the anytime-safety path below is computed
 when the hot start is optimal.
 
+Made ahead. The hot start depends on the state only through U_unc and Z_unc, which are affine
+in it (g = Gs x_hat + state-free terms, eq. 12): ``hot_start`` does the range-space solve on
+the guessed W for the state's six unit vectors and its state-free part at once (S factorised
+there), off the tick (the controller's ``prepare_next``), and gives the multipliers, jerks and
+row values of the minimiser as x.ravel() @ K + k0. A solve handed it (``WarmStart.hot``, for
+this QP's very rows, pins and g's state-free terms) evaluates that product and the optimality
+check; when the guess is not optimal at once it goes on from the same guess exactly as
+without it.
+
 Anytime safety. The first iteration is the hot start: the minimiser U_W on the guessed W.
 When it is feasible with no negative multiplier it is the optimum (a right guess). Otherwise
 the iterates start from the better, in objective, of the hot start's first step (to U_W if
@@ -38,7 +47,7 @@ import numpy as np
 from scipy.linalg import lapack as _lapack
 
 from ..constraints import WindowConstraints
-from ..feasible import feasible_point, select_guess, shifted_feasible
+from ..feasible import feasible_point, select_rows, shifted_feasible
 from ..lip import Array
 from ..qp import SequenceQP, WindowQP
 from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
@@ -66,7 +75,7 @@ class _Basis:
     normal), so that the minimiser on W costs one product with W's rows gathered.
     """
 
-    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'N')
+    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'N', 'X_state')
 
     def __init__(self, seq: SequenceQP) -> None:
         Hinv, HinvPuT = seq.H_inv_axis, seq.HinvPuT
@@ -76,7 +85,18 @@ class _Basis:
         self.B = np.hstack((HinvPuT.T, seq.G.T))  # (N, 2N)
         self.B0 = self.B[:0]  # B's rows of an empty W
         self.G, self.HinvPuT = seq.G, HinvPuT
-        for arr in (self.A, self.A_neg, self.B):
+        # For ``ActiveSetSolver.hot_start``, in the layout v = [U^x, U^y, Z^x, Z^y] (4N):
+        # U_unc and Z_unc per unit of each entry of the state (3, 2) raveled (entry i of
+        # axis a is column 2i + a), without g's state-free terms (g_axis = Gs x_hat + ...,
+        # Z_unc = Ps x_hat + Pu U_unc, eq. 7, 12)
+        N = self.N
+        Ks = np.dot(seq.Gs.T, self.A_neg)  # (3, 2N) per axis: [U, Z]
+        Ks[:, N:] += seq.prediction.Ps.T
+        X = np.zeros((2, 2, N, 3, 2))  # [U/Z, axis, sample, state entry, its axis]
+        for a in range(2):
+            X[:, a, :, :, a] = Ks.reshape(3, 2, N).transpose(1, 2, 0)
+        self.X_state = np.ascontiguousarray(X.reshape(4 * N, 6).T)  # (6, 4N)
+        for arr in (self.A, self.A_neg, self.B, self.X_state):
             arr.setflags(write=False)
 
 
@@ -236,6 +256,8 @@ _EMPTY_N = np.zeros((0, 2))
 for _arr in (_EMPTY, _EMPTY2, _EMPTY_K, _EMPTY_N):
     _arr.setflags(write=False)
 _posv = _lapack.dposv
+_potrf = _lapack.dpotrf
+_potrs = _lapack.dpotrs
 _MAX_BASES = 256  # sequences whose _Basis a solver keeps (40 in the shipped scheme)
 
 
@@ -267,6 +289,8 @@ class ActiveSetSolver:
         # per sampling sequence (a plain dict, read every solve; emptied when a rebuild's new
         # sequences have pushed it past _MAX_BASES, so that old ones are not kept)
         self._bases: dict[SequenceQP, _Basis] = {}
+        # (g's state-free terms, basis, their U_unc and Z_unc in v) of the last hot start
+        self._unc: tuple | None = None
 
     def prepare(self, scheme) -> None:
         """Make what a solve reads of each sequence of ``scheme`` ahead of the first tick."""
@@ -288,12 +312,16 @@ class ActiveSetSolver:
         guess: list[int] = []
         shifted = None
         if warm is not None:
-            if warm.active_rows is not None:
-                guess = warm.active_rows.tolist()  # a working set of this window, as it is
-            elif warm.active_keys:
-                get = rows.index.get
-                found = [r for r in map(get, warm.active_keys) if r is not None]
-                guess = select_guess(qp, found)
+            hot = warm.hot
+            if type(hot) is _HotStart and hot.fits(qp):
+                # the hot start made ahead (``hot_start``): optimal at once, or the same
+                # solve as without it from the same guess
+                sol = self._hot(qp, hot, t_start)
+                if sol is not None:
+                    return sol
+                guess = hot.active.tolist()
+            else:
+                guess = _guess_rows(rows, warm)
             if cfg.anchored:
                 shifted = warm.U
         seq = qp.seq
@@ -318,6 +346,117 @@ class ActiveSetSolver:
             # the iterations below would stop there, with nothing of the anytime path made
             return self._solution(qp, ws, UZ_w, lam, SolverStatus.OPTIMAL, 1, 0, t_start)
         return self._iterate(qp, ws, shifted, (lam, UZ_w, c_w), t_start)
+
+    def hot_start(self, seq: SequenceQP, rows: WindowConstraints, pins: Array,
+                  parts: tuple[Array, Array | None], warm: WarmStart) -> _HotStart | None:
+        """The hot start of a solve of the window (seq, rows, pins; g's state-free terms
+        ``parts``, ``WindowQP.g_parts``) from ``warm``, made ahead of it.
+
+        On the guessed W, the multipliers of the minimiser, its jerks and every row's value
+        at it are affine in the window's state (3, 2): the range-space solve of ``solve``
+        (S lam = -(A_W U_unc + c_W), U_W = U_unc + H^-1 A_W^T lam, eq. 9) done here on the
+        state's six unit vectors and on its state-free part, with S factorised here. The
+        solve of a QP with these rows, pins and g_parts (whose g is ``seq.gradient`` of its
+        state and those parts) then costs one small product; if the result is not optimal
+        at once it goes on as without it. None when there is nothing to make ahead (no
+        iterations, or a guessed row dependent on the others: ``solve`` then adds them one
+        by one).
+        """
+        if self.settings.max_iter <= 0:
+            return None
+        if warm.active_rows is not None:  # (as _guess_rows: this window's rows, as they are)
+            r = np.array(warm.active_rows, dtype=np.intp)
+        else:
+            r = np.array(_guess_rows(rows, warm), dtype=np.intp)
+        basis = self._bases.get(seq) or self._basis(seq)
+        N, P = basis.N, len(pins)
+        p, m, n_w = 2 * P, rows.m, len(r)
+        w = p + n_w
+        # XM, rows in the layout v of _Basis: U_unc and Z_unc per unit of each state entry,
+        # then of g's state-free terms (7 rows); then the change of U and Z per unit
+        # multiplier of each member of W (pins, then ZMP rows: the rows of A_W H^-1 ...)
+        XM = np.zeros((7 + w, 4 * N))
+        XM[:6] = basis.X_state
+        made = self._unc
+        if made is not None and made[0] is parts and made[1] is basis:
+            XM[6] = made[2]  # the window's ticks share g's state-free terms
+        else:
+            g0 = parts[0] if parts[1] is None else parts[0] + parts[1]  # (N, 2)
+            XM[6].reshape(2, 2, N)[...] = np.dot(g0.T, basis.A_neg).reshape(
+                2, 2, N).transpose(1, 0, 2)
+            self._unc = (parts, basis, XM[6].copy())
+        if w:
+            pin_rows = seq.pinned_index(P)  # U^x_0.., U^y_0..: the same indices in v
+            Gt = np.empty((7 + w, w))  # (E_W XM^T)^T: W's rows at each row of XM
+            if P:  # a pin's multiplier moves U and Z of its axis by its row of A
+                pin = XM[7:7 + p].reshape(2, P, 2, 2, N)  # [axis, pin, U/Z, axis, sample]
+                A_P = basis.A[:P].reshape(P, 2, N)
+                pin[0, :, :, 0] = A_P
+                pin[1, :, :, 1] = A_P
+            if n_w:
+                k, n = rows.sample.take(r), rows.normals.take(r, 0)
+                # a ZMP row's multiplier moves U and Z by n_a B[k] on axis a
+                np.multiply(basis.B.take(k, 0).reshape(n_w, 2, 1, N),
+                            n.reshape(n_w, 1, 2, 1), out=XM[7 + p:].reshape(n_w, 2, 2, N))
+                z = XM.reshape(7 + w, 2, 2, N)[:, 1].take(k, 2)  # (7 + w, 2, |r|): Z at k
+                np.multiply(z[:, 0], n[:, 0], out=Gt[:, p:])
+                z[:, 1] *= n[:, 1]
+                Gt[:, p:] += z[:, 1]
+            if P:
+                np.take(XM, pin_rows, 1, out=Gt[:, :p])
+            S = Gt[7:]  # A_W H^-1 A_W^T
+            L, info = _potrf(S, lower=1, clean=1)
+            tol = self.settings.dependent_tol
+            if info != 0 or (n_w and min(L.diagonal().tolist()) ** 2
+                             <= tol * max(S.diagonal().tolist())):
+                return None
+            rhs = Gt[:7]  # (A_W U_unc + c_W)^T per input: S lam = -rhs
+            if P:
+                rhs[6, :p] -= pins.T.ravel()
+            if n_w:
+                rhs[6, p:] += rows.e.take(r)
+            Y, info = _potrs(L, rhs.T, lower=1)  # -lam (w, 7)
+            if info != 0:
+                return None
+            lam = np.negative(Y.T)  # (7, w)
+            VT = np.dot(lam, XM[7:])  # U_W, Z_W = U_unc, Z_unc + H^-1 A_W^T lam
+            VT += XM[:7]
+        else:
+            lam, VT = _EMPTY2, XM[:7]
+        a = p + m
+        outT = np.zeros((7, a + m + 2 * N))  # [eq. multipliers, lam, U, E Z + e] per input
+        if w:
+            outT[:, :p] = lam[:, :p]
+            outT[:, p + r] = lam[:, p:]
+        outT[:, a:a + 2 * N] = VT[:, :2 * N]
+        z = VT.reshape(7, 2, 2, N)[:, 1].take(rows.sample, 2)  # (7, 2, m): Z at the rows
+        c = outT[:, a + 2 * N:]
+        np.multiply(z[:, 0], rows.normals[:, 0], out=c)
+        z[:, 1] *= rows.normals[:, 1]
+        c += z[:, 1]
+        c[6] += rows.e
+        K, k0 = outT[:6], outT[6]
+        for arr in (r, K, k0):
+            arr.setflags(write=False)
+        return _HotStart(seq, rows, pins, parts, r, K, k0, p, m, N)
+
+    def _hot(self, qp: WindowQP, hot: _HotStart, t_start: float) -> QPSolution | None:
+        """The solution from the hot start made ahead, if it is optimal at once."""
+        res = np.dot(qp.state.reshape(6), hot.K)
+        res += hot.k0
+        p, m, cfg = hot.p, hot.m, self.settings
+        a = p + m
+        b = a + 2 * hot.N
+        if float(res[b:].min()) < -cfg.primal_tol:
+            return None
+        lam = res[p:a]  # zero outside W: its extremes are W's or zero (see _optimal)
+        low = float(lam.min())
+        if low < 0.0 and low < -cfg.dual_tol * max(1.0, float(lam.max()), -low):
+            return None
+        return QPSolution(U=res[a:b], multipliers=lam, active=hot.active,
+                          status=SolverStatus.OPTIMAL, iterations=1,
+                          solve_time=cfg.clock() - t_start, solver=self.name,
+                          active_set_changes=0, eq_multipliers=res[:p])
 
     def _iterate(self, qp: WindowQP, ws: _WorkingSet, shifted: Array | None,
                  first: tuple[Array, Array, Array] | None, t_start: float) -> QPSolution:
@@ -482,6 +621,37 @@ class ActiveSetSolver:
         lam_in = lam[p:].tolist()
         low, high = min(lam_in), max(lam_in)
         return low >= -self.settings.dual_tol * max(1.0, high, -low)
+
+
+def _guess_rows(rows: WindowConstraints, warm: WarmStart) -> list[int]:
+    """The guessed W of ``warm`` in these rows: its rows as they are, or its keys found in
+    them (``select_rows``)."""
+    if warm.active_rows is not None:
+        return warm.active_rows.tolist()  # a working set of this window, as it is
+    if warm.active_keys:
+        get = rows.index.get
+        return select_rows(rows, [r for r in map(get, warm.active_keys) if r is not None])
+    return []
+
+
+class _HotStart:
+    """A hot start made ahead (``ActiveSetSolver.hot_start``): for the window's state x
+    (3, 2), x.ravel() @ K + k0 is [eq. multipliers (p), lam (m, zero outside W), U (2N),
+    E Z + e (m)] of the minimiser on W = the pins and the rows ``active``."""
+
+    __slots__ = ('K', 'N', 'P', 'active', 'k0', 'm', 'p', 'parts', 'pins', 'rows', 'seq')
+
+    def __init__(self, seq: SequenceQP, rows: WindowConstraints, pins: Array,
+                 parts: tuple, active: Array, K: Array, k0: Array, p: int, m: int,
+                 N: int) -> None:
+        self.seq, self.rows, self.pins, self.parts = seq, rows, pins, parts
+        self.active, self.K, self.k0 = active, K, k0  # active: the members of W, sorted
+        self.p, self.P, self.m, self.N = p, p // 2, m, N
+
+    def fits(self, qp: WindowQP) -> bool:
+        """Made for this QP's rows, pins, g's state-free terms and sequence (by identity)."""
+        return (qp.rows is self.rows and qp.g_parts is self.parts and qp.seq is self.seq
+                and (qp.pins is self.pins or not (self.P or len(qp.pins))))
 
 
 @dataclass(frozen=True, eq=False)
