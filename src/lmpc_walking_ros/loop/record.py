@@ -52,8 +52,8 @@ class TickTiming:
     CPU time: up to its record's publication when the record is encoded, the whole tick after)
     and ``started`` (``perf_counter`` at the tick's start).
 
-    After the references are out (not in ``compute``): ``prepare`` (the next window's rows or
-    warm start, ``controller.prepare_next``, at a window's last two ticks) and ``gc`` (the garbage
+    After the references are out (not in ``compute``): ``prepare`` (what the next tick needs
+    that does not depend on its state, the loop's ``prepare_next``) and ``gc`` (the garbage
     collection run between ticks, ``gc_control``); ``lateness`` is how long after its control
     instant the tick started (the timer's and the scheduler's delay).
     """
@@ -202,9 +202,10 @@ TIMING_FIELDS: tuple[Field, ...] = (
           lambda r: r.timing.loop),
     Field('publish_time', 's', 'encoding and publishing `com_reference` and `zmp_reference`',
           lambda r: r.timing.publish),
-    Field('prepare_time', 's', "after the publish: the next window's rows (at a window's "
-          "tick before the last) or warm start (at its last tick), `controller.prepare_next`; "
-          'else 0',
+    Field('prepare_time', 's', "after the publish: what the next tick needs that does not "
+          "depend on its state (the loop's `prepare_next`: the next tick's QP parts, warm and "
+          "hot start, the next window's rows; the points, feet and support values it will "
+          'check and publish; their messages encoded)',
           lambda r: r.timing.prepare),
     Field('gc_time', 's', 'after the publish: the garbage collection run between ticks '
           '(`gc_control`; else 0)', lambda r: r.timing.gc),

@@ -300,7 +300,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         timing.started = started
         timing.lateness = (now - out.stamp_ns) * 1e-9
         # off the control path: the references are out
-        self.loop.prepare_next()  # the next window's rows and warm start, the feet
+        self.loop.prepare_next()  # what the next tick needs that does not depend on its state
         self._encode_feet_ahead()
         mark = time.perf_counter()
         timing.prepare = mark - done
