@@ -38,10 +38,12 @@ def test_window_and_intake_options_report_their_figures(tmp_path):
     assert bench.main(['--window', '--quick', '--json', str(out)]) == 0
     fig = json.loads(out.read_text())['window']
     assert fig['n'] == 70 and fig['control_period_ms'] == 5.0
-    for key in ('construction_per_window_us', 'prepare_next_us', 'prepare_before_last_us',
-                'prepare_after_last_us', 'tick_window_first_us', 'tick_window_later_us',
-                'solve_us'):
+    for key in ('construction_per_window_us', 'construction_less_hot_starts_us',
+                'prepare_next_us', 'prepare_before_last_us', 'prepare_after_last_us',
+                'tick_window_first_us', 'tick_window_later_us', 'solve_us'):
         assert fig[key]['count'] > 100 and 0.0 < fig[key]['p50'] <= fig[key]['max']
+    whole, bare = fig['construction_per_window_us'], fig['construction_less_hot_starts_us']
+    assert bare['count'] == whole['count'] and bare['p50'] < whole['p50']
     rows = bench.intake_figures((15, 40), repeats=2)
     assert [r['footsteps'] for r in rows] == [15, 40]
     assert all(r[k] > 0.0 for r in rows for k in ('plan', 'schedule', 'prepare_plan',

@@ -362,19 +362,32 @@ def window_figures(quick: bool = False) -> dict:
     plan = plan_for(quick)
     controller = RecedingHorizonController(params, plan, make_solver('active-set'))
     state = initial_state(controller.schedule)
-    prepare, first, later, solve, whole = [], [], [], [], []
+    prepare, first, later, solve, whole, bare = [], [], [], [], [], []
     by_tick: dict[str, list[float]] = {'within': [], 'before_last': [], 'after_last': []}
     S = controller.sub_intervals
     period = controller.control_period
     ahead = 0.0  # what prepare_next built for the next window (over the ticks before it)
+    hot = [0.0, 0.0]  # the hot starts' time in this prepare_next, and over the window
+    make_hot = controller.hot_start
+    if make_hot is not None:  # timed apart: the window's construction without them
+
+        def timed_hot(*args, **kwargs):
+            started = time.perf_counter()
+            try:
+                return make_hot(*args, **kwargs)
+            finally:
+                hot[0] += time.perf_counter() - started
+
+        controller.hot_start = timed_hot
     for k in range(round((plan.last_touchdown + 1.0) / period)):
         step = controller.step(k * period, state)
         (first if step.tick == 0 else later).append(step.window_time)
         solve.append(step.solution.solve_time)
         if step.tick == 0 and k > 0:  # the window built ahead, and its first tick
             whole.append(ahead + step.window_time)
-            ahead = 0.0
-        controller.prepare_time = 0.0
+            bare.append(ahead - hot[1] + step.window_time)
+            ahead = hot[1] = 0.0
+        controller.prepare_time = hot[0] = 0.0
         controller.prepare_next()
         if controller.prepare_time:
             prepare.append(controller.prepare_time)
@@ -382,11 +395,13 @@ def window_figures(quick: bool = False) -> dict:
                     'before_last' if step.tick == S - 2 else 'within')
             by_tick[part].append(controller.prepare_time)
             ahead += controller.prepare_time
+            hot[1] += hot[0]
         state = step.next_state
     seq = controller.scheme.sequences[0]
     return {'scheme': controller.scheme.description, 'n': seq.n,
             'control_period_ms': period * 1e3,
             'construction_per_window_us': _stats(whole),
+            'construction_less_hot_starts_us': _stats(bare),
             'prepare_next_us': _stats(prepare),
             **{f'prepare_{k}_us': _stats(v) for k, v in by_tick.items() if v},
             'tick_window_first_us': _stats(first), 'tick_window_later_us': _stats(later),
@@ -545,6 +560,8 @@ def _window_table(fig: dict) -> str:
              '| part | p50 [us] | p90 | p99 | max | count |', '|---|---|---|---|---|---|']
     names = {'construction_per_window_us': 'construction per window (rows, keys, guess, '
                                            "the hot starts of its ticks, the ticks' QPs)",
+             'construction_less_hot_starts_us': '... less the hot starts (rows, keys, g, '
+                                                "guess, the ticks' QPs)",
              'prepare_next_us': "prepare_next, each call: the next tick's warm and hot start; "
                                 'rows and keys (after the tick before the last)',
              'prepare_within_us': "... after an earlier tick: the next tick's warm start, "

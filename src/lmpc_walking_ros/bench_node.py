@@ -425,12 +425,18 @@ def markdown(rows: list[dict]) -> str:
 PARTS = ('lateness', 'state_read', 'window', 'solve', 'loop', 'publish', 'prepare', 'gc')
 
 
+def _label(r: dict) -> str:
+    """The variant, with its executor when several were measured apart from ``single``."""
+    name = r.get('variant', 'shipped')
+    return name if r.get('executor', 'single') == 'single' else f'{name} ({r["executor"]})'
+
+
 def parts_markdown(rows: list[dict]) -> str:
     """Where the time of a tick went (the record's timing fields), p50 / p99 [ms]."""
     lines = ['| variant | other cores | ' + ' | '.join(PARTS) + ' |', '|' + '---|' * 10]
     for r in rows:
         p = r['parts_ms']
-        lines.append(f'| {r.get("variant", "shipped")} | {r["load"]} | '
+        lines.append(f'| {_label(r)} | {r["load"]} | '
                      + ' | '.join(_f(p[k], ('p50', 'p99')) for k in PARTS) + ' |')
     return '\n'.join(lines) + '\n'
 
@@ -444,7 +450,7 @@ def gc_markdown(rows: list[dict]) -> str:
     for r in rows:
         g = r.get('gc')
         if g:
-            lines.append(f'| {r.get("variant", "shipped")} | {r["load"]} | '
+            lines.append(f'| {_label(r)} | {r["load"]} | '
                          f'{" / ".join(map(str, g["collections"]))} | {g["longest_ms"]:.2f} | '
                          f'{g["total_ms"]:.1f} |')
     return '\n'.join(lines) + '\n'
