@@ -46,6 +46,7 @@ import json
 import math
 import platform
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -355,6 +356,17 @@ def _stats(values_s: list[float]) -> dict:
             'p99': float(np.percentile(t, 99)), 'max': float(t.max()), 'count': len(t)}
 
 
+def _timed(fn: Callable, total: list[float], clock: Callable[[], float]) -> Callable:
+    """``fn``, adding the ``clock`` time each call takes to ``total[0]``."""
+    def timed(*args, **kwargs):
+        started = clock()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            total[0] += clock() - started
+    return timed
+
+
 def window_figures(quick: bool = False) -> dict:
     """Window construction on the shipped configuration, in a closed-loop walk as the node
     runs it (``step`` every tick, ``prepare_next`` after it). Figures in us."""
@@ -370,15 +382,7 @@ def window_figures(quick: bool = False) -> dict:
     hot = [0.0, 0.0]  # the hot starts' time in this prepare_next, and over the window
     make_hot = controller.hot_start
     if make_hot is not None:  # timed apart: the window's construction without them
-
-        def timed_hot(*args, **kwargs):
-            started = time.perf_counter()
-            try:
-                return make_hot(*args, **kwargs)
-            finally:
-                hot[0] += time.perf_counter() - started
-
-        controller.hot_start = timed_hot
+        controller.hot_start = _timed(make_hot, hot, time.perf_counter)
     for k in range(round((plan.last_touchdown + 1.0) / period)):
         step = controller.step(k * period, state)
         (first if step.tick == 0 else later).append(step.window_time)
@@ -478,15 +482,7 @@ def loop_intake_figures(lengths: tuple[int, ...] = (15, 35, 500, 5000),
     period = settings.control_period_ns
     solver, real = loop.engine.solver, loop.engine.solver.solve
     solve_cpu = [0.0]
-
-    def timed(*args, **kwargs):  # the solve's own thread CPU time, to leave it out
-        started = time.thread_time()
-        try:
-            return real(*args, **kwargs)
-        finally:
-            solve_cpu[0] += time.thread_time() - started
-
-    solver.solve = timed
+    solver.solve = _timed(real, solve_cpu, time.thread_time)  # its own time, to leave it out
     epoch = 10 * cv.NS
     loop.offer_plan(StampedPlan.of(walking_plan(max(lengths) - 3), epoch), epoch)
     k = 0
