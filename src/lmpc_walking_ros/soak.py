@@ -313,6 +313,7 @@ class Driver:
         stamp, offset, ref = cv.reference_from_msg(msg)
         t = (stamp - self.epoch_ns) * 1e-9
         gap = t - self.last_ref_t if self.last_ref_t is not None else math.inf
+        within = gap <= 2.5 * offset * 1e-9  # of the last reference
         if self.held:  # references again: the robot follows them from where it stands
             self.advance_to(t)
             self.held = False
@@ -320,12 +321,12 @@ class Driver:
         # its ZMP is judged while it tracks references that come on time: the last one came
         # on time, unsaturated, and this one within 2.5 periods of it (not while it rides out
         # missed instants on a held jerk, or its saturated tracking catches up)
-        self.advance_to(t, tracking=self.on_time and gap <= 2.5 * offset * 1e-9)
+        self.advance_to(t, tracking=self.on_time and within)
         jerk = (ref[2] - self.sim.state[2]) / (offset * 1e-9)
         saturated = bool(np.abs(jerk).max() > JERK_LIMIT)
         self.fig.jerk_limited += saturated
         self.jerk = np.clip(jerk, -JERK_LIMIT, JERK_LIMIT)
-        self.on_time = not saturated and gap <= 2.5 * offset * 1e-9
+        self.on_time = not saturated and within
         self.fig.references_on_time += self.on_time
         self.last_ref_t = t
         self.last_ref = time.monotonic()

@@ -73,7 +73,7 @@ class WarmStarter:
         # (the multipliers are left out for a solver that makes a hot start: it reads none)
         warm = self._new_window(t0, seq, rows, multipliers=hot is None)
         if hot is not None:
-            warm = _with_hot(warm, hot(warm))
+            warm = replace(warm, hot=hot(warm))
         self._prepared = (rows, self._sol, warm, None)
         return warm
 
@@ -88,7 +88,7 @@ class WarmStarter:
         # (the multipliers are left out for a solver that makes a hot start: it reads none)
         warm = _same_window(prev, sol, rows, pins, multipliers=hot is None)
         if hot is not None:
-            warm = _with_hot(warm, hot(warm))
+            warm = replace(warm, hot=hot(warm))
         self._prepared = (rows, sol, warm, pins)
         return warm
 
@@ -137,11 +137,6 @@ class WarmStarter:
         if self._guess is None or not sol.ok:
             return None
         return self.guesser.stats.record(self._guess, sol.active_keys(qp))
-
-
-def _with_hot(warm: WarmStart, made: object) -> WarmStart:
-    return WarmStart(active_keys=warm.active_keys, U=warm.U, multipliers=warm.multipliers,
-                     active_rows=warm.active_rows, hot=made)
 
 
 def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,

@@ -163,8 +163,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.active = False
         for name in ('control', 'visualization'):
             self.loop_timers.drop(name)
-        self.collector.stop()  # no ticks to collect between: automatic collection again
-        realtime.release_cpu_latency()  # no ticks to wake for: the CPUs may halt again
+        self._stop_ticking()
         self.get_logger().info('inactive: holding')
         return super().on_deactivate(state)
 
@@ -196,15 +195,19 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.loop, self.settings, self.active = None, None, False
         self._latest = self._feet_cdr = None
         self.stats = TickStats()
-        self.collector.stop()
-        realtime.release_cpu_latency()
+        self._stop_ticking()
 
     def destroy_node(self) -> None:
         if self.loop is not None:
             self.loop.close()
+        self._stop_ticking()
+        super().destroy_node()
+
+    def _stop_ticking(self) -> None:
+        """Give back what the process holds only for the ticks: collections between ticks
+        (automatic collection again) and the idle latency request (the CPUs may halt)."""
         self.collector.stop()
         realtime.release_cpu_latency()
-        super().destroy_node()
 
     def start(self) -> bool:
         """Configure and activate (what ``autostart`` does)."""

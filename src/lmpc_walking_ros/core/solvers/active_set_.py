@@ -364,10 +364,7 @@ class ActiveSetSolver:
         """
         if self.settings.max_iter <= 0:
             return None
-        if warm.active_rows is not None:  # (as _guess_rows: this window's rows, as they are)
-            r = np.array(warm.active_rows, dtype=np.intp)
-        else:
-            r = np.array(_guess_rows(rows, warm), dtype=np.intp)
+        r = np.array(_guess_rows(rows, warm), dtype=np.intp)
         basis = self._bases.get(seq) or self._basis(seq)
         N, P = basis.N, len(pins)
         p, m, n_w = 2 * P, rows.m, len(r)
