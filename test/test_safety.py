@@ -369,3 +369,41 @@ def test_the_check_reads_the_support_values_made_after_the_tick_before(engine, m
         assert set(on_tick) == {0}  # the first tick (taking the plan) only
     finally:
         loop.close()
+
+
+def test_a_resume_whose_window_is_not_solved_does_not_end_the_hold(engine, monkeypatch):
+    """At a resume the solve fails (an exception in the core): the loop does not fall back on
+    the last good window's trajectory, which is from before the hold (the robot was caught
+    elsewhere since); the hold goes on, the refusal kept for the diagnostics, and the next
+    window start, solved, resumes."""
+    from lmpc_walking_ros.core.errors import LmpcError
+    lp = make_loop(engine)
+    try:
+        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
+        walk(lp, 0.0, 1.2, track=True)
+        good = lp._measured[1].copy()
+        bad = good.copy()
+        bad[1, 1] += 0.5
+        lp.offer_state(bad, ns(1.2), 'world')
+        walk(lp, 1.2, 1.25)
+        assert lp.safety is Safety.HOLDING
+        lp.offer_state(good, ns(1.25), 'world')
+        step = lp.controller.step
+
+        def failing(t, state):
+            raise LmpcError('the solver broke')
+
+        monkeypatch.setattr(lp.controller, 'step', failing)
+        outs = walk(lp, 1.25, 1.27)  # the window start at 1.26 s tries to resume
+        assert all(o.references is None for o in outs)
+        assert lp.safety is Safety.HOLDING and lp.hold.since == pytest.approx(1.2)
+        assert lp.hold.retried == ('a resume at t = 1.260 s was refused: the window from the '
+                                   'measured state was not solved (the solver broke)')
+        monkeypatch.setattr(lp.controller, 'step', step)
+        lp.offer_state(good, ns(1.27), 'world')
+        outs = walk(lp, 1.27, 1.3, track=True)
+        assert lp.safety is Safety.WALKING
+        assert next(o for o in outs if o.references is not None).t_ns == round(1.28e9)
+        assert_viable(lp, outs)
+    finally:
+        lp.close()

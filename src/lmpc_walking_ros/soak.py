@@ -3,12 +3,15 @@ separate process at its shipped 5 ms rate on wall-clock time, for ``--duration``
 driven from this process as a robot and its operators would:
 
 - a simulated robot closes the loop: the LIP (``core.simulation.LipSimulator``, 1 ms steps)
-  tracks each ``com_reference`` (the jerk that takes its acceleration to the reference's at
-  point 0, saturated at 500 m/s^3) and publishes ``com_state`` at the reference's instant; its
-  ZMP is checked against its own polygons while it tracks references that come on time (within
-  2.5 periods, unsaturated), the references' own ZMP always; when no reference has
-  come for 0.1 s (the node inactive or holding), the robot's own balance controller is
-  assumed to catch it at rest where it is, and it goes on publishing its state;
+  follows the last ``com_reference`` as a trajectory controller follows its points: from point
+  to point, the jerk that takes its acceleration to the next point's at that point's time
+  (saturated at 500 m/s^3), through point 0 and the previewed points, and holds its
+  acceleration past the last one. It publishes ``com_state`` at each reference's instant and,
+  when references are late, every 10 ms on its own. Its ZMP is checked against its own
+  polygons while it follows a reference it could reach (point 0 unsaturated) within that
+  reference's points, the references' own ZMP always; when no reference has come for 0.1 s
+  (the node inactive or holding), the robot's own balance controller is assumed to catch it
+  at rest where it is, and it goes on publishing its state;
 - the plan is an endless straight walk, renewed every ``--renew`` seconds (the footsteps from
   two steps back to 8 s ahead, a valid continuation) and random lateral pushes (``--push-max``
   m/s, every 4-12 s) hit the robot;
@@ -20,7 +23,8 @@ driven from this process as a robot and its operators would:
 - when the node holds (its record's ``safety`` field) for 0.3 s, a supervisor takes over as
   an operator would: the robot is caught at rest in double support on its feet, and a plan
   re-timed from that stance is sent (the node resumes when the robot's state can follow it);
-- ``--busy`` keeps the other core busy (a busy-loop process); ``--flood S`` sends, for S
+- ``--busy`` keeps the other core busy (a busy-loop process; ``--busy 2``: two, both cores
+  overloaded, the node and this driver starved in turn); ``--flood S`` sends, for S
   seconds after the warm-up, the plan at 1 kHz (valid continuations) and states in a wrong
   frame at 5 kHz (refused), and reports the node's tick rate meanwhile.
 
@@ -33,7 +37,7 @@ read every 10 s from the first ``--warmup`` seconds on: after the warm-up, half-
 end, and its growth over the second half (a leak grows there; the steps of a high-water mark,
 the first rebuilds and lifecycle cycles, come early).
 
-    lmpc-walking-soak [--duration 600] [--busy] [--flood 10] [--push-max 0.1] [--seed 0]
+    lmpc-walking-soak [--duration 600] [--busy [N]] [--flood 10] [--push-max 0.1] [--seed 0]
                       [--json PATH]
 """
 
@@ -60,6 +64,7 @@ STEP_PERIOD = 0.8  # [s] T_s + T_d of the shipped parameters
 STRIDE, WIDTH = 0.2, 0.19  # [m] the walk's step length and stance width
 AHEAD = 8.0  # [s] a plan reaches this far ahead
 JERK_LIMIT = 500.0  # [m/s^3] the robot's tracking saturates there (the nominal walk: < 6)
+ROBOT_STATE_EVERY = 0.01  # [s] the robot's own state rate when references are late
 
 
 def _busy() -> None:  # pragma: no cover - runs in the load process
@@ -68,6 +73,43 @@ def _busy() -> None:  # pragma: no cover - runs in the load process
 
 
 RSS_EVERY = 10.0  # [s] between two readings of the node's resident memory
+
+
+class Follower:
+    """The robot's CoM tracking, as a trajectory controller follows its points: from point to
+    point, the jerk that takes its acceleration (``sim``, a ``LipSimulator``) to the next
+    point's at that point's time, saturated at ``JERK_LIMIT``; past the last point, its
+    acceleration held. On time and unsaturated, it reproduces the references' piecewise-
+    constant jerk exactly (eq. 1-4); a late reference is ridden out along the last one's
+    preview, not on a held jerk."""
+
+    def __init__(self, sim) -> None:
+        self.sim = sim
+        self.jerk = np.zeros(2)
+        self.times = np.zeros(0)  # the points to follow: times [s], accelerations (n, 2)
+        self.accelerations = np.zeros((0, 2))
+
+    def take(self, times: np.ndarray, accelerations: np.ndarray) -> bool:
+        """Follow these points from now on; whether the next one is out of reach (the jerk
+        to it saturated)."""
+        self.times, self.accelerations = times, accelerations
+        k = int(np.searchsorted(times, self.sim.t + 1e-9))
+        return k < len(times) and bool(np.abs(
+            (accelerations[k] - self.sim.state[2]) / (times[k] - self.sim.t)).max() > JERK_LIMIT)
+
+    def advance(self, t: float, on_step=None) -> None:
+        """Integrate to time t; ``on_step(t, state)`` at every step within the points."""
+        sim = self.sim
+        while sim.t < t - 1e-9:
+            k = int(np.searchsorted(self.times, sim.t + 1e-9))  # the next point
+            if k < len(self.times):  # its acceleration at its time
+                end = min(t, self.times[k])
+                self.jerk = np.clip((self.accelerations[k] - sim.state[2])
+                                    / (self.times[k] - sim.t), -JERK_LIMIT, JERK_LIMIT)
+                sim.advance(self.jerk, end - sim.t, on_step=on_step)
+            else:  # past the last point: its acceleration held
+                self.jerk = np.zeros(2)
+                sim.advance(self.jerk, t - sim.t)
 
 
 def rss_kb(pid: int) -> int:
@@ -99,7 +141,7 @@ class Figures:
     worst_reference_at: str = ''
     largest_reference_acceleration: float = 0.0
     jerk_limited: int = 0  # references the robot's saturated tracking could not follow exactly
-    references_on_time: int = 0  # within 2.5 periods of the previous one, tracked unsaturated
+    references_on_time: int = 0  # reached unsaturated
     flood_seconds: float = 0.0
     flood_ticks: int = 0  # the node's ticks in its reports during the flood
     flood_reports: int = 0  # its reports (one a second) during the flood
@@ -190,10 +232,9 @@ class Driver:
         state = np.zeros((3, 2))
         state[0] = self.schedule.phases[0].reference
         self.sim = LipSimulator(self.lip, state, t0=now)
-        self.jerk = np.zeros(2)
+        self.robot = Follower(self.sim)
         self.last_ref = None  # monotonic time [s] of the last reference
-        self.last_ref_t = None  # its instant on the driver's axis
-        self.on_time = False  # the last reference came within 2.5 periods, unsaturated
+        self.on_time = False  # the last reference could be reached unsaturated
         self.held = True  # no reference yet: the robot stands
         self.holding_since = None
         self.plan_stamp = 0
@@ -203,7 +244,7 @@ class Driver:
         self.reactivate_at = None
         self.started = True
         self.renew(bad=False)
-        n.create_timer(0.01, self.on_robot_timer)
+        n.create_timer(ROBOT_STATE_EVERY, self.on_robot_timer)
         n.create_timer(args.renew, self.renew)
         n.create_timer(0.25, self.operators)
 
@@ -272,18 +313,16 @@ class Driver:
     # -- the robot ----------------------------------------------------------------------------
 
     def advance_to(self, t: float, tracking: bool = True) -> None:
-        """Integrate the robot to time t with its held jerk (pushes due on the way); while it
-        is ``tracking`` references, its ZMP is checked against its own polygons at every step
-        (not while it rides out a gap on its last jerk: that is its own controller's part)."""
+        """Integrate the robot to time t along the last reference's points (pushes due on
+        the way); while it is ``tracking`` and within those points, its ZMP is checked against
+        its own polygons at every step (not past the last point, where it holds its
+        acceleration: that is its own controller's part)."""
         dt = t - self.sim.t
         if dt <= 0.0:
             return
         if self.held:  # its own controller holds it at rest
             self.sim.t = t
             self.fig.robot_held_ms += round(dt * 1e3)
-            return
-        if not tracking:
-            self.sim.advance(self.jerk, dt)
             return
 
         def check(ts: float, state: np.ndarray) -> None:
@@ -293,9 +332,10 @@ class Driver:
             if m < self.fig.worst_zmp_margin:
                 self.fig.worst_zmp_margin = m
                 self.fig.worst_zmp_at = (f'{ts:.3f} s on {phase.label}, ZMP '
-                                         f'({z[0]:.3f}, {z[1]:.3f}), jerk {self.jerk.round(1)}')
+                                         f'({z[0]:.3f}, {z[1]:.3f}), jerk '
+                                         f'{self.robot.jerk.round(1)}')
 
-        self.sim.advance(self.jerk, dt, on_step=check)
+        self.robot.advance(t, on_step=check if tracking else None)
 
     def on_reference(self, msg) -> None:
         from .core.viability import capture_point
@@ -312,23 +352,22 @@ class Driver:
             return
         stamp, offset, ref = cv.reference_from_msg(msg)
         t = (stamp - self.epoch_ns) * 1e-9
-        gap = t - self.last_ref_t if self.last_ref_t is not None else math.inf
-        within = gap <= 2.5 * offset * 1e-9  # of the last reference
         if self.held:  # references again: the robot follows them from where it stands
             self.advance_to(t)
             self.held = False
             self.on_time = False
-        # its ZMP is judged while it tracks references that come on time: the last one came
-        # on time, unsaturated, and this one within 2.5 periods of it (not while it rides out
-        # missed instants on a held jerk, or its saturated tracking catches up)
-        self.advance_to(t, tracking=self.on_time and within)
-        jerk = (ref[2] - self.sim.state[2]) / (offset * 1e-9)
-        saturated = bool(np.abs(jerk).max() > JERK_LIMIT)
+        # its ZMP is judged while it follows a reference it could reach (not while its
+        # saturated tracking catches up)
+        self.advance_to(t, tracking=self.on_time)
+        # the points from now on: a late reference is followed from where the robot is
+        saturated = self.robot.take(
+            t + np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9
+                          for p in pts]),
+            np.array([(p.accelerations[0].linear.x, p.accelerations[0].linear.y)
+                      for p in pts]))
         self.fig.jerk_limited += saturated
-        self.jerk = np.clip(jerk, -JERK_LIMIT, JERK_LIMIT)
-        self.on_time = not saturated and within
+        self.on_time = not saturated
         self.fig.references_on_time += self.on_time
-        self.last_ref_t = t
         self.last_ref = time.monotonic()
         # the reference's capture point at its time, in the region of the robot's footsteps
         h = pts[0].transforms[0].translation.z
@@ -359,12 +398,16 @@ class Driver:
             self.fig.non_finite_outputs += 1
 
     def on_robot_timer(self) -> None:
-        """No reference for 0.1 s: the robot's own controller holds it at rest, and it goes
-        on reporting its state (the node needs one to resume). Shorter gaps (a late tick)
-        the robot rides out on its last jerk."""
-        if self.last_ref is not None and time.monotonic() - self.last_ref < 0.1:
-            return
+        """References late by two periods or more: the robot goes on along the last one's
+        points and reports its state, as its estimator would. No reference for 0.1 s: the
+        robot's own controller holds it at rest, and it goes on reporting its state (the
+        node needs one to resume)."""
         now = self.now()
+        if self.last_ref is not None and time.monotonic() - self.last_ref < 0.1:
+            if not self.held and now - self.sim.t >= ROBOT_STATE_EVERY:
+                self.advance_to(now, tracking=self.on_time)
+                self.publish_state(self.stamp(now))
+            return
         self.advance_to(now, tracking=False)
         if not self.held:
             self.held = True
@@ -575,10 +618,9 @@ def run(args: argparse.Namespace) -> dict:
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    busy = None
-    if args.busy:
-        busy = multiprocessing.Process(target=_busy, daemon=True)
-        busy.start()
+    busy = [multiprocessing.Process(target=_busy, daemon=True) for _ in range(args.busy)]
+    for p in busy:
+        p.start()
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     log = open(out / 'node.log', 'w', encoding='utf-8')
@@ -641,8 +683,8 @@ def run(args: argparse.Namespace) -> dict:
             node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
-        if busy is not None:
-            busy.terminate()
+        for p in busy:
+            p.terminate()
         if proc is not None:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
@@ -697,10 +739,16 @@ def run(args: argparse.Namespace) -> dict:
     }
 
 
+def _load(busy: int) -> str:
+    if busy <= 1:
+        return f'other core {"busy" if busy else "idle"}'
+    return f'every core busy ({busy} busy-loop processes beside the node)'
+
+
 def summary(r: dict) -> str:
     rows = [
-        ('run', f'{r["duration_s"]:g} s, other core {"busy" if r["busy"] else "idle"}, seed '
-                f'{r["seed"]}; {r["machine"]}'),
+        ('run', f'{r["duration_s"]:g} s, {_load(r["busy"])}, seed {r["seed"]}; '
+                f'{r["machine"]}'),
         ('node', f'alive at the end: {r["node_alive_at_end"]}, exit code {r["node_exit_code"]}'
                  f', tracebacks in its log: {r["tracebacks_in_log"]}'),
         ('ticks', f'{r["ticks_node"]} by the node\'s count ({r["ticks"]} records received '
@@ -751,7 +799,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--viability-tolerance', type=float, default=2e-3,
                         help="[m] a published capture point this far outside counts (the "
                              "node's own check allows 1 mm)")
-    parser.add_argument('--busy', action='store_true', help='keep the other core busy')
+    parser.add_argument('--busy', type=int, nargs='?', const=1, default=0, metavar='N',
+                        help='busy-loop processes beside the node (no N: 1, the other core '
+                             'busy; 2: both cores overloaded)')
     parser.add_argument('--flood', type=float, default=0.0,
                         help='[s] of plans at 1 kHz and bad states at 5 kHz, after the warm-up')
     parser.add_argument('--seed', type=int, default=0)

@@ -19,7 +19,9 @@ state; the record still comes every tick, as a heartbeat with the reason.
 The loop leaves the hold when the robot can follow again:
 
 - a fresh measured state (``com_state``) that is viable on the plan in use at the current
-  instant, while the plan's support at that instant is still the one the hold began on;
+  instant, while the plan's support at that instant is still the one the hold began on, and
+  the window solved from it passes the check too, with ``resume_margin`` to spare (a window
+  not solved does not resume: the last good one's trajectory is from before the hold);
 - a new plan, with a fresh measured state that is viable on it (its footsteps on the ground
   are the supervisor's word: the feet check of a handover is not applied), or, without a
   measured state, a plan still on its initial stance (the loop's model restarts at rest on

@@ -625,7 +625,7 @@ class WalkingLoop:
         timing.window = step_time - timing.solve
         previous = self.last_step
         if step is None:
-            refs = self._fallback_references(t_ns, state)
+            refs = self._fallback_references(t_ns, state, reason)
         else:
             refs = self._references(t_ns, state, step)
         self._last_t = t_ns
@@ -757,9 +757,13 @@ class WalkingLoop:
             self.last_step = step
         return refs
 
-    def _fallback_references(self, t_ns: int, state: Array) -> References | None:
+    def _fallback_references(self, t_ns: int, state: Array, why: str) -> References | None:
         period = self.engine.control_period_ns
         t = t_ns * 1e-9
+        if self._resuming is not None:  # a resume needs the window from the measured state:
+            # the last good window's trajectory is from before the hold
+            self._enter_hold(t, f'the window from the measured state was not solved ({why})')
+            return None
         if self.last_step is None:
             # nothing solved yet: the current position at rest, zero jerk, if it is viable
             # (at rest, the capture point is the CoM)
