@@ -113,3 +113,33 @@ def test_products_per_sequence_are_kept_bounded_and_rebuilt_the_same(variable_or
         a, b = kept.solve(step.qp, warm), bounded.solve(step.qp, warm)
         assert len(bounded._bases) <= 2
         assert np.array_equal(a.U, b.U) and a.iterations == b.iterations == 1
+
+
+@pytest.mark.parametrize('walk', WALKS)
+def test_the_guessed_rows_are_select_rows_of_the_keys_found(walk, request):
+    """``_guess_rows`` reads one row per sample off the keys' times and leaves the rest to
+    ``select_rows``: the same rows on the optimal active sets (vertices among them), their
+    shifted neighbours and arbitrary sets (keys of other windows too)."""
+    from lmpc_walking_ros.core.feasible import select_rows
+    from lmpc_walking_ros.core.solvers.active_set_ import _guess_rows
+    steps = request.getfixturevalue(walk).steps
+    vertices = 0
+    for i, step in enumerate(steps[::5]):
+        rows = step.qp.rows
+        active = step.solution.active
+        other = steps[min(len(steps) - 1, 5 * i + 7)].qp.rows  # keys of a later window
+        for guess in (active, np.clip(active + 1, 0, rows.m - 1), np.arange(3, rows.m, 41),
+                      np.flatnonzero(rows.sample == rows.sample[-1])):
+            keys = frozenset(rows.keys[r] for r in guess) | frozenset(other.keys[::29])
+            found = [rows.index[k] for k in keys if k in rows.index]
+            assert _guess_rows(rows, WarmStart(active_keys=keys)) == select_rows(rows, found)
+        vertices += len(set(rows.sample[active].tolist())) < len(active)
+    assert vertices > 5
+
+
+def test_the_gathered_products_are_c_ordered(oracle_walk):
+    """A solve gathers rows of B and A (W's members, the pins): C-ordered, a row is read at
+    once."""
+    from lmpc_walking_ros.core.solvers.active_set_ import _Basis
+    basis = _Basis(oracle_walk.steps[0].qp.seq)
+    assert basis.A.flags.c_contiguous and basis.B.flags.c_contiguous

@@ -46,7 +46,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from ..constraints import WindowConstraints
+from ..constraints import TIME, WindowConstraints
 from ..feasible import feasible_point, select_rows, shifted_feasible
 from ..lip import Array
 from ..qp import SequenceQP, WindowQP
@@ -82,7 +82,9 @@ class _Basis:
         self.N = seq.N
         self.A = np.hstack((Hinv.T, HinvPuT))  # (N, 2N)
         self.A_neg = -self.A  # g^T A_neg = [U_unc, Z_unc - Zs] (one axis a row)
-        self.B = np.hstack((HinvPuT.T, seq.G.T))  # (N, 2N)
+        # (N, 2N), C-ordered: a solve gathers its rows (hstack of transposes is F-ordered,
+        # whose rows are strided: a row's gather then reads 2N cache lines)
+        self.B = np.ascontiguousarray(np.hstack((HinvPuT.T, seq.G.T)))
         self.B0 = self.B[:0]  # B's rows of an empty W
         self.G, self.HinvPuT = seq.G, HinvPuT
         # For ``ActiveSetSolver.hot_start``, in the layout v = [U^x, U^y, Z^x, Z^y] (4N):
@@ -105,7 +107,7 @@ class _WorkingSet:
     right-hand side -(A_W U_unc + c_W) of the multipliers, in that order."""
 
     __slots__ = ('BR', 'L', 'P', 'S', 'UZ_unc', 'basis', 'e', 'k', 'kR', 'members', 'n2',
-                 'nR', 'p', 'rhs')
+                 'nR', 'nT', 'p', 'r', 'rhs')
 
     def __init__(self, qp: WindowQP, basis: _Basis, UZ_unc: Array) -> None:
         self.basis = basis
@@ -115,7 +117,8 @@ class _WorkingSet:
         self.P = P = len(qp.pins)
         self.p = 2 * P
         self.members: list[int] = []
-        self.kR, self.nR, self.BR = _EMPTY_K, _EMPTY_N, basis.B0
+        self.kR, self.nR, self.nT, self.BR = _EMPTY_K, _EMPTY_N, _EMPTY_N.T, basis.B0
+        self.r = None  # the members as an array, when made (None: make it from members)
         if P:
             self.S, self.L = qp.seq.pin_block(P)
             self.rhs = (UZ_unc[:, :P] - qp.pins.T).ravel()  # x pins, then y pins
@@ -132,7 +135,7 @@ class _WorkingSet:
         self._set_rows(self.k.take(r), self.n2.take(r, 0))
 
     def _set_rows(self, k: Array, n: Array) -> None:
-        self.kR, self.nR = k, n
+        self.kR, self.nR, self.nT, self.r = k, n, n.T, None
         self.BR = self.basis.B.take(k, 0)  # (w, 2N): the members' rows of B
 
     def _column(self, r: int) -> tuple[Array, float, float]:
@@ -157,13 +160,16 @@ class _WorkingSet:
         if not members:
             return None
         basis = self.basis
-        r = np.array(members, dtype=np.intp)
-        k, n = self.k.take(r), self.n2.take(r, 0)
-        BR = basis.B.take(k, 0)  # (|r|, 2N)
         N = basis.N
-        rows = np.dot(n, n.T) * BR[:, N:].take(k, 1)  # (n_r . n_s) G[k_s, k_r]
+        r = np.array(members, dtype=np.intp)
+        k = self.k.take(r)
+        n = self.n2.take(r, 0)
+        BR = basis.B.take(k, 0)  # (|r|, 2N)
+        rows = np.dot(n, n.T)
+        rows *= BR[:, N:].take(k, 1)  # (n_r . n_s) G[k_s, k_r]
+        nT = n.T
         z = self.UZ_unc[:, N:].take(k, 1)  # (2, |r|): Z_unc at the rows' samples
-        z *= n.T
+        z *= nT
         c = z[0] + z[1]
         c += self.e.take(r)
         if self.p:
@@ -187,7 +193,8 @@ class _WorkingSet:
             return None
         self.S, self.L, self.rhs = S, L, rhs
         self.members = list(members)
-        self.kR, self.nR, self.BR = k, n, BR
+        self.r = r
+        self.kR, self.nR, self.nT, self.BR = k, n, nT, BR
         lam *= -1.0
         return lam
 
@@ -232,8 +239,8 @@ class _WorkingSet:
 
     def minimiser(self, lam: Array) -> Array:
         """(2, 2N): U and Z of the minimiser on W, U_unc + H^-1 A_W^T lam and its ZMP."""
-        weighted = self.nR * lam[self.p:, None]  # (w, 2): n_r lam_r
-        UZ = np.dot(weighted.T, self.BR)
+        weighted = self.nT * (lam[self.p:] if self.p else lam)  # (2, w): n_r lam_r
+        UZ = np.dot(weighted, self.BR)
         if self.P:  # x pins, then y pins
             UZ += np.dot(lam[:self.p].reshape(2, self.P), self.basis.A[:self.P])
         UZ += self.UZ_unc
@@ -627,7 +634,17 @@ def _guess_rows(rows: WindowConstraints, warm: WarmStart) -> list[int]:
         return warm.active_rows.tolist()  # a working set of this window, as it is
     if warm.active_keys:
         get = rows.index.get
-        return select_rows(rows, [r for r in map(get, warm.active_keys) if r is not None])
+        found: list[int] = []
+        times = set()
+        for key in warm.active_keys:
+            r = get(key)
+            if r is not None:
+                found.append(r)
+                times.add(key[TIME])
+        if len(times) == len(found):  # one row per sample (a sample's rows share its time):
+            found.sort()  # what select_rows returns then, without its gather
+            return found
+        return select_rows(rows, found)
     return []
 
 
