@@ -43,8 +43,8 @@ def select_rows(rows: WindowConstraints, guess: Iterable[int]) -> list[int]:
     if len(set(samples)) == len(guess):  # one row per sample
         return guess
     edges = rows.edge.take(guess).tolist()
-    sizes = rows.sizes
-    kept: list[int] = []
+    phases = rows.phases  # (the edge count of a sample with two rows only: not rows.sizes,
+    kept: list[int] = []  # a list over every sample, made when first read)
     first_at: dict[int, tuple[int, int]] = {}  # sample -> (row, edge) kept first
     paired: set[int] = set()
     for r, k, e1 in zip(guess, samples, edges, strict=True):
@@ -52,7 +52,7 @@ def select_rows(rows: WindowConstraints, guess: Iterable[int]) -> list[int]:
             first_at[k] = (r, e1)
             kept.append(r)
         elif k not in paired:
-            e0, p = first_at[k][1], sizes[k]
+            e0, p = first_at[k][1], len(phases[k].polygon.offsets)
             if e1 in ((e0 + 1) % p, (e0 - 1) % p):
                 kept.append(r)
                 paired.add(k)
