@@ -263,6 +263,7 @@ _EMPTY_N = np.zeros((0, 2))
 for _arr in (_EMPTY, _EMPTY2, _EMPTY_K, _EMPTY_N):
     _arr.setflags(write=False)
 _posv = _lapack.dposv
+_minimum = np.minimum.reduce  # (x.min() goes through numpy's Python layer first)
 _potrf = _lapack.dpotrf
 _potrs = _lapack.dpotrs
 _MAX_BASES = 256  # sequences whose _Basis a solver keeps (40 in the shipped scheme)
@@ -338,16 +339,16 @@ class ActiveSetSolver:
         UZ_unc = np.dot(qp.g.reshape(2, N), basis.A_neg)
         UZ_unc[:, N:] += qp.Zs2.T
         ws = _WorkingSet(qp, basis, UZ_unc)
-        lam = ws.start(guess, cfg.dependent_tol)
+        lam = ws.start(guess, cfg.dependent_tol) if guess else None
         # the hot start: the minimiser on the guessed W, U_W = U_unc + H^-1 A_W^T lam
-        if ws.size:
+        if ws.members or ws.p:
             if lam is None:
                 lam = ws.multipliers()
             UZ_w = ws.minimiser(lam)
         else:
             lam, UZ_w = _EMPTY, UZ_unc
         c_w = _values(UZ_w, N, rows)
-        if (cfg.max_iter > 0 and float(c_w.min()) >= -cfg.primal_tol
+        if (cfg.max_iter > 0 and float(_minimum(c_w)) >= -cfg.primal_tol
                 and self._optimal(lam, ws.p)):
             # feasible with no negative multiplier: the optimum at once (a right guess);
             # the iterations below would stop there, with nothing of the anytime path made
@@ -606,12 +607,12 @@ class ActiveSetSolver:
                   t_start: float) -> QPSolution:
         """The result at the iterate UZ on W, with the multipliers ``lam`` of the last
         minimiser if they are W's."""
-        multipliers = np.zeros(qp.m)
+        multipliers = np.zeros(len(qp.rows.e))
         eq = _EMPTY
         members, p = ws.members, ws.p
-        if len(lam) == ws.size:  # the multipliers of the last minimiser, for the final W
-            if members:
-                multipliers.put(members, lam[p:])
+        if len(lam) == p + len(members):  # the last minimiser's multipliers, for the final W
+            if members:  # (ws.r: the members as an array, if start made them)
+                multipliers.put(members if ws.r is None else ws.r, lam[p:] if p else lam)
             eq = lam[:p]
         return QPSolution(U=UZ[:, :ws.basis.N].ravel(), multipliers=multipliers,
                           active=np.array(sorted(members), dtype=np.intp), status=status,
