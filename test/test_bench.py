@@ -22,6 +22,13 @@ def test_every_mode_solves_every_window_of_a_quick_walk():
             assert r['max_abs_dU'] < 1e-6
     default = [r for r in rows if r['default']]
     assert [r['solver'] for r in default] == ['active-set-guess']
+    # the node's path: a hot start made ahead for every window after the first, timed apart,
+    # and the same windows solved as the default mode's, to the same optima
+    node = next(r for r in rows if r['solver'] == bench.NODE_MODE)
+    assert node['hot_start_us']['count'] == node['windows'] - 1
+    assert 0.0 < node['hot_start_us']['p50'] <= node['hot_start_us']['p99']
+    assert node['guess_exact_share'] == default[0]['guess_exact_share']
+    assert 'hot_start_us' not in default[0]
     assert max(r['active_constraints_max'] for r in rows) > 15  # the push made its mark
     nominal = bench.run('variable', 'nominal', quick=True, cpu_time=True)  # --cpu-time
     assert all(min(r.solve_us) > 0.0 for r in nominal.records.values())

@@ -7,6 +7,11 @@ one process; each mode keeps its own warm-start state across windows, and the wa
 the oracle (quadprog), so every mode sees the same windows. Writes a markdown table, plots
 (the paper's Fig. 2, 3 and 4) and, with --json, the summary.
 
+The default mode (``active-set-guess``) solves each window from the sliding guess alone;
+``active-set-node`` as the node does: the window's hot start made ahead
+(``ActiveSetSolver.hot_start``, which the node runs after each tick for the next one), timed
+apart and reported beside its solve (``hot_start_us``, and a line of the targets).
+
 ``--settle`` measures how long the demo's walk (the default plan, the demo's push) and the
 unpushed one take to come to rest after the last touchdown, on the shipped parameters:
 the CoM within 2 cm of the final stance's reference and slower than 1 cm/s from then on.
@@ -71,19 +76,30 @@ from .core.solvers.proxsuite_ import ProxsuiteSettings
 from .core.warm import WarmStarter
 
 ORACLE = 'quadprog'
-DEFAULT_MODE = 'active-set-guess'  # what the node uses by default
+DEFAULT_MODE = 'active-set-guess'  # the node's default solver, on the guess alone
+NODE_MODE = 'active-set-node'  # the same as the node runs it, with the hot start made ahead
 
 
 @dataclass
 class Mode:
-    """A solver mode: a backend and, for the hot-started ones, its own warm-start state."""
+    """A solver mode: a backend and, for the hot-started ones, its own warm-start state.
+
+    ``hot``: the node's path (active set): the warm start is prepared with the solver's hot
+    start made ahead (``WarmStarter.prepare`` with ``ActiveSetSolver.hot_start``, which the
+    node runs after each tick for the next one), timed apart (``hot_us``, ``hot_cpu_us``),
+    and the solve is handed it."""
 
     name: str
     solver: QPSolver
     warm: WarmStarter | None = None
+    hot: bool = False
+    hot_us: list[float] = field(default_factory=list)  # per window (wall clock)
+    hot_cpu_us: list[float] = field(default_factory=list)  # per window (thread CPU time)
 
     def solve(self, qp: WindowQP) -> tuple[QPSolution, frozenset | None, float]:
         """The solution, the guessed keys, and the thread CPU time of the backend's call."""
+        if self.hot and self.warm:
+            self._prepare(qp)
         start = self.warm.warm(qp) if self.warm else None
         cpu = time.thread_time()
         sol = self.solver.solve(qp, start)
@@ -92,6 +108,21 @@ class Mode:
             self.warm.update(qp, sol)
         return sol, (start.active_keys if start else None), cpu
 
+    def _prepare(self, qp: WindowQP) -> None:
+        """The window's warm start and hot start, as ``prepare_next`` makes them (it reads
+        the rows, pins and g's state-free terms, not the state); only the hot start timed."""
+        wall, cpu = [0.0], [0.0]
+
+        def hot(warm):
+            return self.solver.hot_start(qp.seq, qp.rows, qp.pins, qp.g_parts, warm)
+
+        made = self.warm.prepare(qp.t0, qp.seq, qp.rows,
+                                 hot=_timed(_timed(hot, cpu, time.thread_time), wall,
+                                            time.perf_counter))
+        if made is not None:  # (none before the first solve)
+            self.hot_us.append(wall[0] * 1e6)
+            self.hot_cpu_us.append(cpu[0] * 1e6)
+
 
 def make_modes() -> list[Mode]:
     return [
@@ -99,6 +130,8 @@ def make_modes() -> list[Mode]:
         Mode('proxsuite-shifted', make_solver('proxsuite', warm_start=True), WarmStarter()),
         Mode('active-set-guess', make_solver('active-set'), WarmStarter()),
         Mode('active-set-cold', make_solver('active-set')),
+        # the node's path: the hot start made ahead (timed apart), then the solve
+        Mode(NODE_MODE, make_solver('active-set'), WarmStarter(), hot=True),
         Mode('daqp', make_solver('daqp')),
         # proxsuite stopped on residuals alone, to show why the backend checks the gap
         Mode('proxsuite-no-gap', make_solver(
@@ -116,6 +149,7 @@ class Record:
     active: list[int] = field(default_factory=list)
     du: list[float] = field(default_factory=list)
     guess_exact: list[bool] = field(default_factory=list)
+    hot_us: list[float] = field(default_factory=list)  # the hot starts made ahead, if any
 
 
 @dataclass
@@ -198,6 +232,8 @@ def run(scheme: str, scenario: str, quick: bool, overrides: tuple = (),
         max_multiplier = max(max_multiplier, float(ref.multipliers.max(initial=0.0)))
         N = qp.seq.N
         state = integrate(state, np.array([ref.U[0], ref.U[N]]), qp.seq.intervals[0])
+    for mode in modes:
+        records[mode.name].hot_us = mode.hot_cpu_us if cpu_time else mode.hot_us
     return Run(scheme, scenario, qp.n, records, ref_record, active_rows, push_window,
                max_multiplier)
 
@@ -205,7 +241,12 @@ def run(scheme: str, scenario: str, quick: bool, overrides: tuple = (),
 def summarise(run_: Run, name: str, rec: Record) -> dict:
     t = np.array(rec.solve_us)
     changes = np.array(rec.changes) if rec.changes else np.zeros(0)
-    return {
+    extra = {}
+    if rec.hot_us:  # the node's path: the hot starts made ahead, timed apart
+        h = np.array(rec.hot_us)
+        extra['hot_start_us'] = {'p50': float(np.percentile(h, 50)),
+                                 'p99': float(np.percentile(h, 99)), 'count': len(h)}
+    return extra | {
         'scheme': run_.scheme, 'scenario': run_.scenario, 'solver': name,
         'default': name == DEFAULT_MODE, 'n': run_.n, 'windows': len(t),
         'solve_us': {'p50': float(np.percentile(t, 50)), 'p95': float(np.percentile(t, 95)),
@@ -271,6 +312,17 @@ def targets(rows: list[dict]) -> str:
     lines.append(f'- default ({DEFAULT_MODE}) median on the 64-variable scheme: {d:.0f} us = '
                  f'{d / p:.2f}x proxsuite cold (target <= 0.25x), {d / q:.2f}x daqp '
                  '(target <= 1x)')
+    node = [get(scheme, 'nominal', NODE_MODE) for scheme in ('constant', 'variable')]
+    for r in node:
+        lines.append(f'- the node\'s path ({NODE_MODE}), {r["scheme"]}: the solve handed the '
+                     f'hot start p50 {r["solve_us"]["p50"]:.0f} us, p99 '
+                     f'{r["solve_us"]["p99"]:.0f} us; the hot start made ahead (timed apart) '
+                     f'p50 {r["hot_start_us"]["p50"]:.0f} us, p99 '
+                     f'{r["hot_start_us"]["p99"]:.0f} us')
+    c, v = node
+    lines.append(f"- the node's path, variable sampling against constant (median): the solve "
+                 f'{c["solve_us"]["p50"] / v["solve_us"]["p50"]:.1f}x faster, the hot start '
+                 f'{c["hot_start_us"]["p50"] / v["hot_start_us"]["p50"]:.1f}x faster')
     worst = max(r['max_abs_dU'] for r in rows if r['solver'] != 'proxsuite-no-gap')
     lines.append(f'- largest |dU| against quadprog over every mode and window: {worst:.1e} '
                  '(target <= 1e-6; proxsuite-no-gap, which stops on residuals alone, excluded: '
