@@ -93,7 +93,9 @@ def test_proxsuite_shares_one_solver_object_between_sequences_of_a_size(variable
         starter.update(step.qp, step.solution)
         assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-6
     assert len({id(s.qp.seq) for s in steps}) > 10
-    assert set(solver._slots) == {(s.qp.n, s.qp.n_eq) for s in steps}
+    sizes = {(s.qp.n, s.qp.n_eq) for s in steps}
+    assert set(solver._slots) <= sizes  # (made when a warm solve falls back on it)
+    assert {key[:2] for key in solver._screened} == sizes  # per size and row count
 
 
 def test_proxsuite_redoes_a_rejected_warm_solve(oracle_walk):
@@ -130,3 +132,52 @@ def test_proxsuite_equilibrates_again_for_a_new_scheme(params):
     solver.prepare(b)
     assert len(solver._slots) == 2  # one size, pin counts 0 and 1
     assert {s.origin for s in solver._slots.values()} <= set(b.sequences)
+
+
+@pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
+def test_proxsuite_screened_warm_solve_is_the_whole_qps(walk, request):
+    """A warm solve first on the rows near their bound (screen_margin): on every window of
+    a pushed walk its U is the oracle's (1e-6) and the unscreened solve's, its active set
+    the unscreened one's, and every row holds with the multipliers given (the whole QP's
+    KKT conditions, the rows left out at zero); few windows fall back on the whole QP."""
+    from lmpc_walking_ros.core.solvers.proxsuite_ import ProxsuiteSettings, ProxsuiteSolver
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    log = request.getfixturevalue(walk)
+    screened = ProxsuiteSolver(warm_start=True)
+    whole = ProxsuiteSolver(ProxsuiteSettings(screen_margin=0.0), warm_start=True)
+    starter = WarmStarter()
+    for step in log.steps:
+        ws = starter.warm(step.qp)
+        a, b = screened.solve(step.qp, ws), whole.solve(step.qp, ws)
+        starter.update(step.qp, step.solution)
+        assert a.ok and b.ok
+        assert np.max(np.abs(a.U - step.solution.U)) < 1e-6
+        assert np.max(np.abs(a.U - b.U)) < 1e-6
+        assert set(a.active) == set(b.active)
+        assert a.kkt_residuals(step.qp).max < 1e-6
+    outcomes = screened.screen_outcomes
+    assert sum(outcomes.values()) == len(log.steps) - 1  # (the first window: no U)
+    assert outcomes['whole QP'] <= 0.05 * len(log.steps)
+    assert not whole._screened and not whole.screen_outcomes
+
+
+def test_proxsuite_screening_adds_the_rows_its_solution_breaks(oracle_walk):
+    """With no margin only the guessed rows are kept: the first round's solution breaks
+    rows left out, which the second round adds; past two rounds, or with rows beyond the
+    largest object, the whole QP is solved. Every answer is the oracle's."""
+    from lmpc_walking_ros.core.solvers.proxsuite_ import ProxsuiteSettings, ProxsuiteSolver
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    tight = ProxsuiteSolver(ProxsuiteSettings(screen_margin=1e-12), warm_start=True)
+    small = ProxsuiteSolver(ProxsuiteSettings(screen_rows=(1,)), warm_start=True)
+    starter = WarmStarter()
+    for step in oracle_walk.steps[:200]:
+        ws = starter.warm(step.qp)
+        starter.update(step.qp, step.solution)
+        for solver in (tight, small):
+            sol = solver.solve(step.qp, ws)
+            assert sol.ok and np.max(np.abs(sol.U - step.solution.U)) < 1e-6
+    assert tight.screen_outcomes['second round'] > 0
+    assert tight.screen_outcomes['whole QP'] > 0
+    assert small.screen_outcomes['whole QP'] > 0 and small._slots

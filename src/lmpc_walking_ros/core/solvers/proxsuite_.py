@@ -39,12 +39,31 @@ iterations), and cold if that fails too (after a push, a warm start far from the
 can end in a false PRIMAL_INFEASIBLE); the result counts every solve's iterations and time.
 The cap of 3 keeps the redone windows' cost (the p99) down: with a cap of 5 a wrong guess
 spent 5 iterations before its redo.
+
+Screening (``screen_margin``, ``screen_rows``): a warm solve is first made on the rows within
+1 cm of their bound at the warm start's U (ZMP distance to the edge, eq. 10) and the guessed
+ones, about 8 of the variable scheme's 132 rows and 15 of the constant one's 316, in an
+object of 12, 24 or 48 rows (the smallest they fit in; equilibrated at initialisation on
+rows spread over the horizon). Its solution is the whole QP's when it breaks none of the
+rows left out (their multipliers zero, the KKT conditions hold on every row); the rows it
+breaks (by more than ``eps_abs``) are added and it is solved again, once (about 2% of the
+default walk's windows). With a warm start already at the optimum (standing) the tiny
+proximal parameters can stall just above the tolerance on so few rows: that solve is redone
+on the same rows with the ``redo_*`` parameters (about 6% of windows). Anything else (rows
+that do not fit, a rejected redo, rows still broken) falls back on the whole QP, as above
+(``screen_outcomes`` counts each). The copies and scaling of C, the KKT factorisation's
+rows and each iteration's products then cost in proportion to a few rows rather than all:
+``lmpc-walking-bench``'s proxsuite-shifted median drops by about a third on the constant
+scheme (n = 150) and a sixth on the variable one (n = 64), where the fixed part of a call
+(the dense factorisation of H + rho I, the Python around it) dominates. The cold solves
+(``warm_start=False``) never screen.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -89,12 +108,29 @@ class ProxsuiteSettings:
     redo_mu_eq: float = 1e-3
     headroom: int = 8  # spare rows in a new solver object
     preconditioner: bool = True  # Ruiz equilibration at initialisation (see above)
+    # a warm solve first on the rows within screen_margin [m] of their bound at the warm
+    # start (and the guessed ones), in an object of screen_rows rows (see above); 0: off
+    screen_margin: float = 0.01
+    screen_rows: tuple[int, ...] = (12, 24, 48)
 
 
 def _capacity_hint(seq: SequenceQP) -> int:
     """Rows a window of ``seq`` needs on the nominal gait: 4 per single-support sample, 6 per
     double-support one (about a quarter of them, with the neighbourhood rule)."""
     return math.ceil(4.5 * seq.N)
+
+
+def _spread_rows(Pu_unit: np.ndarray, capacity: int) -> np.ndarray:
+    """``_typical_rows`` for an object of few rows (the screened one): the four edges at
+    samples spread over the whole horizon rather than at its first ones."""
+    N = Pu_unit.shape[0]
+    samples = np.linspace(0, N - 1, min(N, max(1, capacity // 4))).round().astype(int)
+    C = np.zeros((capacity, 2 * N))
+    rows = len(samples)
+    for j, (sx, sy) in enumerate(((1, 0), (-1, 0), (0, 1), (0, -1))):
+        C[j:4 * rows:4, :N] = sx * Pu_unit[samples]
+        C[j:4 * rows:4, N:] = sy * Pu_unit[samples]
+    return C
 
 
 def _typical_rows(Pu_unit: np.ndarray, capacity: int) -> np.ndarray:
@@ -109,6 +145,17 @@ def _typical_rows(Pu_unit: np.ndarray, capacity: int) -> np.ndarray:
         C[j:4 * rows:4, :N] = sx * Pu_unit[:rows]
         C[j:4 * rows:4, N:] = sy * Pu_unit[:rows]
     return C
+
+
+def _row_values(qp: WindowQP, U: np.ndarray) -> np.ndarray:
+    """E_bar U + e_bar [m] (eq. 10) through the ZMP, in one product: n . Pu[k] U + e_bar."""
+    seq = qp.seq
+    rows = qp.rows
+    nPuU = (seq.prediction.Pu @ U.reshape(2, seq.N).T).take(rows.sample, 0)  # (m, 2)
+    nPuU *= rows.normals
+    out = nPuU[:, 0] + nPuU[:, 1]
+    out += qp.e_bar
+    return out
 
 
 class _Rows:
@@ -128,7 +175,7 @@ class _Slot:
     of that size, and the padded buffers it is updated from."""
 
     def __init__(self, seq: SequenceQP, rows: _Rows, n_eq: int, capacity: int,
-                 settings: ProxsuiteSettings) -> None:
+                 settings: ProxsuiteSettings, spread: bool = False) -> None:
         n, N = seq.n, seq.N
         self.seq = seq  # whose H the object holds
         self.origin = seq  # whose H (and rows' structure) its equilibration was computed on
@@ -157,7 +204,7 @@ class _Slot:
             b = np.zeros(n_eq)
         C0 = self.C
         if settings.preconditioner:  # equilibrate on rows of the windows' structure
-            C0 = _typical_rows(rows.Pu_unit, capacity)
+            C0 = (_spread_rows if spread else _typical_rows)(rows.Pu_unit, capacity)
         self.qp.init(seq.H, np.zeros(n), A, b, C0, self.l, self.u,
                      compute_preconditioner=settings.preconditioner,
                      mu_in=settings.cold_mu_in)
@@ -173,6 +220,21 @@ class _Slot:
         Zs = qp.Zs2
         np.multiply(rows.values(Zs[:, 0], Zs[:, 1]), scale, out=self.u[:m])
         if self.m > m:  # rows of a larger window before: free again
+            self.C[m:self.m] = 0.0
+            self.u[m:self.m] = _INF
+        self.m = m
+        return scale
+
+    def load_rows(self, qp: WindowQP, unit: _Rows, idx: np.ndarray) -> np.ndarray:
+        """Write the window's unit rows ``idx`` (at most the capacity) into the buffers, as
+        ``load`` does all of them; returns their 1 / |E_bar row|."""
+        rows, m = qp.rows, len(idx)
+        k = rows.sample.take(idx)
+        scale = unit.inv_norm.take(k)
+        np.multiply(unit.neg_Pu_unit.take(k, 0)[:, None, :], rows.normals.take(idx, 0)[:, :, None],
+                    out=self._C3[:m])
+        np.multiply(qp.e_bar.take(idx), scale, out=self.u[:m])
+        if self.m > m:
             self.C[m:self.m] = 0.0
             self.u[m:self.m] = _INF
         self.m = m
@@ -196,6 +258,10 @@ class ProxsuiteSolver:
         self.warm_start = warm_start
         self.name = 'proxsuite-shifted' if warm_start else 'proxsuite'
         self._slots: dict[tuple[int, int], _Slot] = {}
+        # the warm solves' first attempt: (variables, pins, rows) -> object
+        self._screened: dict[tuple[int, int, int], _Slot] = {}
+        # how the warm solves ended: 'first round', 'second round' (screened) or 'whole QP'
+        self.screen_outcomes: Counter[str] = Counter()
         self._rows: dict[SequenceQP, _Rows] = {}
         self._prepared: object = None
 
@@ -220,7 +286,25 @@ class ProxsuiteSolver:
                 if slot is None or slot.capacity < capacity[n] or slot.origin not in self._rows:
                     self._slots[n, 2 * P] = _Slot(seq, self._rows[seq], 2 * P, capacity[n],
                                                   self.settings)
+                for rows in self.settings.screen_rows if self._screening else ():
+                    small = self._screened.get((n, 2 * P, rows))
+                    if small is None or small.origin not in self._rows:
+                        self._screened[n, 2 * P, rows] = self._small(seq, 2 * P, rows)
         self._prepared = scheme
+
+    @property
+    def _screening(self) -> bool:
+        return self.warm_start and self.settings.screen_margin > 0
+
+    def _small(self, seq: SequenceQP, n_eq: int, rows: int) -> _Slot:
+        st = self.settings
+        slot = _Slot(seq, self._unit(seq), n_eq, rows, st, spread=True)
+        ps = slot.qp.settings  # only warm solves, always with these (as _solve_warm sets)
+        ps.initial_guess = _WARM
+        ps.max_iter = st.warm_max_iter
+        ps.max_iter_in = min(st.warm_max_iter, _MAX_ITER_IN)
+        ps.mu_min_in = min(st.warm_mu_in, _MU_MIN_IN)
+        return slot
 
     def _unit(self, seq: SequenceQP) -> _Rows:
         rows = self._rows.get(seq)
@@ -239,6 +323,18 @@ class ProxsuiteSolver:
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
         t = time.perf_counter()
+        iterations = 0  # of rejected warm solves
+        warm_ok = self.warm_start and warm is not None and warm.U is not None
+        if warm_ok and self._screening:
+            try:
+                out, iterations = self._solve_screened(qp, warm)
+            except (RuntimeError, ValueError) as exc:
+                raise SolverError(f'proxsuite failed: {exc}') from exc
+            if out is None:
+                self.screen_outcomes['whole QP'] += 1
+            if out is not None:
+                out.solve_time = time.perf_counter() - t
+                return out
         slot = self._slot(qp)
         m = qp.m
         scale = slot.load(qp, self._unit(qp.seq))
@@ -249,9 +345,8 @@ class ProxsuiteSolver:
             slot.seq = qp.seq
         st = self.settings
         solver = slot.qp
-        iterations = 0  # of rejected warm solves
         try:
-            if self.warm_start and warm is not None and warm.U is not None:
+            if warm_ok:
                 z = slot.z
                 if warm.multipliers is not None:
                     np.divide(warm.multipliers, scale, out=z[:m])
@@ -262,7 +357,7 @@ class ProxsuiteSolver:
                 if not self._solve_warm(solver, warm.U, z, st.warm_max_iter,
                                         min(st.warm_mu_in, _MU_MIN_IN)):
                     # the redo: the same data and start, proxsuite's proximal parameters
-                    iterations = int(solver.results.info.iter)
+                    iterations += int(solver.results.info.iter)
                     solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
                     if not self._solve_warm(solver, warm.U, z, st.max_iter, _MU_MIN_IN):
                         iterations += int(solver.results.info.iter)  # then cold
@@ -286,6 +381,75 @@ class ProxsuiteSolver:
             eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0))
         out.solve_time = time.perf_counter() - t
         return out
+
+    def _solve_screened(self, qp: WindowQP, warm: WarmStart) -> tuple[QPSolution | None, int]:
+        """The warm solve on the rows near their bound only: those within ``screen_margin``
+        of it at the warm start's U and the guessed ones; then the rows the solution breaks
+        (by more than ``eps_abs`` [m]) are added and it is solved again from there, once.
+        The solution, with zero multipliers on the rows left out, is the whole QP's when it
+        breaks none of them (the KKT conditions hold on every row). Returns it, or None when
+        it still breaks rows after the second round, when a solve is rejected as a warm one
+        would be, or when the rows do not fit (the whole QP is then solved as without
+        screening); and the iterations spent."""
+        st = self.settings
+        unit = self._unit(qp.seq)
+        lam = warm.multipliers
+        U = warm.U
+        keep = _row_values(qp, U) < st.screen_margin
+        if lam is not None:
+            keep |= lam > 0.0
+        b = qp.b_eq if qp.n_eq else None
+        iterations = 0
+        for round_ in ('first round', 'second round'):
+            idx = np.flatnonzero(keep)
+            k = len(idx)
+            rows = next((r for r in st.screen_rows if r >= k), None)
+            if rows is None:
+                return None, iterations
+            key = (qp.n, qp.n_eq, rows)  # the smallest object the rows fit in
+            slot = self._screened.get(key)
+            if slot is None:
+                slot = self._screened[key] = self._small(qp.seq, qp.n_eq, rows)
+            solver = slot.qp
+            scale = slot.load_rows(qp, unit, idx)
+            z = slot.z
+            if lam is not None:
+                np.divide(lam.take(idx), scale, out=z[:k])
+            else:
+                z[:k] = 0.0
+            z[k:] = 0.0  # (the free rows')
+            H = None
+            if slot.seq is not qp.seq:
+                H = qp.seq.H
+                slot.seq = qp.seq
+            solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.warm_rho,
+                          mu_eq=st.warm_mu_eq, mu_in=st.warm_mu_in)
+            for redo in (False, True):
+                if redo:  # proxsuite's proximal parameters, as the whole QP's redo
+                    solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
+                solver.solve(U, None, z)
+                res = solver.results
+                info = res.info
+                iterations += info.iter
+                z_k = res.z[:k]
+                if info.status == _SOLVED and z_k.min(initial=0.0) >= -st.dual_tol:
+                    break
+            else:
+                return None, iterations  # rejected twice
+            U = np.array(res.x)  # (res's arrays are views of the object's buffers)
+            lam = np.zeros(qp.m)
+            lam[idx] = z_k * scale
+            broken = _row_values(qp, U) < -st.eps_abs
+            broken &= ~keep
+            if not broken.any():
+                self.screen_outcomes[round_] += 1
+                return QPSolution(
+                    U=U, multipliers=lam, active=np.flatnonzero(lam > st.active_tol),
+                    status=SolverStatus.OPTIMAL, iterations=iterations, solve_time=0.0,
+                    solver=self.name,
+                    eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0)), iterations
+            keep |= broken
+        return None, iterations
 
     def _solve_warm(self, solver, U: np.ndarray, z: np.ndarray, max_iter: int,
                     mu_min_in: float) -> bool:
