@@ -160,6 +160,8 @@ def test_proxsuite_screened_warm_solve_is_the_whole_qps(walk, request):
     assert sum(outcomes.values()) == len(log.steps) - 1  # (the first window: no U)
     assert outcomes['whole QP'] <= 0.05 * len(log.steps)
     assert not whole._screened and not whole.screen_outcomes
+    for slot in [*screened._screened.values(), *screened._slots.values()]:
+        assert not slot.z[slot.m:].any()  # free rows start at zero (else a false certificate)
 
 
 def test_proxsuite_screening_adds_the_rows_its_solution_breaks(oracle_walk):

@@ -219,9 +219,10 @@ class _Slot:
                     out=self._C3[:m])
         Zs = qp.Zs2
         np.multiply(rows.values(Zs[:, 0], Zs[:, 1]), scale, out=self.u[:m])
-        if self.m > m:  # rows of a larger window before: free again
-            self.C[m:self.m] = 0.0
-            self.u[m:self.m] = _INF
+        if self.m > m:  # rows of a larger window before: free again (and their z: a
+            self.C[m:self.m] = 0.0  # free row's nonzero start is a false certificate of
+            self.u[m:self.m] = _INF  # primal infeasibility)
+            self.z[m:self.m] = 0.0
         self.m = m
         return scale
 
@@ -237,6 +238,7 @@ class _Slot:
         if self.m > m:
             self.C[m:self.m] = 0.0
             self.u[m:self.m] = _INF
+            self.z[m:self.m] = 0.0
         self.m = m
         return scale
 
@@ -417,7 +419,6 @@ class ProxsuiteSolver:
                 np.divide(lam.take(idx), scale, out=z[:k])
             else:
                 z[:k] = 0.0
-            z[k:] = 0.0  # (the free rows')
             H = None
             if slot.seq is not qp.seq:
                 H = qp.seq.H
