@@ -55,8 +55,14 @@ that do not fit, a rejected redo, rows still broken) falls back on the whole QP,
 rows and each iteration's products then cost in proportion to a few rows rather than all:
 ``lmpc-walking-bench``'s proxsuite-shifted median drops by about a third on the constant
 scheme (n = 150) and a sixth on the variable one (n = 64), where the fixed part of a call
-(the dense factorisation of H + rho I, the Python around it) dominates. The cold solves
-(``warm_start=False``) never screen.
+(the dense factorisation of H + rho I, the Python around it) dominates: there, in the
+benchmark's rotation of modes (caches cold), a screened call is about 95 us of proxsuite
+(update 20, solve 75) and 90 us of numpy and bindings around it (the rows' values at the
+warm start and at the solution about 40, the rows' copy 12, the result 13). Tried and not
+kept (no gain beyond noise, or slower): PrimalLDLT for the small objects (3 iterations
+instead of 1), nb_iterative_refinement 2, no infeasibility checks, other equilibrations of
+the small objects, C in column-major order (the bindings take row-major: a copy), margins
+of 5 mm and 2 cm. The cold solves (``warm_start=False``) never screen.
 """
 
 from __future__ import annotations
