@@ -86,3 +86,26 @@ def test_rows_from_the_shared_structures_are_those_made_afresh(params, straight_
                 _same_rows(shared, window_constraints(sch, t0, TIMES, neighbourhood))
     # and the structures' cache stays bounded
     assert len(constraints._STRUCTURES) <= constraints._STRUCTURES_MAX
+
+
+def test_objects_made_without_init_have_every_field(params):
+    """The rows, tails, QPs and warm starts the 5 ms loop makes with ``frozen_instance``
+    (no ``__init__``) carry every field of their dataclass."""
+    import dataclasses
+
+    from lmpc_walking_ros.core.controller import RecedingHorizonController
+    from lmpc_walking_ros.core.plans import default_plan
+    from lmpc_walking_ros.core.solvers import make_solver
+
+    p = params.with_values(sampling_scheme='variable', sub_intervals=4)
+    c = RecedingHorizonController(p, default_plan(), make_solver('active-set'))
+    state, made = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]), []
+    for k in range(9):
+        step = c.step(k * c.control_period, state)
+        made += [step.qp, step.qp.rows]
+        c.prepare_next()
+        made.append(c.warm_starter._prepared[2])
+        state = step.next_state
+    for obj in made:
+        names = {f.name for f in dataclasses.fields(obj)}
+        assert names <= set(vars(obj)), type(obj).__name__

@@ -45,6 +45,15 @@ class RowKey(NamedTuple):
 TIME, EDGE = 0, 1  # fields of a row key
 
 
+def frozen_instance(cls: type, fields: dict):
+    """An instance of the frozen dataclass ``cls`` with ``fields`` (every field, no
+    ``__post_init__``), made without its ``__init__``'s one ``object.__setattr__`` per
+    field: a few us for the objects made every window and tick (rows, QP, warm start)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 @dataclass(frozen=True, eq=False)
 class WindowConstraints:
     """Rows n_x z^x_k + n_y z^y_k + e >= 0 of one window, one per (sample, edge)."""
@@ -97,13 +106,14 @@ class WindowConstraints:
         if tail is not None:
             return tail
         r0 = int(self.sample.searchsorted(first))  # rows are ordered by sample
-        tail = tails[first] = WindowConstraints(
-            sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
-            e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
-            fallback_samples=self.fallback_samples, references=self.references)
+        tail = tails[first] = frozen_instance(WindowConstraints, {
+            'sample': self.sample[r0:], 'edge': self.edge[r0:], 'normals': self.normals[r0:],
+            'e': self.e[r0:], 'keys': self.keys[r0:], 'phases': self.phases,
+            'centres': self.centres, 'fallback_samples': self.fallback_samples,
+            'references': self.references, 'E_flat': None,
+            'index': _TailIndex(self.index, r0, self.m)})  # no new dict per tick
         if 'E_interleaved' in self.__dict__:  # the same rows of E, if made (else when read)
             tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]
-        tail.__dict__['index'] = _TailIndex(self.index, r0, self.m)  # no new dict per tick
         return tail
 
     @cached_property
@@ -197,11 +207,11 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     keys = tuple(zip(t_us, edges, strict=True))
     references = stack.references.take(local, 0)
     references.setflags(write=False)  # shared by the window's ticks
-    return WindowConstraints(sample=sample, edge=edge, normals=stack.normals.take(rows, 0),
-                             e=stack.offsets.take(rows), keys=keys, phases=phases,
-                             centres=stack.centres.take(local, 0),
-                             references=references, fallback_samples=structure.fallback,
-                             E_flat=layout.E_flat)
+    return frozen_instance(WindowConstraints, {
+        'sample': sample, 'edge': edge, 'normals': stack.normals.take(rows, 0),
+        'e': stack.offsets.take(rows), 'keys': keys, 'phases': phases,
+        'centres': stack.centres.take(local, 0), 'fallback_samples': structure.fallback,
+        'references': references, 'E_flat': layout.E_flat})
 
 
 _XY = np.array([0, 1])

@@ -11,7 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .constraints import WindowConstraints, window_constraints
+from .constraints import WindowConstraints, frozen_instance, window_constraints
 from .errors import InputError, SolverError
 from .feasible import feasible_point, shifted_feasible
 from .footsteps import FootstepPlan, SupportSchedule
@@ -195,7 +195,9 @@ class RecedingHorizonController:
         # by prepare_next: that tick's QP takes that array, which its hot start was made for
         self._pins_ahead: tuple | None = None
         self._back: dict[int, tuple] = {}  # (A^j, [B, A B, ..]) of the back-estimate, per j
-        self._sequence: tuple | None = None  # (t0, schedule, its sequence), the last looked up
+        # (t0, schedule, its sequence) of the last two looked up: a window's ticks and the
+        # next window's preparation, which alternate
+        self._sequences: list[tuple] = []
 
     def schedule_of(self, plan: FootstepPlan | SupportSchedule) -> SupportSchedule:
         """The support schedule of ``plan`` for these parameters (a schedule is checked to be
@@ -274,17 +276,19 @@ class RecedingHorizonController:
         rows, target, s_ref, parts = data[3:]
         state = np.array(state, dtype=float)  # the window's own copy
         pins = _NO_PINS if pins is None else np.asarray(pins, dtype=float)
-        return WindowQP(seq=seq, t0=t0, state=state, s_ref=s_ref, rows=rows.after(len(pins)),
-                        pins=pins, capture_target=target, g_parts=parts)
+        return frozen_instance(WindowQP, {
+            'seq': seq, 't0': t0, 'state': state, 's_ref': s_ref, 'rows': rows.after(len(pins)),
+            'pins': pins, 'capture_target': target, 'g_parts': parts})
 
     def _sequence_at(self, t0: float) -> SequenceQP:
         """The sampling sequence of the window starting at t0 on the schedule in use (the
-        ticks of a window and its preparation ask for the same one: kept)."""
-        last = self._sequence
-        if last is not None and last[0] == t0 and last[1] is self.schedule:
-            return last[2]
-        seq = self.scheme.sequence_at(t0, self.schedule)
-        self._sequence = (t0, self.schedule, seq)
+        ticks of a window and the next window's preparation ask for the same two: kept)."""
+        schedule = self._schedule
+        for known in self._sequences:
+            if known[0] == t0 and known[1] is schedule:
+                return known[2]
+        seq = self.scheme.sequence_at(t0, schedule)
+        self._sequences = [(t0, schedule, seq), *self._sequences[:1]]
         return seq
 
     def _capture_target(self, t0: float, seq: SequenceQP,

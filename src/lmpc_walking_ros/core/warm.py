@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .constraints import EDGE, TIME, WindowConstraints
+from .constraints import EDGE, TIME, WindowConstraints, frozen_instance
 from .guess import ActiveSetGuess
 from .lip import Array
 from .qp import SequenceQP, WindowQP
@@ -73,7 +73,7 @@ class WarmStarter:
         # (the multipliers are left out for a solver that makes a hot start: it reads none)
         warm = self._new_window(t0, seq, rows, multipliers=hot is None)
         if hot is not None:
-            warm = replace(warm, hot=hot(warm))
+            warm = _with_hot(warm, hot(warm))
         self._prepared = (rows, self._sol, warm, None)
         return warm
 
@@ -88,7 +88,7 @@ class WarmStarter:
         # (the multipliers are left out for a solver that makes a hot start: it reads none)
         warm = _same_window(prev, sol, rows, pins, multipliers=hot is None)
         if hot is not None:
-            warm = replace(warm, hot=hot(warm))
+            warm = _with_hot(warm, hot(warm))
         self._prepared = (rows, sol, warm, pins)
         return warm
 
@@ -99,7 +99,8 @@ class WarmStarter:
         keys = self.guesser.guess(rows, t0)
         U = _shift(sol.U, prev.seq, prev.t0, t0, seq)
         lam = _carry(sol, prev, rows, keys) if multipliers else None
-        return WarmStart(active_keys=keys, U=U, multipliers=lam)
+        return frozen_instance(WarmStart, {'active_keys': keys, 'U': U, 'multipliers': lam,
+                                           'active_rows': None, 'hot': None})
 
     def warm(self, qp: WindowQP) -> WarmStart:
         """The warm start for ``qp``."""
@@ -152,7 +153,19 @@ def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,
     if multipliers:
         lam = np.zeros(rows.m)
         lam[kept - shift] = sol.multipliers[kept]
-    return WarmStart(U=U, multipliers=lam, active_rows=kept - shift)
+    return frozen_instance(WarmStart, {'active_keys': _NO_KEYS, 'U': U, 'multipliers': lam,
+                                       'active_rows': kept - shift, 'hot': None})
+
+
+_NO_KEYS: frozenset = frozenset()
+
+
+def _with_hot(warm: WarmStart, hot: object) -> WarmStart:
+    """``warm`` with the solver's hot start ``hot`` (``dataclasses.replace``, without its
+    look-up of the fields: a warm start is made every tick)."""
+    fields = dict(warm.__dict__)
+    fields['hot'] = hot
+    return frozen_instance(WarmStart, fields)
 
 
 def _carry(sol: QPSolution, prev: WindowQP, rows: WindowConstraints,
