@@ -98,3 +98,45 @@ def test_keys_are_compared_not_indices(params):
     key = RowKey(1_000_000, ((3, 0), (3, 1)))
     assert key == RowKey(1_000_000, ((3, 0), (3, 1)))
     assert key != RowKey(1_020_000, ((3, 0), (3, 1)))
+
+
+def _row_values_as_before(qp, solution, near):
+    """``guess._row_values`` as first written (every row's value, then the followed ones)."""
+    from bisect import bisect_left
+
+    rows = qp.rows
+    Zx, Zy = qp.Zs
+    N, Pu = qp.seq.N, qp.seq.prediction.Pu
+    Zx, Zy = Zx + Pu @ solution.U[:N], Zy + Pu @ solution.U[N:]
+    c = rows.nx * Zx[rows.sample] + rows.ny * Zy[rows.sample] + rows.e
+    active = solution.active
+    followed = c < near
+    followed[active] = True
+    followed = np.flatnonzero(followed)
+    if not len(followed):
+        return c, {}
+    v = -np.maximum(c, 1e-12)
+    on = active[solution.multipliers.take(active) > 0]
+    v[on] = solution.multipliers.take(on)
+    index = followed.tolist()
+    keys = [rows.keys[i] for i in index]
+    out = dict(zip(keys, v.take(followed).tolist(), strict=True))
+    first = bisect_left(index, int(rows.sample.searchsorted(len(rows.phases) - 1)))
+    for key, value in zip(keys[first:], v.take(followed).tolist()[first:], strict=True):
+        out[('tail', key[1])] = value
+    return c, out
+
+
+def test_row_values_are_those_first_computed_bit_for_bit(params):
+    """The row values the guess follows (and the rows' values through the ZMP they come
+    from) equal, bit for bit, those of the plain formulas, over a walk with a push."""
+    from lmpc_walking_ros.core.guess import _row_values
+
+    p = params.with_values(sampling_scheme='variable', sub_intervals=4)
+    c = RecedingHorizonController(p, default_plan(), make_solver('active-set'))
+    log = simulate(c, 2.0, pushes=[Push(1.0, (0.0, 0.1))])
+    for s in log.steps[::3]:
+        values, expected = _row_values(s.qp, s.solution, 0.02), _row_values_as_before(
+            s.qp, s.solution, 0.02)
+        assert np.array_equal(s.qp.constraint_values(s.solution.U), expected[0])
+        assert values == expected[1] and list(values) == list(expected[1])

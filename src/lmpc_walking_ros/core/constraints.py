@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .footsteps import SupportPhase, SupportSchedule, to_ns
+from .footsteps import SupportPhase, SupportSchedule
 from .lip import Array
 from .polygons import EdgeId
 
@@ -129,7 +129,14 @@ class WindowConstraints:
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""
-        return self.nx * Zx[self.sample] + self.ny * Zy[self.sample] + self.e
+        n, k = self.normals, self.sample
+        out = Zx.take(k)
+        out *= n[:, 0]
+        y = Zy.take(k)
+        y *= n[:, 1]
+        out += y
+        out += self.e
+        return out
 
 
 class _TailIndex(Mapping):
@@ -166,7 +173,9 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     ``neighbourhood=False`` uses the polygon at each sample time only (the plain rule, which
     lets the ZMP leave the foot between samples when phases change off the grid).
     """
-    t_ns = to_ns(t0 + np.asarray(times))
+    t_ns = np.add(times, t0)  # to_ns(t0 + times), in place
+    t_ns *= 1e9
+    t_ns = np.rint(t_ns, out=t_ns).astype(np.int64)
     starts = schedule.starts_ns  # starts[0] is -inf (clamped): every search below is >= 1
     t0_ns = round(t0 * 1e9)
     if neighbourhood:

@@ -217,16 +217,20 @@ def _row_values(qp: WindowQP, solution: QPSolution, near: float) -> dict:
     active = solution.active
     followed = c < near
     followed[active] = True
-    followed = np.flatnonzero(followed)
+    followed = followed.nonzero()[0]
     if not len(followed):
         return {}
-    v = np.maximum(c, 1e-12)
+    # minus the distance (at least 1e-12), or the multiplier of an active row when positive
+    v = c.take(followed)
+    np.maximum(v, 1e-12, out=v)
     np.negative(v, out=v)
-    lam = solution.multipliers.take(active)
-    on = active[lam > 0]
-    v[on] = solution.multipliers.take(on)  # active with a positive multiplier: it
-    values = v.take(followed).tolist()
+    values = v.tolist()
     index = followed.tolist()
+    act = active.tolist()
+    if act:  # each active row is followed: its place in the sorted ``index``
+        for r, lam in zip(act, solution.multipliers.take(active).tolist(), strict=True):
+            if lam > 0:
+                values[bisect_left(index, r)] = lam
     keys = itemgetter(*index)(rows.keys) if len(index) > 1 else (rows.keys[index[0]],)
     out: dict = dict(zip(keys, values, strict=True))
     # the last sample's rows come last
@@ -238,7 +242,7 @@ def _row_values(qp: WindowQP, solution: QPSolution, near: float) -> dict:
 
 def _sample_time_us(rows: WindowConstraints, k: int) -> int:
     """Absolute time [us] of sample k, read off its rows' keys (-1 if it has no rows)."""
-    r = int(np.searchsorted(rows.sample, k))
+    r = int(rows.sample.searchsorted(k))
     if r >= rows.m or rows.sample[r] != k:
         return -1
     return rows.keys[r][TIME]

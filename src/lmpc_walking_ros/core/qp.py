@@ -177,7 +177,7 @@ class SequenceQP:
         if capture_target is None:
             raise InputError(f'the sequence {self.label} has a terminal capture-point '
                              'cost: its target is needed')
-        cap = np.multiply.outer(self.Gxi, capture_target)
+        cap = self.Gxi[:, None] * capture_target  # Gxi xi_ref^T
         cap.setflags(write=False)
         return base, cap
 
@@ -289,8 +289,12 @@ class WindowQP:
     def zmp(self, U: Array) -> tuple[Array, Array]:
         """Predicted ZMP at the samples for jerks U (eq. 7, 8)."""
         N, Pu = self.seq.N, self.seq.prediction.Pu
-        Zx, Zy = self.Zs
-        return Zx + Pu @ U[:N], Zy + Pu @ U[N:]
+        Zs = self.Zs2
+        Zx = Pu @ U[:N]
+        Zx += Zs[:, 0]
+        Zy = Pu @ U[N:]
+        Zy += Zs[:, 1]
+        return Zx, Zy
 
     def constraint_values(self, U: Array) -> Array:
         """E_bar U + e_bar, through the ZMP (cheaper than the dense product)."""

@@ -144,11 +144,12 @@ def _same_window(prev: WindowQP, sol: QPSolution, rows: WindowConstraints,
                  pins: Array, multipliers: bool = True) -> WarmStart:
     """A later tick of the same window: the previous working set, as it is; the rows are
     the previous ones without those of the newly pinned samples."""
-    shift = prev.m - rows.m
-    kept = sol.active[sol.active >= shift]
+    shift = len(prev.rows.e) - len(rows.e)
+    active = sol.active
+    kept = active[active >= shift]
     U = sol.U.copy()
-    p, N = len(pins), prev.seq.N  # the pins (eq. 16c): U^x_0..p-1, U^y_0..p-1
-    U[:p], U[N:N + p] = pins[:, 0], pins[:, 1]
+    # the pins (eq. 16c): U^x_0..p-1, U^y_0..p-1
+    U.reshape(2, prev.seq.N)[:, :len(pins)] = pins.T
     lam = None
     if multipliers:
         lam = np.zeros(rows.m)
