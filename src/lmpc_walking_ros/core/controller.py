@@ -263,10 +263,12 @@ class RecedingHorizonController:
         """The QP of the window starting at t0 from ``state`` (3, 2), with the first
         ``len(pins)`` jerks pinned (eq. 16c)."""
         seq = self._sequence_at(t0)
-        cached, ahead, key = self._rows, self._next_rows, (t0, seq, self.schedule)
-        if cached is not None and cached[:3] == key:
+        cached, ahead, schedule = self._rows, self._next_rows, self._schedule
+        if (cached is not None and cached[0] == t0 and cached[1] is seq
+                and cached[2] is schedule):
             data = cached  # a later tick of the same window
-        elif ahead is not None and ahead[:3] == key:  # built ahead (the last tick was skipped)
+        elif (ahead is not None and ahead[0] == t0 and ahead[1] is seq
+              and ahead[2] is schedule):  # built ahead (the last tick was skipped)
             data = ahead
             self._rows, self._next_rows = ahead, None
         else:
