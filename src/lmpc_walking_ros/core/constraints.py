@@ -210,10 +210,7 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
         t_us = (layout.rel_us + t0_ns // 1000).tolist()
     else:
         t_us = ((t_ns + 500) // 1000).take(sample).tolist()
-    row_list = rows.tolist()
-    edges = itemgetter(*row_list)(stack.edge_ids) if len(row_list) > 1 else (
-        tuple(stack.edge_ids[i] for i in row_list))
-    keys = tuple(zip(t_us, edges, strict=True))
+    keys = tuple(zip(t_us, stack.edge_array.take(rows).tolist(), strict=True))
     references = stack.references.take(local, 0)
     references.setflags(write=False)  # shared by the window's ticks
     return frozen_instance(WindowConstraints, {

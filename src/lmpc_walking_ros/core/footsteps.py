@@ -182,17 +182,22 @@ class PhaseStack:
     centres: Array  # (hi - lo, 2)
     references: Array  # (hi - lo, 2) S_ref
     edge_ids: tuple
+    edge_array: NDArray[np.object_]  # the same EdgeIds, for gathering a window's at once
 
     @classmethod
     def of(cls, phases: Sequence[SupportPhase], lo: int) -> PhaseStack:
         counts = np.array([len(p.polygon.offsets) for p in phases])
+        edge_ids = tuple(e for p in phases for e in p.polygon.edge_ids)
+        edges = np.empty(len(edge_ids), dtype=object)
+        edges[:] = edge_ids
+        edges.setflags(write=False)
         return cls(lo=lo, hi=lo + len(phases), phases=tuple(phases), edge_counts=counts,
                    row_start=np.cumsum(counts) - counts,
                    normals=np.concatenate([p.polygon.normals for p in phases]),
                    offsets=np.concatenate([p.polygon.offsets for p in phases]),
                    centres=np.array([p.centre for p in phases]),
                    references=np.array([p.reference for p in phases]),
-                   edge_ids=tuple(e for p in phases for e in p.polygon.edge_ids))
+                   edge_ids=edge_ids, edge_array=edges)
 
 
 class _Phases(Sequence):
