@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .footsteps import SupportPhase, SupportSchedule, to_ns
+from .footsteps import SupportPhase, SupportSchedule
 from .lip import Array
 from .polygons import EdgeId
 
@@ -43,6 +43,15 @@ class RowKey(NamedTuple):
 
 
 TIME, EDGE = 0, 1  # fields of a row key
+
+
+def frozen_instance(cls: type, fields: dict):
+    """An instance of the frozen dataclass ``cls`` with ``fields`` (every field, no
+    ``__post_init__``), made without its ``__init__``'s one ``object.__setattr__`` per
+    field: a few us for the objects made every window and tick (rows, QP, warm start)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,13 +106,14 @@ class WindowConstraints:
         if tail is not None:
             return tail
         r0 = int(self.sample.searchsorted(first))  # rows are ordered by sample
-        tail = tails[first] = WindowConstraints(
-            sample=self.sample[r0:], edge=self.edge[r0:], normals=self.normals[r0:],
-            e=self.e[r0:], keys=self.keys[r0:], phases=self.phases, centres=self.centres,
-            fallback_samples=self.fallback_samples, references=self.references)
+        tail = tails[first] = frozen_instance(WindowConstraints, {
+            'sample': self.sample[r0:], 'edge': self.edge[r0:], 'normals': self.normals[r0:],
+            'e': self.e[r0:], 'keys': self.keys[r0:], 'phases': self.phases,
+            'centres': self.centres, 'fallback_samples': self.fallback_samples,
+            'references': self.references, 'E_flat': None,
+            'index': _TailIndex(self.index, r0, self.m)})  # no new dict per tick
         if 'E_interleaved' in self.__dict__:  # the same rows of E, if made (else when read)
             tail.__dict__['E_interleaved'] = self.E_interleaved[r0:]
-        tail.__dict__['index'] = _TailIndex(self.index, r0, self.m)  # no new dict per tick
         return tail
 
     @cached_property
@@ -119,7 +129,14 @@ class WindowConstraints:
 
     def values(self, Zx: Array, Zy: Array) -> Array:
         """Row values at ZMP samples Zx, Zy (N,); >= 0 when feasible."""
-        return self.nx * Zx[self.sample] + self.ny * Zy[self.sample] + self.e
+        n, k = self.normals, self.sample
+        out = Zx.take(k)
+        out *= n[:, 0]
+        y = Zy.take(k)
+        y *= n[:, 1]
+        out += y
+        out += self.e
+        return out
 
 
 class _TailIndex(Mapping):
@@ -156,7 +173,9 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
     ``neighbourhood=False`` uses the polygon at each sample time only (the plain rule, which
     lets the ZMP leave the foot between samples when phases change off the grid).
     """
-    t_ns = to_ns(t0 + np.asarray(times))
+    t_ns = np.add(times, t0)  # to_ns(t0 + times), in place
+    t_ns *= 1e9
+    t_ns = np.rint(t_ns, out=t_ns).astype(np.int64)
     starts = schedule.starts_ns  # starts[0] is -inf (clamped): every search below is >= 1
     t0_ns = round(t0 * 1e9)
     if neighbourhood:
@@ -191,17 +210,14 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
         t_us = (layout.rel_us + t0_ns // 1000).tolist()
     else:
         t_us = ((t_ns + 500) // 1000).take(sample).tolist()
-    row_list = rows.tolist()
-    edges = itemgetter(*row_list)(stack.edge_ids) if len(row_list) > 1 else (
-        tuple(stack.edge_ids[i] for i in row_list))
-    keys = tuple(zip(t_us, edges, strict=True))
+    keys = tuple(zip(t_us, stack.edge_array.take(rows).tolist(), strict=True))
     references = stack.references.take(local, 0)
     references.setflags(write=False)  # shared by the window's ticks
-    return WindowConstraints(sample=sample, edge=edge, normals=stack.normals.take(rows, 0),
-                             e=stack.offsets.take(rows), keys=keys, phases=phases,
-                             centres=stack.centres.take(local, 0),
-                             references=references, fallback_samples=structure.fallback,
-                             E_flat=layout.E_flat)
+    return frozen_instance(WindowConstraints, {
+        'sample': sample, 'edge': edge, 'normals': stack.normals.take(rows, 0),
+        'e': stack.offsets.take(rows), 'keys': keys, 'phases': phases,
+        'centres': stack.centres.take(local, 0), 'fallback_samples': structure.fallback,
+        'references': references, 'E_flat': layout.E_flat})
 
 
 _XY = np.array([0, 1])
