@@ -60,6 +60,20 @@ def walk(lp: WalkingLoop, t0: float, t1: float, track: bool = False) -> list:
     return outs
 
 
+def hold_after_a_push(lp: WalkingLoop):
+    """The default plan walked to 1.2 s by a tracking robot, then a state pushed 0.5 m/s
+    sideways: the loop holds from 1.2 s; returns the state before the push."""
+    lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
+    walk(lp, 0.0, 1.2, track=True)
+    good = lp._measured[1].copy()
+    bad = good.copy()
+    bad[1, 1] += 0.5
+    lp.offer_state(bad, ns(1.2), 'world')
+    walk(lp, 1.2, 1.25)
+    assert lp.safety is Safety.HOLDING
+    return good
+
+
 def texts(lp: WalkingLoop, level: Level) -> list[str]:
     return [e.text for e in lp.events if e.level is level]
 
@@ -201,14 +215,7 @@ def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine, resu
     then goes on, quietly, the refusal kept for the diagnostics)."""
     lp = make_loop(engine, resume_margin=resume_margin)
     try:
-        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
-        walk(lp, 0.0, 1.2, track=True)
-        good = lp._measured[1].copy()
-        bad = good.copy()
-        bad[1, 1] += 0.5
-        lp.offer_state(bad, ns(1.2), 'world')
-        walk(lp, 1.2, 1.25)
-        assert lp.safety is Safety.HOLDING
+        good = hold_after_a_push(lp)
         lp.offer_state(good, ns(1.25), 'world')  # the robot's controller caught it
         outs = walk(lp, 1.25, 1.4, track=True)
         safety = [e.text for e in lp.events if e.source is Source.SAFETY]
@@ -379,14 +386,7 @@ def test_a_resume_whose_window_is_not_solved_does_not_end_the_hold(engine, monke
     from lmpc_walking_ros.core.errors import LmpcError
     lp = make_loop(engine)
     try:
-        lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
-        walk(lp, 0.0, 1.2, track=True)
-        good = lp._measured[1].copy()
-        bad = good.copy()
-        bad[1, 1] += 0.5
-        lp.offer_state(bad, ns(1.2), 'world')
-        walk(lp, 1.2, 1.25)
-        assert lp.safety is Safety.HOLDING
+        good = hold_after_a_push(lp)
         lp.offer_state(good, ns(1.25), 'world')
         step = lp.controller.step
 
