@@ -46,7 +46,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from ..constraints import TIME, WindowConstraints
+from ..constraints import WindowConstraints
 from ..feasible import feasible_point, select_rows, shifted_feasible
 from ..lip import Array
 from ..qp import SequenceQP, WindowQP
@@ -118,7 +118,7 @@ class _WorkingSet:
         self.p = 2 * P
         self.members: list[int] = []
         self.kR, self.nR, self.nT, self.BR = _EMPTY_K, _EMPTY_N, _EMPTY_N.T, basis.B0
-        self.r = None  # the members as an array, when made (None: make it from members)
+        self.r = _EMPTY_K  # the members as an array
         if P:
             self.S, self.L = qp.seq.pin_block(P)
             self.rhs = (UZ_unc[:, :P] - qp.pins.T).ravel()  # x pins, then y pins
@@ -131,11 +131,9 @@ class _WorkingSet:
         return self.p + len(self.members)
 
     def _refresh(self) -> None:
-        r = np.array(self.members, dtype=np.intp)
-        self._set_rows(self.k.take(r), self.n2.take(r, 0))
-
-    def _set_rows(self, k: Array, n: Array) -> None:
-        self.kR, self.nR, self.nT, self.r = k, n, n.T, None
+        r = self.r = np.array(self.members, dtype=np.intp)
+        k, n = self.k.take(r), self.n2.take(r, 0)
+        self.kR, self.nR, self.nT = k, n, n.T
         self.BR = self.basis.B.take(k, 0)  # (w, 2N): the members' rows of B
 
     def _column(self, r: int) -> tuple[Array, float, float]:
@@ -611,8 +609,8 @@ class ActiveSetSolver:
         eq = _EMPTY
         members, p = ws.members, ws.p
         if len(lam) == p + len(members):  # the last minimiser's multipliers, for the final W
-            if members:  # (ws.r: the members as an array, if start made them)
-                multipliers.put(members if ws.r is None else ws.r, lam[p:] if p else lam)
+            if members:
+                multipliers.put(ws.r, lam[p:] if p else lam)
             eq = lam[:p]
         return QPSolution(U=UZ[:, :ws.basis.N].ravel(), multipliers=multipliers,
                           active=np.array(sorted(members), dtype=np.intp), status=status,
@@ -635,17 +633,7 @@ def _guess_rows(rows: WindowConstraints, warm: WarmStart) -> list[int]:
         return warm.active_rows.tolist()  # a working set of this window, as it is
     if warm.active_keys:
         get = rows.index.get
-        found: list[int] = []
-        times = set()
-        for key in warm.active_keys:
-            r = get(key)
-            if r is not None:
-                found.append(r)
-                times.add(key[TIME])
-        if len(times) == len(found):  # one row per sample (a sample's rows share its time):
-            found.sort()  # what select_rows returns then, without its gather
-            return found
-        return select_rows(rows, found)
+        return select_rows(rows, [r for r in map(get, warm.active_keys) if r is not None])
     return []
 
 
