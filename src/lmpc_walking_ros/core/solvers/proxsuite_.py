@@ -153,17 +153,6 @@ def _typical_rows(Pu_unit: np.ndarray, capacity: int) -> np.ndarray:
     return C
 
 
-def _row_values(qp: WindowQP, U: np.ndarray) -> np.ndarray:
-    """E_bar U + e_bar [m] (eq. 10) through the ZMP, in one product: n . Pu[k] U + e_bar."""
-    seq = qp.seq
-    rows = qp.rows
-    nPuU = (seq.prediction.Pu @ U.reshape(2, seq.N).T).take(rows.sample, 0)  # (m, 2)
-    nPuU *= rows.normals
-    out = nPuU[:, 0] + nPuU[:, 1]
-    out += qp.e_bar
-    return out
-
-
 class _Rows:
     """A sequence's unit rows: |E_bar row| = |Pu[k]| (unit normals), so a unit row is
     n . (Pu[k] / |Pu[k]|)."""
@@ -403,7 +392,7 @@ class ProxsuiteSolver:
         unit = self._unit(qp.seq)
         lam = warm.multipliers
         U = warm.U
-        keep = _row_values(qp, U) < st.screen_margin
+        keep = qp.constraint_values(U) < st.screen_margin
         if lam is not None:
             keep |= lam > 0.0
         b = qp.b_eq if qp.n_eq else None
@@ -436,17 +425,15 @@ class ProxsuiteSolver:
                     solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
                 solver.solve(U, None, z)
                 res = solver.results
-                info = res.info
-                iterations += info.iter
-                z_k = res.z[:k]
-                if info.status == _SOLVED and z_k.min(initial=0.0) >= -st.dual_tol:
+                iterations += res.info.iter
+                if self._accepted(res, k):
                     break
             else:
                 return None, iterations  # rejected twice
             U = np.array(res.x)  # (res's arrays are views of the object's buffers)
             lam = np.zeros(qp.m)
-            lam[idx] = z_k * scale
-            broken = _row_values(qp, U) < -st.eps_abs
+            lam[idx] = res.z[:k] * scale
+            broken = qp.constraint_values(U) < -st.eps_abs
             broken &= ~keep
             if not broken.any():
                 self.screen_outcomes[round_] += 1
@@ -468,8 +455,13 @@ class ProxsuiteSolver:
         ps.max_iter_in = min(max_iter, _MAX_ITER_IN)
         ps.mu_min_in = mu_min_in
         solver.solve(U, None, z)
-        res = solver.results
-        return res.info.status == _SOLVED and float(res.z.min()) >= -self.settings.dual_tol
+        return self._accepted(solver.results)
+
+    def _accepted(self, res, rows: int | None = None) -> bool:
+        """A warm solve is accepted: SOLVED with no multiplier (of its first ``rows`` rows, or
+        all) below -dual_tol."""
+        z = res.z if rows is None else res.z[:rows]
+        return res.info.status == _SOLVED and float(z.min(initial=0.0)) >= -self.settings.dual_tol
 
     def _solve_cold(self, solver) -> None:
         ps = solver.settings
