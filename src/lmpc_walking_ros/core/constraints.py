@@ -70,11 +70,6 @@ class WindowConstraints:
     # (m, 2) where each row's n_x, n_y go in E_interleaved raveled (read-only, shared)
     E_flat: NDArray[np.intp] | None = field(default=None, repr=False)
 
-    @cached_property
-    def sizes(self) -> list[int]:
-        """Number of edges of each sample's polygon."""
-        return [len(p.polygon.offsets) for p in self.phases]
-
     @property
     def nx(self) -> Array:
         return self.normals[:, 0]
@@ -210,7 +205,7 @@ def window_constraints(schedule: SupportSchedule, t0: float, times: Array,
         t_us = (layout.rel_us + t0_ns // 1000).tolist()
     else:
         t_us = ((t_ns + 500) // 1000).take(sample).tolist()
-    keys = tuple(zip(t_us, stack.edge_array.take(rows).tolist(), strict=True))
+    keys = tuple(zip(t_us, stack.edge_ids.take(rows).tolist(), strict=True))
     references = stack.references.take(local, 0)
     references.setflags(write=False)  # shared by the window's ticks
     return frozen_instance(WindowConstraints, {

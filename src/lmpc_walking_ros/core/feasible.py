@@ -43,8 +43,8 @@ def select_rows(rows: WindowConstraints, guess: Iterable[int]) -> list[int]:
     if len(set(samples)) == len(guess):  # one row per sample
         return guess
     edges = rows.edge.take(guess).tolist()
-    phases = rows.phases  # (the edge count of a sample with two rows only: not rows.sizes,
-    kept: list[int] = []  # a list over every sample, made when first read)
+    phases = rows.phases  # (the edge count read only for a sample with two rows)
+    kept: list[int] = []
     first_at: dict[int, tuple[int, int]] = {}  # sample -> (row, edge) kept first
     paired: set[int] = set()
     for r, k, e1 in zip(guess, samples, edges, strict=True):

@@ -181,8 +181,7 @@ class PhaseStack:
     offsets: Array  # (rows,)
     centres: Array  # (hi - lo, 2)
     references: Array  # (hi - lo, 2) S_ref
-    edge_ids: tuple
-    edge_array: NDArray[np.object_]  # the same EdgeIds, for gathering a window's at once
+    edge_ids: NDArray[np.object_]  # (rows,) the EdgeIds, for gathering a window's at once
 
     @classmethod
     def of(cls, phases: Sequence[SupportPhase], lo: int) -> PhaseStack:
@@ -197,7 +196,7 @@ class PhaseStack:
                    offsets=np.concatenate([p.polygon.offsets for p in phases]),
                    centres=np.array([p.centre for p in phases]),
                    references=np.array([p.reference for p in phases]),
-                   edge_ids=edge_ids, edge_array=edges)
+                   edge_ids=edges)
 
 
 class _Phases(Sequence):
