@@ -32,7 +32,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import multiprocessing
 import os
 import platform
 import signal
@@ -43,12 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .machine_load import BusyLoops, load_name
 from .stall_watch import StallWatch, during_stalls
-
-
-def _busy() -> None:  # pragma: no cover - runs in the load process
-    while True:
-        pass
 
 
 def parse_overrides(text: str) -> dict:
@@ -353,7 +348,6 @@ def child_environment() -> dict[str, str]:
 
 DRIVEN_EPOCH = 5_000_000_000  # [ns] simulated time of the plan's start in a driven run
 LOADS = {'idle': 0, 'busy': 1, 'busy2': 2}  # busy-loop processes beside the node
-LOAD_NAMES = {'idle': 'idle', 'busy': 'other core busy', 'busy2': 'every core busy'}
 
 
 def run_one(executor: str, rate: float, duration: float, load: str, solver: str | None,
@@ -361,24 +355,16 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str 
             records: Path | None = None) -> dict:
     """A fresh process for the run, with the ``variant``'s parameter overrides; busy-loop
     processes beside it as ``load`` says (``busy``: one, the other core; ``busy2``: two)."""
-    ctx = multiprocessing.get_context('spawn')
-    busy = [ctx.Process(target=_busy, daemon=True) for _ in range(LOADS[load])]
-    for b in busy:
-        b.start()
-    try:
-        with StallWatch() as watch:  # the VM's stalls, beside the node (stall_watch.py)
-            out = subprocess.run(
-                [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
-                 '--rate', str(rate), '--duration', str(duration), '--set', variant,
-                 '--rebuild-every', str(rebuild_every)]
-                + (['--solver', solver] if solver else [])
-                + (['--records', str(records)] if records else []),
-                    capture_output=True, text=True, timeout=duration + 120,
-                env=child_environment())
-    finally:
-        for b in busy:
-            b.terminate()
-            b.join()
+    # the busy loops, and the VM's stalls seen beside the node (stall_watch.py)
+    with BusyLoops(LOADS[load]), StallWatch() as watch:
+        out = subprocess.run(
+            [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
+             '--rate', str(rate), '--duration', str(duration), '--set', variant,
+             '--rebuild-every', str(rebuild_every)]
+            + (['--solver', solver] if solver else [])
+            + (['--records', str(records)] if records else []),
+            capture_output=True, text=True, timeout=duration + 120,
+            env=child_environment())
     if out.returncode != 0:
         raise RuntimeError(f'benchmark run failed:\n{out.stderr[-3000:]}')
     row = json.loads(out.stdout.strip().splitlines()[-1])
@@ -387,7 +373,7 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str 
                      'longest_ms': 1e3 * max((max(x.stolen, x.unexplained)
                                               for x in watch.stalls), default=0.0),
                      'steal_ms': 1e3 * watch.steal}
-    row['load'] = LOAD_NAMES[load]
+    row['load'] = load_name(LOADS[load])
     row['variant'] = variant
     row['warnings'] = [line for line in out.stderr.splitlines() if 'WARN' in line][-5:]
     return row

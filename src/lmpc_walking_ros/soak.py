@@ -59,17 +59,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .machine_load import BusyLoops, load_name
+
 NODE = 'walking_pattern_generator'
 STEP_PERIOD = 0.8  # [s] T_s + T_d of the shipped parameters
 STRIDE, WIDTH = 0.2, 0.19  # [m] the walk's step length and stance width
 AHEAD = 8.0  # [s] a plan reaches this far ahead
 JERK_LIMIT = 500.0  # [m/s^3] the robot's tracking saturates there (the nominal walk: < 6)
 ROBOT_STATE_EVERY = 0.01  # [s] the robot's own state rate when references are late
-
-
-def _busy() -> None:  # pragma: no cover - runs in the load process
-    while True:
-        pass
 
 
 RSS_EVERY = 10.0  # [s] between two readings of the node's resident memory
@@ -361,8 +358,7 @@ class Driver:
         self.advance_to(t, tracking=self.on_time)
         # the points from now on: a late reference is followed from where the robot is
         saturated = self.robot.take(
-            t + np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9
-                          for p in pts]),
+            t + 1e-9 * np.array([cv.duration_ns(p.time_from_start) for p in pts]),
             np.array([(p.accelerations[0].linear.x, p.accelerations[0].linear.y)
                       for p in pts]))
         self.fig.jerk_limited += saturated
@@ -618,9 +614,7 @@ def run(args: argparse.Namespace) -> dict:
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    busy = [multiprocessing.Process(target=_busy, daemon=True) for _ in range(args.busy)]
-    for p in busy:
-        p.start()
+    busy = BusyLoops(args.busy).start()
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     log = open(out / 'node.log', 'w', encoding='utf-8')
@@ -683,8 +677,7 @@ def run(args: argparse.Namespace) -> dict:
             node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
-        for p in busy:
-            p.terminate()
+        busy.stop()
         if proc is not None:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
@@ -739,15 +732,9 @@ def run(args: argparse.Namespace) -> dict:
     }
 
 
-def _load(busy: int) -> str:
-    if busy <= 1:
-        return f'other core {"busy" if busy else "idle"}'
-    return f'every core busy ({busy} busy-loop processes beside the node)'
-
-
 def summary(r: dict) -> str:
     rows = [
-        ('run', f'{r["duration_s"]:g} s, {_load(r["busy"])}, seed {r["seed"]}; '
+        ('run', f'{r["duration_s"]:g} s, {load_name(r["busy"])}, seed {r["seed"]}; '
                 f'{r["machine"]}'),
         ('node', f'alive at the end: {r["node_alive_at_end"]}, exit code {r["node_exit_code"]}'
                  f', tracebacks in its log: {r["tracebacks_in_log"]}'),
