@@ -183,3 +183,16 @@ def test_proxsuite_screening_adds_the_rows_its_solution_breaks(oracle_walk):
     assert tight.screen_outcomes['second round'] > 0
     assert tight.screen_outcomes['whole QP'] > 0
     assert small.screen_outcomes['whole QP'] > 0 and small._slots
+
+
+@pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
+def test_proxsuite_row_values_are_the_windows(walk, request):
+    """The screened solve's row values (one product for both axes, through e_bar) are
+    WindowQP.constraint_values' at the solutions and at random jerks, to 1e-12."""
+    from lmpc_walking_ros.core.solvers.proxsuite_ import _row_values
+
+    rng = np.random.default_rng(1)
+    for step in request.getfixturevalue(walk).steps[::3]:
+        qp = step.qp
+        for U in (step.solution.U, rng.normal(scale=0.5, size=qp.n)):
+            assert np.max(np.abs(_row_values(qp, U) - qp.constraint_values(U))) < 1e-12

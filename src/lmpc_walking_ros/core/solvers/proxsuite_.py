@@ -92,6 +92,21 @@ _MU_MIN_IN = 1e-8  # proxsuite's defaults for a cold solve: the floor of mu_in, 
 _MAX_ITER_IN = 1500  # of the inner (Newton) iterations of one outer one
 _WARM = proxsuite.proxqp.InitialGuess.WARM_START
 _COLD = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+_MIN = np.minimum.reduce  # (ndarray.min goes through numpy's Python layer)
+_NO_PINS = np.zeros(0)
+_NO_PINS.setflags(write=False)
+
+
+def _row_values(qp: WindowQP, U: np.ndarray) -> np.ndarray:
+    """E_bar U + e_bar (eq. 10) through the ZMP, as ``WindowQP.constraint_values``, with
+    one product for both axes: row r is n_r . (Pu U2)[k_r] + e_bar_r, U2 = [U^x, U^y]."""
+    seq, rows = qp.seq, qp.rows
+    Z = seq.prediction.Pu @ U.reshape(2, seq.N).T  # (N, 2): the ZMP's jerk part
+    Zr = Z.take(rows.sample, 0)
+    Zr *= rows.normals
+    out = Zr[:, 0] + Zr[:, 1]  # (np.add.reduce over the short axis is slower)
+    out += qp.e_bar
+    return out
 
 
 @dataclass(frozen=True)
@@ -389,24 +404,27 @@ class ProxsuiteSolver:
         would be, or when the rows do not fit (the whole QP is then solved as without
         screening); and the iterations spent."""
         st = self.settings
-        unit = self._unit(qp.seq)
+        seq = qp.seq
+        unit = self._unit(seq)
         lam = warm.multipliers
         U = warm.U
-        keep = qp.constraint_values(U) < st.screen_margin
+        keep = _row_values(qp, U) < st.screen_margin
         if lam is not None:
             keep |= lam > 0.0
         b = qp.b_eq if qp.n_eq else None
+        n, n_eq, m = qp.n, qp.n_eq, qp.m
         iterations = 0
         for round_ in ('first round', 'second round'):
-            idx = np.flatnonzero(keep)
+            idx = keep.nonzero()[0]
             k = len(idx)
-            rows = next((r for r in st.screen_rows if r >= k), None)
-            if rows is None:
+            for rows in st.screen_rows:  # the smallest object the rows fit in
+                if rows >= k:
+                    break
+            else:
                 return None, iterations
-            key = (qp.n, qp.n_eq, rows)  # the smallest object the rows fit in
-            slot = self._screened.get(key)
+            slot = self._screened.get((n, n_eq, rows))
             if slot is None:
-                slot = self._screened[key] = self._small(qp.seq, qp.n_eq, rows)
+                slot = self._screened[n, n_eq, rows] = self._small(seq, n_eq, rows)
             solver = slot.qp
             scale = slot.load_rows(qp, unit, idx)
             z = slot.z
@@ -415,34 +433,37 @@ class ProxsuiteSolver:
             else:
                 z[:k] = 0.0
             H = None
-            if slot.seq is not qp.seq:
-                H = qp.seq.H
-                slot.seq = qp.seq
-            solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.warm_rho,
-                          mu_eq=st.warm_mu_eq, mu_in=st.warm_mu_in)
+            if slot.seq is not seq:
+                H = seq.H
+                slot.seq = seq
+            # (positional: H, g, A, b, C, l, u, update_preconditioner, rho, mu_eq, mu_in)
+            solver.update(H, qp.g, None, b, slot.C, None, slot.u, False, st.warm_rho,
+                          st.warm_mu_eq, st.warm_mu_in)
             for redo in (False, True):
                 if redo:  # proxsuite's proximal parameters, as the whole QP's redo
                     solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
                 solver.solve(U, None, z)
                 res = solver.results
-                iterations += res.info.iter
-                if self._accepted(res, k):
-                    break
+                info = res.info
+                iterations += info.iter
+                zk = res.z[:k]
+                if info.status == _SOLVED and _MIN(zk, initial=0.0) >= -st.dual_tol:
+                    break  # accepted (the rule of ``_accepted``)
             else:
                 return None, iterations  # rejected twice
-            U = np.array(res.x)  # (res's arrays are views of the object's buffers)
-            lam = np.zeros(qp.m)
-            lam[idx] = res.z[:k] * scale
-            broken = qp.constraint_values(U) < -st.eps_abs
-            broken &= ~keep
-            if not broken.any():
+            U = res.x.copy()  # (res's arrays are views of the object's buffers)
+            lam = np.zeros(m)
+            lam.put(idx, zk * scale)
+            values = _row_values(qp, U)
+            np.putmask(values, keep, 0.0)  # only the rows left out can be broken
+            if _MIN(values, initial=0.0) >= -st.eps_abs:
                 self.screen_outcomes[round_] += 1
                 return QPSolution(
-                    U=U, multipliers=lam, active=np.flatnonzero(lam > st.active_tol),
+                    U=U, multipliers=lam, active=(lam > st.active_tol).nonzero()[0],
                     status=SolverStatus.OPTIMAL, iterations=iterations, solve_time=0.0,
                     solver=self.name,
-                    eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0)), iterations
-            keep |= broken
+                    eq_multipliers=-res.y if n_eq else _NO_PINS), iterations
+            keep |= values < -st.eps_abs
         return None, iterations
 
     def _solve_warm(self, solver, U: np.ndarray, z: np.ndarray, max_iter: int,
