@@ -178,6 +178,9 @@ class _Rows:
         self.inv_norm = 1.0 / norm
         self.Pu_unit = Pu / norm[:, None]
         self.neg_Pu_unit = -self.Pu_unit  # C U <= u is -E_bar U <= e_bar
+        # max_k |Pu[k]|^2: |n . Pu[k] dU2| <= |Pu[k]| |dU| for a unit normal n, so no row's
+        # value E_bar U + e_bar moves by more than sqrt(max_norm_sq |dU|^2)
+        self.max_norm_sq = float((norm * norm).max())
 
 
 class _Slot:
@@ -407,8 +410,9 @@ class ProxsuiteSolver:
         seq = qp.seq
         unit = self._unit(seq)
         lam = warm.multipliers
-        U = warm.U
-        keep = _row_values(qp, U) < st.screen_margin
+        U0 = U = warm.U
+        margin = st.screen_margin
+        keep = _row_values(qp, U) < margin
         if lam is not None:
             keep |= lam > 0.0
         b = qp.b_eq if qp.n_eq else None
@@ -454,9 +458,18 @@ class ProxsuiteSolver:
             U = res.x.copy()  # (res's arrays are views of the object's buffers)
             lam = np.zeros(m)
             lam.put(idx, zk * scale)
-            values = _row_values(qp, U)
-            np.putmask(values, keep, 0.0)  # only the rows left out can be broken
-            if _MIN(values, initial=0.0) >= -st.eps_abs:
+            # the rows left out were at least margin from their bound at U0: none is broken
+            # when no row moved that far (the first round: _Rows.max_norm_sq); else they are
+            # checked one by one
+            held = False
+            if round_ == 'first round':
+                d = U - U0
+                held = unit.max_norm_sq * (d @ d) <= margin * margin
+            if not held:
+                values = _row_values(qp, U)
+                np.putmask(values, keep, 0.0)  # only the rows left out can be broken
+                held = _MIN(values, initial=0.0) >= -st.eps_abs
+            if held:
                 self.screen_outcomes[round_] += 1
                 return QPSolution(
                     U=U, multipliers=lam, active=(lam > st.active_tol).nonzero()[0],
