@@ -215,3 +215,22 @@ def test_proxsuite_rows_move_no_more_than_the_bound(walk, request):
             d *= 0.01 / (bound * np.linalg.norm(d))  # moves no row by more than 1 cm
             moved = np.abs(_row_values(qp, U0 + d) - _row_values(qp, U0))
             assert moved.max() <= 0.01 * (1 + 1e-9)
+
+
+def test_proxsuite_result_views_stay_live(variable_oracle_walk):
+    """The screened solve reads each object's results through views taken once (info, x,
+    y, z): after every window's solve they are the object's current results."""
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    solver, starter = make_solver('proxsuite', warm_start=True), WarmStarter()
+    for step in variable_oracle_walk.steps[:60]:
+        solver.solve(step.qp, starter.warm(step.qp))
+        starter.update(step.qp, step.solution)
+        for slot in solver._screened.values():
+            res = slot.qp.results
+            assert slot.res_info.iter == res.info.iter
+            assert slot.res_info.status == res.info.status
+            for view, now in ((slot.res_x, res.x), (slot.res_y, res.y), (slot.res_z, res.z)):
+                assert np.array_equal(view, now)
+                if view.size:  # (an empty one's address means nothing)
+                    assert view.__array_interface__['data'] == now.__array_interface__['data']

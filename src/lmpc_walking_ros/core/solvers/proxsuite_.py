@@ -221,6 +221,10 @@ class _Slot:
         self.qp.init(seq.H, np.zeros(n), A, b, C0, self.l, self.u,
                      compute_preconditioner=settings.preconditioner,
                      mu_in=settings.cold_mu_in)
+        # the results' info and arrays, read once: views of buffers the object allocated at
+        # construction and every solve overwrites (test_solvers checks they stay live)
+        res = self.qp.results
+        self.res_info, self.res_x, self.res_y, self.res_z = res.info, res.x, res.y, res.z
 
     def load(self, qp: WindowQP, unit: _Rows) -> np.ndarray:
         """Write the window's unit rows into the buffers; returns the rows' 1 / |E_bar row|."""
@@ -447,15 +451,14 @@ class ProxsuiteSolver:
                 if redo:  # proxsuite's proximal parameters, as the whole QP's redo
                     solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
                 solver.solve(U, None, z)
-                res = solver.results
-                info = res.info
+                info = slot.res_info
                 iterations += info.iter
-                zk = res.z[:k]
+                zk = slot.res_z[:k]
                 if info.status == _SOLVED and _MIN(zk, initial=0.0) >= -st.dual_tol:
                     break  # accepted (the rule of ``_accepted``)
             else:
                 return None, iterations  # rejected twice
-            U = res.x.copy()  # (res's arrays are views of the object's buffers)
+            U = slot.res_x.copy()  # (a view of the object's buffer)
             lam = np.zeros(m)
             lam.put(idx, zk * scale)
             # the rows left out were at least margin from their bound at U0: none is broken
@@ -475,7 +478,7 @@ class ProxsuiteSolver:
                     U=U, multipliers=lam, active=(lam > st.active_tol).nonzero()[0],
                     status=SolverStatus.OPTIMAL, iterations=iterations, solve_time=0.0,
                     solver=self.name,
-                    eq_multipliers=-res.y if n_eq else _NO_PINS), iterations
+                    eq_multipliers=-slot.res_y if n_eq else _NO_PINS), iterations
             keep |= values < -st.eps_abs
         return None, iterations
 
