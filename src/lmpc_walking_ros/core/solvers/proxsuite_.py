@@ -55,14 +55,27 @@ that do not fit, a rejected redo, rows still broken) falls back on the whole QP,
 rows and each iteration's products then cost in proportion to a few rows rather than all:
 ``lmpc-walking-bench``'s proxsuite-shifted median drops by about a third on the constant
 scheme (n = 150) and a sixth on the variable one (n = 64), where the fixed part of a call
-(the dense factorisation of H + rho I, the Python around it) dominates: there, in the
-benchmark's rotation of modes (caches cold), a screened call is about 95 us of proxsuite
-(update 20, solve 75) and 90 us of numpy and bindings around it (the rows' values at the
-warm start and at the solution about 40, the rows' copy 12, the result 13). Tried and not
-kept (no gain beyond noise, or slower): PrimalLDLT for the small objects (3 iterations
-instead of 1), nb_iterative_refinement 2, no infeasibility checks, other equilibrations of
-the small objects, C in column-major order (the bindings take row-major: a copy), margins
-of 5 mm and 2 cm. The cold solves (``warm_start=False``) never screen.
+(the dense factorisation of H + rho I, the Python around it) dominates. The Python around
+proxsuite is kept to few numpy calls: the rows' values by one product for both axes
+(``_row_values``), the results read through views taken once per object, and the rows left
+out checked one by one only when a row could have reached its bound (in the first round,
+none can when max|Pu[k]| |U - U0| <= screen_margin: about half the variable scheme's
+windows). On the variable scheme, in the benchmark's rotation of modes (caches cold), a
+screened call is then about 95 us of proxsuite (update 18, solve 77, as before) and 65 us of
+numpy and bindings around it (90 before; the rows' values about 10 each time they are made,
+the rows' copy 12); callgrind counts 0.93 M instructions a call, 0.71 M of them in proxsuite
+(1.04 M and 0.72 M before). proxsuite's dense solver factorises H + rho I again on every
+solve after an update with ``initial_guess=WARM_START`` (its source: only
+WARM_START_WITH_PREVIOUS_RESULT keeps the factorisation, and only with no matrix updated,
+while the rows change every window), so that part is fixed, as are the variables (2N) and so
+the factorisation's size. Tried and not kept (no gain beyond noise, or slower): PrimalLDLT
+for the small objects (3 iterations instead of 1), nb_iterative_refinement 1 to 3, no
+infeasibility checks, no duality-gap check, other equilibrations of the small objects, C in
+column-major order (the bindings take row-major: a copy), margins of 5 mm and 2 cm, one
+screened object per sequence (no H to copy, but each object's buffers out of the cache: 176
+us against 156-160), a diagonal Hessian (after a change of variables; proxsuite factorises
+it densely all the same: 40 us against 42 on a synthetic QP of this size). The cold solves
+(``warm_start=False``) never screen.
 """
 
 from __future__ import annotations
