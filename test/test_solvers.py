@@ -186,16 +186,15 @@ def test_proxsuite_screening_adds_the_rows_its_solution_breaks(oracle_walk):
 
 
 @pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
-def test_proxsuite_row_values_are_the_windows(walk, request):
-    """The screened solve's row values (one product for both axes, through e_bar) are
-    WindowQP.constraint_values' at the solutions and at random jerks, to 1e-12."""
-    from lmpc_walking_ros.core.solvers.proxsuite_ import _row_values
-
+def test_row_values_are_the_dense_products(walk, request):
+    """WindowQP.constraint_values (one product for both axes, through e_bar) is E_bar U +
+    e_bar of eq. 10 as the dense product, at the solutions and at random jerks, to 1e-12."""
     rng = np.random.default_rng(1)
     for step in request.getfixturevalue(walk).steps[::3]:
         qp = step.qp
         for U in (step.solution.U, rng.normal(scale=0.5, size=qp.n)):
-            assert np.max(np.abs(_row_values(qp, U) - qp.constraint_values(U))) < 1e-12
+            dense = qp.E_bar @ U + qp.e_bar
+            assert np.max(np.abs(qp.constraint_values(U) - dense)) < 1e-12
 
 
 @pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
@@ -203,7 +202,7 @@ def test_proxsuite_rows_move_no_more_than_the_bound(walk, request):
     """The screened solve skips the check of the rows left out when no row can have moved
     as far as the margin: |E_bar dU| <= sqrt(max_norm_sq) |dU| row by row (unit normals).
     Checked on every third window with steps of that length in random directions."""
-    from lmpc_walking_ros.core.solvers.proxsuite_ import _row_values, _Rows
+    from lmpc_walking_ros.core.solvers.proxsuite_ import _Rows
 
     rng = np.random.default_rng(2)
     for step in request.getfixturevalue(walk).steps[::3]:
@@ -213,7 +212,7 @@ def test_proxsuite_rows_move_no_more_than_the_bound(walk, request):
         for _ in range(3):
             d = rng.normal(size=qp.n)
             d *= 0.01 / (bound * np.linalg.norm(d))  # moves no row by more than 1 cm
-            moved = np.abs(_row_values(qp, U0 + d) - _row_values(qp, U0))
+            moved = np.abs(qp.constraint_values(U0 + d) - qp.constraint_values(U0))
             assert moved.max() <= 0.01 * (1 + 1e-9)
 
 

@@ -297,8 +297,13 @@ class WindowQP:
         return Zx, Zy
 
     def constraint_values(self, U: Array) -> Array:
-        """E_bar U + e_bar, through the ZMP (cheaper than the dense product)."""
-        return self.rows.values(*self.zmp(U))
+        """E_bar U + e_bar (eq. 10) through the ZMP, cheaper than the dense product: row r is
+        n_r . (Pu U2)[k_r] + e_bar_r, U2 = [U^x, U^y], one product for both axes."""
+        Zr = (self.seq.prediction.Pu @ U.reshape(2, self.seq.N).T).take(self.rows.sample, 0)
+        Zr *= self.rows.normals
+        out = Zr[:, 0] + Zr[:, 1]  # (np.add.reduce over the short axis is slower)
+        out += self.e_bar
+        return out
 
     def objective(self, U: Array) -> float:
         return float(0.5 * U @ self.seq.H @ U + U @ self.g)

@@ -57,15 +57,16 @@ rows and each iteration's products then cost in proportion to a few rows rather 
 scheme (n = 150) and a sixth on the variable one (n = 64), where the fixed part of a call
 (the dense factorisation of H + rho I, the Python around it) dominates. The Python around
 proxsuite is kept to few numpy calls: the rows' values by one product for both axes
-(``_row_values``), the results read through views taken once per object, and the rows left
-out checked one by one only when a row could have reached its bound (in the first round,
-none can when max|Pu[k]| |U - U0| <= screen_margin: about half the variable scheme's
-windows). On the variable scheme, in the benchmark's rotation of modes (caches cold), a
-screened call is then about 95 us of proxsuite (update 18, solve 77, as before) and 65 us of
-numpy and bindings around it (90 before; the rows' values about 10 each time they are made,
-the rows' copy 12); callgrind counts 0.93 M instructions a call, 0.71 M of them in proxsuite
-(1.04 M and 0.72 M before). proxsuite's dense solver factorises H + rho I again on every
-solve after an update with ``initial_guess=WARM_START`` (its source: only
+(``WindowQP.constraint_values``), the results read through views taken once per object, and
+the rows left out checked one by one only when a row could have reached its bound (in the
+first round, none can when max|Pu[k]| |U - U0| <= screen_margin: about half the variable
+scheme's windows). On the variable scheme, in the benchmark's rotation of modes (caches
+cold; an ad-hoc profile timing the objects' calls, not a repo command), a screened call is
+then about 95 us of proxsuite (update 18, solve 77, as before) and 65 us of numpy and
+bindings around it (90 before; the rows' values about 10 each time they are made, the rows'
+copy 12); callgrind counts 0.93 M instructions a call, 0.71 M of them in proxsuite (1.04 M
+and 0.72 M before). proxsuite's dense solver factorises H + rho I again on every solve after
+an update with ``initial_guess=WARM_START`` (its source: only
 WARM_START_WITH_PREVIOUS_RESULT keeps the factorisation, and only with no matrix updated,
 while the rows change every window), so that part is fixed, as are the variables (2N) and so
 the factorisation's size. Tried and not kept (no gain beyond noise, or slower): PrimalLDLT
@@ -108,18 +109,6 @@ _COLD = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
 _MIN = np.minimum.reduce  # (ndarray.min goes through numpy's Python layer)
 _NO_PINS = np.zeros(0)
 _NO_PINS.setflags(write=False)
-
-
-def _row_values(qp: WindowQP, U: np.ndarray) -> np.ndarray:
-    """E_bar U + e_bar (eq. 10) through the ZMP, as ``WindowQP.constraint_values``, with
-    one product for both axes: row r is n_r . (Pu U2)[k_r] + e_bar_r, U2 = [U^x, U^y]."""
-    seq, rows = qp.seq, qp.rows
-    Z = seq.prediction.Pu @ U.reshape(2, seq.N).T  # (N, 2): the ZMP's jerk part
-    Zr = Z.take(rows.sample, 0)
-    Zr *= rows.normals
-    out = Zr[:, 0] + Zr[:, 1]  # (np.add.reduce over the short axis is slower)
-    out += qp.e_bar
-    return out
 
 
 @dataclass(frozen=True)
@@ -429,7 +418,7 @@ class ProxsuiteSolver:
         lam = warm.multipliers
         U0 = U = warm.U
         margin = st.screen_margin
-        keep = _row_values(qp, U) < margin
+        keep = qp.constraint_values(U) < margin
         if lam is not None:
             keep |= lam > 0.0
         b = qp.b_eq if qp.n_eq else None
@@ -482,7 +471,7 @@ class ProxsuiteSolver:
                 d = U - U0
                 held = unit.max_norm_sq * (d @ d) <= margin * margin
             if not held:
-                values = _row_values(qp, U)
+                values = qp.constraint_values(U)
                 np.putmask(values, keep, 0.0)  # only the rows left out can be broken
                 held = _MIN(values, initial=0.0) >= -st.eps_abs
             if held:
