@@ -183,3 +183,53 @@ def test_proxsuite_screening_adds_the_rows_its_solution_breaks(oracle_walk):
     assert tight.screen_outcomes['second round'] > 0
     assert tight.screen_outcomes['whole QP'] > 0
     assert small.screen_outcomes['whole QP'] > 0 and small._slots
+
+
+@pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
+def test_row_values_are_the_dense_products(walk, request):
+    """WindowQP.constraint_values (one product for both axes, through e_bar) is E_bar U +
+    e_bar of eq. 10 as the dense product, at the solutions and at random jerks, to 1e-12."""
+    rng = np.random.default_rng(1)
+    for step in request.getfixturevalue(walk).steps[::3]:
+        qp = step.qp
+        for U in (step.solution.U, rng.normal(scale=0.5, size=qp.n)):
+            dense = qp.E_bar @ U + qp.e_bar
+            assert np.max(np.abs(qp.constraint_values(U) - dense)) < 1e-12
+
+
+@pytest.mark.parametrize('walk', ['oracle_walk', 'variable_oracle_walk'])
+def test_proxsuite_rows_move_no_more_than_the_bound(walk, request):
+    """The screened solve skips the check of the rows left out when no row can have moved
+    as far as the margin: |E_bar dU| <= sqrt(max_norm_sq) |dU| row by row (unit normals).
+    Checked on every third window with steps of that length in random directions."""
+    from lmpc_walking_ros.core.solvers.proxsuite_ import _Rows
+
+    rng = np.random.default_rng(2)
+    for step in request.getfixturevalue(walk).steps[::3]:
+        qp = step.qp
+        bound = np.sqrt(_Rows(qp.seq).max_norm_sq)
+        U0 = step.solution.U
+        for _ in range(3):
+            d = rng.normal(size=qp.n)
+            d *= 0.01 / (bound * np.linalg.norm(d))  # moves no row by more than 1 cm
+            moved = np.abs(qp.constraint_values(U0 + d) - qp.constraint_values(U0))
+            assert moved.max() <= 0.01 * (1 + 1e-9)
+
+
+def test_proxsuite_result_views_stay_live(variable_oracle_walk):
+    """The screened solve reads each object's results through views taken once (info, x,
+    y, z): after every window's solve they are the object's current results."""
+    from lmpc_walking_ros.core.warm import WarmStarter
+
+    solver, starter = make_solver('proxsuite', warm_start=True), WarmStarter()
+    for step in variable_oracle_walk.steps[:60]:
+        solver.solve(step.qp, starter.warm(step.qp))
+        starter.update(step.qp, step.solution)
+        for slot in solver._screened.values():
+            res = slot.qp.results
+            assert slot.res_info.iter == res.info.iter
+            assert slot.res_info.status == res.info.status
+            for view, now in ((slot.res_x, res.x), (slot.res_y, res.y), (slot.res_z, res.z)):
+                assert np.array_equal(view, now)
+                if view.size:  # (an empty one's address means nothing)
+                    assert view.__array_interface__['data'] == now.__array_interface__['data']

@@ -55,14 +55,28 @@ that do not fit, a rejected redo, rows still broken) falls back on the whole QP,
 rows and each iteration's products then cost in proportion to a few rows rather than all:
 ``lmpc-walking-bench``'s proxsuite-shifted median drops by about a third on the constant
 scheme (n = 150) and a sixth on the variable one (n = 64), where the fixed part of a call
-(the dense factorisation of H + rho I, the Python around it) dominates: there, in the
-benchmark's rotation of modes (caches cold), a screened call is about 95 us of proxsuite
-(update 20, solve 75) and 90 us of numpy and bindings around it (the rows' values at the
-warm start and at the solution about 40, the rows' copy 12, the result 13). Tried and not
-kept (no gain beyond noise, or slower): PrimalLDLT for the small objects (3 iterations
-instead of 1), nb_iterative_refinement 2, no infeasibility checks, other equilibrations of
-the small objects, C in column-major order (the bindings take row-major: a copy), margins
-of 5 mm and 2 cm. The cold solves (``warm_start=False``) never screen.
+(the dense factorisation of H + rho I, the Python around it) dominates. The Python around
+proxsuite is kept to few numpy calls: the rows' values by one product for both axes
+(``WindowQP.constraint_values``), the results read through views taken once per object, and
+the rows left out checked one by one only when a row could have reached its bound (in the
+first round, none can when max|Pu[k]| |U - U0| <= screen_margin: about half the variable
+scheme's windows). On the variable scheme, in the benchmark's rotation of modes (caches
+cold; an ad-hoc profile timing the objects' calls, not a repo command), a screened call is
+then about 95 us of proxsuite (update 18, solve 77, as before) and 65 us of numpy and
+bindings around it (90 before; the rows' values about 10 each time they are made, the rows'
+copy 12); callgrind counts 0.93 M instructions a call, 0.71 M of them in proxsuite (1.04 M
+and 0.72 M before). proxsuite's dense solver factorises H + rho I again on every solve after
+an update with ``initial_guess=WARM_START`` (its source: only
+WARM_START_WITH_PREVIOUS_RESULT keeps the factorisation, and only with no matrix updated,
+while the rows change every window), so that part is fixed, as are the variables (2N) and so
+the factorisation's size. Tried and not kept (no gain beyond noise, or slower): PrimalLDLT
+for the small objects (3 iterations instead of 1), nb_iterative_refinement 1 to 3, no
+infeasibility checks, no duality-gap check, other equilibrations of the small objects, C in
+column-major order (the bindings take row-major: a copy), margins of 5 mm and 2 cm, one
+screened object per sequence (no H to copy, but each object's buffers out of the cache: 176
+us against 156-160), a diagonal Hessian (after a change of variables; proxsuite factorises
+it densely all the same: 40 us against 42 on a synthetic QP of this size). The cold solves
+(``warm_start=False``) never screen.
 """
 
 from __future__ import annotations
@@ -92,6 +106,9 @@ _MU_MIN_IN = 1e-8  # proxsuite's defaults for a cold solve: the floor of mu_in, 
 _MAX_ITER_IN = 1500  # of the inner (Newton) iterations of one outer one
 _WARM = proxsuite.proxqp.InitialGuess.WARM_START
 _COLD = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+_MIN = np.minimum.reduce  # (ndarray.min goes through numpy's Python layer)
+_NO_PINS = np.zeros(0)
+_NO_PINS.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -163,6 +180,9 @@ class _Rows:
         self.inv_norm = 1.0 / norm
         self.Pu_unit = Pu / norm[:, None]
         self.neg_Pu_unit = -self.Pu_unit  # C U <= u is -E_bar U <= e_bar
+        # max_k |Pu[k]|^2: |n . Pu[k] dU2| <= |Pu[k]| |dU| for a unit normal n, so no row's
+        # value E_bar U + e_bar moves by more than sqrt(max_norm_sq |dU|^2)
+        self.max_norm_sq = float((norm * norm).max())
 
 
 class _Slot:
@@ -203,6 +223,10 @@ class _Slot:
         self.qp.init(seq.H, np.zeros(n), A, b, C0, self.l, self.u,
                      compute_preconditioner=settings.preconditioner,
                      mu_in=settings.cold_mu_in)
+        # the results' info and arrays, read once: views of buffers the object allocated at
+        # construction and every solve overwrites (test_solvers checks they stay live)
+        res = self.qp.results
+        self.res_info, self.res_x, self.res_y, self.res_z = res.info, res.x, res.y, res.z
 
     def load(self, qp: WindowQP, unit: _Rows) -> np.ndarray:
         """Write the window's unit rows into the buffers; returns the rows' 1 / |E_bar row|."""
@@ -389,24 +413,28 @@ class ProxsuiteSolver:
         would be, or when the rows do not fit (the whole QP is then solved as without
         screening); and the iterations spent."""
         st = self.settings
-        unit = self._unit(qp.seq)
+        seq = qp.seq
+        unit = self._unit(seq)
         lam = warm.multipliers
-        U = warm.U
-        keep = qp.constraint_values(U) < st.screen_margin
+        U0 = U = warm.U
+        margin = st.screen_margin
+        keep = qp.constraint_values(U) < margin
         if lam is not None:
             keep |= lam > 0.0
         b = qp.b_eq if qp.n_eq else None
+        n, n_eq, m = qp.n, qp.n_eq, qp.m
         iterations = 0
         for round_ in ('first round', 'second round'):
-            idx = np.flatnonzero(keep)
+            idx = keep.nonzero()[0]
             k = len(idx)
-            rows = next((r for r in st.screen_rows if r >= k), None)
-            if rows is None:
+            for rows in st.screen_rows:  # the smallest object the rows fit in
+                if rows >= k:
+                    break
+            else:
                 return None, iterations
-            key = (qp.n, qp.n_eq, rows)  # the smallest object the rows fit in
-            slot = self._screened.get(key)
+            slot = self._screened.get((n, n_eq, rows))
             if slot is None:
-                slot = self._screened[key] = self._small(qp.seq, qp.n_eq, rows)
+                slot = self._screened[n, n_eq, rows] = self._small(seq, n_eq, rows)
             solver = slot.qp
             scale = slot.load_rows(qp, unit, idx)
             z = slot.z
@@ -415,34 +443,45 @@ class ProxsuiteSolver:
             else:
                 z[:k] = 0.0
             H = None
-            if slot.seq is not qp.seq:
-                H = qp.seq.H
-                slot.seq = qp.seq
-            solver.update(H=H, g=qp.g, b=b, C=slot.C, u=slot.u, rho=st.warm_rho,
-                          mu_eq=st.warm_mu_eq, mu_in=st.warm_mu_in)
+            if slot.seq is not seq:
+                H = seq.H
+                slot.seq = seq
+            # (positional: H, g, A, b, C, l, u, update_preconditioner, rho, mu_eq, mu_in)
+            solver.update(H, qp.g, None, b, slot.C, None, slot.u, False, st.warm_rho,
+                          st.warm_mu_eq, st.warm_mu_in)
             for redo in (False, True):
                 if redo:  # proxsuite's proximal parameters, as the whole QP's redo
                     solver.update(rho=st.redo_rho, mu_eq=st.redo_mu_eq, mu_in=st.redo_mu_in)
                 solver.solve(U, None, z)
-                res = solver.results
-                iterations += res.info.iter
-                if self._accepted(res, k):
-                    break
+                info = slot.res_info
+                iterations += info.iter
+                zk = slot.res_z[:k]
+                if info.status == _SOLVED and _MIN(zk, initial=0.0) >= -st.dual_tol:
+                    break  # accepted (the rule of ``_accepted``)
             else:
                 return None, iterations  # rejected twice
-            U = np.array(res.x)  # (res's arrays are views of the object's buffers)
-            lam = np.zeros(qp.m)
-            lam[idx] = res.z[:k] * scale
-            broken = qp.constraint_values(U) < -st.eps_abs
-            broken &= ~keep
-            if not broken.any():
+            U = slot.res_x.copy()  # (a view of the object's buffer)
+            lam = np.zeros(m)
+            lam.put(idx, zk * scale)
+            # the rows left out were at least margin from their bound at U0: none is broken
+            # when no row moved that far (the first round: _Rows.max_norm_sq); else they are
+            # checked one by one
+            held = False
+            if round_ == 'first round':
+                d = U - U0
+                held = unit.max_norm_sq * (d @ d) <= margin * margin
+            if not held:
+                values = qp.constraint_values(U)
+                np.putmask(values, keep, 0.0)  # only the rows left out can be broken
+                held = _MIN(values, initial=0.0) >= -st.eps_abs
+            if held:
                 self.screen_outcomes[round_] += 1
                 return QPSolution(
-                    U=U, multipliers=lam, active=np.flatnonzero(lam > st.active_tol),
+                    U=U, multipliers=lam, active=(lam > st.active_tol).nonzero()[0],
                     status=SolverStatus.OPTIMAL, iterations=iterations, solve_time=0.0,
                     solver=self.name,
-                    eq_multipliers=-np.array(res.y) if qp.n_eq else np.zeros(0)), iterations
-            keep |= broken
+                    eq_multipliers=-slot.res_y if n_eq else _NO_PINS), iterations
+            keep |= values < -st.eps_abs
         return None, iterations
 
     def _solve_warm(self, solver, U: np.ndarray, z: np.ndarray, max_iter: int,
