@@ -87,6 +87,21 @@ def test_closed_loop_brings_the_state_to_the_instant(loop):
     assert rec['open_loop'] == 0.0 and rec['state_age'] == pytest.approx(0.01)
 
 
+def test_a_state_stamped_now_is_taken_when_the_tick_runs_late(loop):
+    """A robot stamps its state with its clock; a node whose tick is late (a long solve, a
+    busy core) receives it several periods after its last control instant. The state is not
+    from the future: it is judged against the receiving clock, and closes the loop."""
+    walk(loop, range(2), default_plan())
+    state = initial_state(loop.controller.schedule)
+    late = EPOCH + 4 * PERIOD  # the node's clock at receipt: two ticks not run yet
+    assert loop.offer_state(state, late, 'world', now_ns=late) is None
+    out = loop.tick(late)
+    assert out.record.mode is LoopMode.CLOSED_LOOP and out.record.state_age == 0.0
+    # stamped ahead of the receiving clock by more than two periods: from the future
+    ahead = late + 3 * PERIOD
+    assert 'in the future' in loop.offer_state(state, ahead, 'world', now_ns=late)
+
+
 def test_stale_state_and_state_feedback_off_are_open_loop(loop):
     walk(loop, range(1), default_plan())
     assert loop.offer_state(initial_state(loop.controller.schedule), EPOCH) is None

@@ -254,11 +254,12 @@ class WalkingLoop:
                     height: float | None = None, now_ns: int | None = None) -> str | None:
         """The newest CoM state (3, 2) estimated at ``stamp_ns`` (``height``: its CoM height
         z, checked against com_height when given); returns the reason it was refused, or
-        None. A state from the future (stamped more than two control periods after the last
-        control instant, or before the first one after ``now_ns``, the caller's clock), older
-        than the one in force, with the CoM at another height, or further than
-        ``max_com_distance`` from the support polygon at its stamp is refused (the last good
-        state stays in force); its age is judged at the tick."""
+        None. A state from the future (stamped more than two control periods after both the
+        last control instant and ``now_ns``, the caller's clock when it receives it: a tick
+        that runs late must not make a state stamped now look early), older than the one in
+        force, with the CoM at another height, or further than ``max_com_distance`` from the
+        support polygon at its stamp is refused (the last good state stays in force); its age
+        is judged at the tick."""
         reason = self._frame_error(frame_id)
         if reason:
             return self._refuse(Source.STATE, reason)
@@ -268,10 +269,12 @@ class WalkingLoop:
             return self._refuse(Source.STATE, str(exc))
         stamp = int(stamp_ns)
         cfg = self.settings
-        last = self.last_tick_ns if self.last_tick_ns is not None else (now_ns or None)
+        last = max(self.last_tick_ns or 0, now_ns or 0) or None  # (0: no clock yet)
         if last is not None and stamp > last + 2 * self.engine.control_period_ns:
+            what = ('the last control instant' if last == self.last_tick_ns
+                    else "the node's clock")
             return self._refuse(Source.STATE, f'stamped {(stamp - last) * 1e-9:.4f} s after '
-                                'the last control instant: in the future')
+                                f'{what}: in the future')
         if self._measured is not None and stamp < self._measured[0]:
             return self._refuse(Source.STATE, f'out of order: stamped '
                                 f'{(self._measured[0] - stamp) * 1e-9:.4f} s before the state '
