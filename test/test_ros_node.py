@@ -460,6 +460,29 @@ def test_a_flood_of_an_older_plan_does_not_hide_a_newer_one(harness):
     assert h.node.stats.refused == 0
 
 
+def test_the_plan_in_use_re_stamped_is_not_taken_again(harness):
+    """A planner in a loop publishes its unchanged plan with ``header.stamp = now``: not the
+    same bytes, but the same plan. Re-taking it at every tick reset the warm start (from
+    outside, at 1 kHz: 443 deadline misses and 22 capped iterates replaced in 16 s, one INFO
+    line per tick); it is dropped unread like the plan in use sent byte for byte."""
+    h = harness
+    plan = default_plan()
+    h.send_plan(msg=cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10))
+    h.tick(0)
+    in_use, superseded = h.node.controller.plan, h.node.stats.superseded
+    for k in range(1, 4):
+        h.send_plan(msg=cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10 + k))
+        assert finite_reference(h.tick(k))
+    assert h.node.controller.plan is in_use
+    assert h.node.stats.superseded == superseded + 3
+    moved = cv.path_from_plan(shifted(plan, 3, dx=0.001), EPOCH, 'world', stamp=EPOCH + 20)
+    h.send_plan(msg=moved)  # a changed plan is taken
+    for k in (4, 5):
+        h.tick(k)
+    assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.001)
+    assert h.node.stats.refused == 0
+
+
 def test_a_plan_refused_again_for_the_same_reason_is_counted_not_logged_each_time(harness,
                                                                                monkeypatch):
     h = harness

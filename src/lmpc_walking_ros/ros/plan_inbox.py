@@ -20,9 +20,10 @@ class PlanInbox:
         """Keep ``data`` as the newest plan; returns whether a plan was dropped unread: the
         one waiting (superseded), or ``data`` itself if it is stamped before the one waiting
         (a flood of an older plan must not hide a newer one) or is the plan in use sent again
-        while ``walking`` (re-taking it would reset the solver's warm start)."""
+        while ``walking``, whatever its header stamp (a planner in a loop re-stamps the same
+        plan: re-taking it at every tick reset the solver's warm start)."""
         stamp = cdr.header_stamp(data)
-        if data == self._in_use and walking:
+        if walking and self._in_use is not None and _same_plan(data, self._in_use):
             return True
         dropped = self._waiting is not None
         if dropped and stamp and self._stamp and stamp < self._stamp:
@@ -44,3 +45,13 @@ class PlanInbox:
         if took_plan:
             self._in_use = self._offered
         self._offered = None
+
+
+_STAMP = slice(4, 12)  # the header stamp's bytes, after the CDR encapsulation (cdr.py)
+
+
+def _same_plan(a: bytes, b: bytes) -> bool:
+    """Whether two serialized plans differ at most in their header stamp (the same frame,
+    footsteps and touchdown stamps)."""
+    return (len(a) == len(b) and a[:_STAMP.start] == b[:_STAMP.start]
+            and a[_STAMP.stop:] == b[_STAMP.stop:])
