@@ -258,8 +258,9 @@ def test_bad_plans_refused_node_keeps_publishing(harness, bad):
         msg.poses[3].header.stamp = msg.poses[2].header.stamp
     elif bad == 'frame':
         msg.header.frame_id = 'odom'
-    elif bad == 'stale':
+    elif bad == 'stale':  # (another plan: the plan in use sent again is dropped unread)
         msg.header.stamp = cv.time_msg(EPOCH)
+        p3.position.x += 0.001
     elif bad == 'zero_quaternion':
         p3.orientation.z = p3.orientation.w = 0.0
     elif bad == 'tilted':
@@ -475,12 +476,17 @@ def test_the_plan_in_use_re_stamped_is_not_taken_again(harness):
         assert finite_reference(h.tick(k))
     assert h.node.controller.plan is in_use
     assert h.node.stats.superseded == superseded + 3
+    # the re-stamped copies renewed the plan's stamp: one made before the last is stale
+    older = cv.path_from_plan(shifted(plan, 3, dx=0.002), EPOCH, 'world', stamp=EPOCH + 12)
+    h.send_plan(msg=older)
+    h.tick(4)
+    assert h.node.stats.refused == 1 and 'stale' in h.node.stats.last_refusal
     moved = cv.path_from_plan(shifted(plan, 3, dx=0.001), EPOCH, 'world', stamp=EPOCH + 20)
     h.send_plan(msg=moved)  # a changed plan is taken
-    for k in (4, 5):
+    for k in (5, 6):
         h.tick(k)
     assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.001)
-    assert h.node.stats.refused == 0
+    assert h.node.stats.refused == 1
 
 
 def test_a_plan_refused_again_for_the_same_reason_is_counted_not_logged_each_time(harness,

@@ -236,6 +236,13 @@ class WalkingLoop:
                                    SwingTable.of(candidate[0], h), h)
         return None
 
+    def renew_plan_stamp(self, stamp_ns: int) -> None:
+        """The plan in use was received again, unchanged but stamped ``stamp_ns`` (a planner
+        re-stamping it in a loop): it is not taken again, but a plan stamped before that is
+        stale, as if it had been."""
+        if self._plan_stamp is not None and stamp_ns > self._plan_stamp:
+            self._plan_stamp = stamp_ns
+
     @property
     def walking(self) -> bool:
         """Whether a plan is being walked (the node publishes references on it)."""

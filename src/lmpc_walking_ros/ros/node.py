@@ -222,6 +222,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.received[io.FOOTSTEP_PLAN.name] += 1
         if self.inbox.put(data, self.loop is not None and self.loop.walking):
             self.stats.superseded += 1
+            if self.inbox.renewed:  # the plan in use re-stamped: newer plans are judged by it
+                self.loop.renew_plan_stamp(self.inbox.renewed)
 
     def _take_in_plan(self, now_ns: int) -> None:
         """The newest plan received, validated and prepared now (off the control path: after

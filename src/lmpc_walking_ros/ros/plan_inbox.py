@@ -15,6 +15,7 @@ class PlanInbox:
         self._stamp = 0  # its header stamp [ns] (0: unstamped)
         self._offered: bytes | None = None  # the plan last offered to the loop
         self._in_use: bytes | None = None  # the plan the loop walks, as received
+        self.renewed = 0  # header stamp of the plan in use if put just had it again (else 0)
 
     def put(self, data: bytes, walking: bool) -> bool:
         """Keep ``data`` as the newest plan; returns whether a plan was dropped unread: the
@@ -23,7 +24,9 @@ class PlanInbox:
         while ``walking``, whatever its header stamp (a planner in a loop re-stamps the same
         plan: re-taking it at every tick reset the solver's warm start)."""
         stamp = cdr.header_stamp(data)
+        self.renewed = 0
         if walking and self._in_use is not None and _same_plan(data, self._in_use):
+            self.renewed = stamp  # (the caller judges later plans' stamps against it)
             return True
         dropped = self._waiting is not None
         if dropped and stamp and self._stamp and stamp < self._stamp:
