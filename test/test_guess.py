@@ -140,3 +140,32 @@ def test_row_values_are_those_first_computed_bit_for_bit(params):
             s.qp, s.solution, 0.02)
         assert np.array_equal(s.qp.constraint_values(s.solution.U), expected[0])
         assert values == expected[1] and list(values) == list(expected[1])
+
+
+def test_a_plan_replanned_at_every_tick_keeps_the_solve_warm():
+    """A planner in a loop sends a changed plan at every tick (footsteps a second or more
+    ahead moved by up to 2 mm): the warm start carries the last solve by row key, so the
+    solves stay at about one iteration (a reset made each one cold: 12 a tick on average,
+    solve p50 9 -> 688 us on the node's loop), and every one is the optimum (quadprog's)."""
+    from lmpc_walking_ros.core.footsteps import Footstep, FootstepPlan
+    from lmpc_walking_ros.core.sampling import make_scheme
+    from lmpc_walking_ros.core.simulation import initial_state
+    from lmpc_walking_ros.core.solvers import SolverOptions
+
+    params = load_walking_params()  # the shipped 5 ms loop, variable sampling
+    plan = default_plan()
+    c = RecedingHorizonController(params, plan, make_solver('active-set'), make_scheme(params))
+    oracle = make_solver('quadprog', SolverOptions(tolerance=1e-9))
+    rng = np.random.default_rng(0)
+    state, iterations = initial_state(c.schedule), []
+    for k in range(400):  # 2 s: a walk's start, double and single supports
+        t = k * c.control_period
+        step = c.step(t, state)
+        c.prepare_next()
+        iterations.append(step.solution.iterations)
+        assert np.abs(step.U - oracle.solve(step.qp, None).U).max() < 1e-6
+        state = step.next_state
+        c.set_plan(FootstepPlan([Footstep(
+            f.x + (rng.uniform(-0.002, 0.002) if f.time > t + 1.0 else 0.0), f.y, f.yaw,
+            f.time) for f in plan.footsteps]))
+    assert np.mean(iterations) < 1.5 and max(iterations) <= 4

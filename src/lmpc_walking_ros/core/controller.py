@@ -257,7 +257,7 @@ class RecedingHorizonController:
         if prepared is not None and prepared[2] is self.schedule:
             self._rows = prepared
         if self.warm_starter:
-            self.warm_starter.reset()
+            self.warm_starter.new_plan()  # carried by row key (warm.py)
 
     def window(self, t0: float, state: Array, pins: Array | None = None) -> WindowQP:
         """The QP of the window starting at t0 from ``state`` (3, 2), with the first

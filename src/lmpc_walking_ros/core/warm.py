@@ -59,10 +59,22 @@ class WarmStarter:
     _guess: frozenset | None = None  # the guess given to the last solve (None: same window)
     # (rows, solution it came from, warm start, pins: None for a window's first tick)
     _prepared: tuple | None = None
+    _by_key: bool = False  # the next warm start carries the last solve by row key only
 
     def reset(self) -> None:
         self._qp = self._sol = self._guess = self._prepared = None
+        self._by_key = False
         self.guesser.reset()
+
+    def new_plan(self) -> None:
+        """The plan changed (its rows may differ in number and order, even within the window
+        of the last solve): the next warm start carries the last solve by row key, as a new
+        window's does (the guess, the jerks by absolute time, multipliers by key), not by row
+        index. A replanned footstep or touchdown moves few active rows, so the solve stays
+        warm (a planner replanning at every tick made every solve cold: 12 iterations a tick
+        instead of 1); a wrong guess costs iterations, never correctness."""
+        self._prepared = None
+        self._by_key = self._qp is not None
 
     def prepare(self, t0: float, seq: SequenceQP, rows: WindowConstraints,
                 hot: Callable[[WarmStart], object] | None = None) -> WarmStart | None:
@@ -108,8 +120,9 @@ class WarmStarter:
         if prev is None or sol is None:
             self._guess = self.guesser.guess(qp.rows, qp.t0)
             return WarmStart(active_keys=self._guess)
-        prepared = self._prepared
-        if abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq and qp.n_pins >= prev.n_pins:
+        prepared, by_key, self._by_key = self._prepared, self._by_key, False
+        if (not by_key and abs(prev.t0 - qp.t0) < 1e-9 and prev.seq is qp.seq
+                and qp.n_pins >= prev.n_pins):
             self._guess = None
             if (prepared is not None and prepared[0] is qp.rows and prepared[1] is sol
                     and prepared[3] is qp.pins):  # made by prepare_tick
