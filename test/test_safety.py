@@ -285,6 +285,28 @@ def test_in_hold_a_new_plan_from_the_robots_stance_resumes(engine):
         lp.close()
 
 
+def test_in_hold_the_measured_state_is_taken_where_the_robot_stands(engine):
+    """In hold the robot stands where its own balance controller caught it, not on the
+    support the plan has reached since: its states are not refused as far from that support
+    (from outside, a hold after a 0.3 m push had every state refused for 4 s, "CoM is 0.661 m
+    from the support SS8"), and a new plan from the robot's stance is joined from the
+    measured state, not from the model at rest on the plan's initial stance."""
+    lp = make_loop(engine)
+    try:
+        hold_after_a_push(lp)
+        walk(lp, 1.25, 3.0)  # the plan is on SS3 (x = 0.4 m) by now
+        caught = np.zeros((3, 2))
+        caught[0] = [0.03, -0.02]  # at rest over its stance (footsteps 0 and 1)
+        assert lp.offer_state(caught, ns(3.0), 'world') is None
+        lp.offer_plan(StampedPlan.of(walking_plan(4), ns(3.1)), ns(3.0))
+        out = walk(lp, 3.0, 3.2, track=True)[0]
+        assert lp.safety is Safety.WALKING and out.references is not None
+        assert out.record.mode.value == 'closed loop'
+        assert np.allclose(out.step.state[0], caught[0])
+    finally:
+        lp.close()
+
+
 def test_a_pause_is_rejoined_only_where_the_robot_stands(engine):
     """deactivate / activate: without a measured state the loop goes on only if the plan is
     still on the support of the pause (the robot does not walk while the node is inactive)."""

@@ -291,7 +291,9 @@ class WalkingLoop:
             return self._refuse(Source.STATE, f'CoM height {height:.3f} m is not com_height '
                                 f'{h:g} m (com_height_tolerance {cfg.com_height_tolerance:g}'
                                 ' m)')
-        if self.controller is not None and self.epoch_ns is not None:
+        if self.controller is not None and self.epoch_ns is not None and self.hold is None:
+            # (in hold the robot stands where its own controller caught it, not on the plan's
+            # support at the stamp: a resume and a new plan judge the state where they use it)
             support = self.controller.schedule.phase_at((stamp - self.epoch_ns) * 1e-9)
             far = -float(support.polygon.margin(state[0]))
             if not far <= cfg.max_com_distance:
