@@ -45,6 +45,7 @@
     # State feedback: com_state closes the loop; none, or older than state_timeout -> open loop
     state_feedback: true
     state_timeout: 0.05        # [s]
+    measured_acceleration: true  # false: com_state's acceleration replaced by the model's
     # Frames and names
     world_frame: world         # frame of footstep_plan, com_state and every output
     com_joint_name: com        # joint name in com_reference

@@ -397,3 +397,48 @@ def test_what_is_made_after_the_tick_before_is_what_the_tick_would_make(monkeypa
     finally:
         ahead.close()
         alone.close()
+
+
+def test_a_noisy_measured_acceleration_can_be_left_to_the_model():
+    """A robot tracks the references' points, so the measured acceleration's noise fed back
+    into point 0 goes into the robot: with 0.05 m/s^2 of it (a ZMP measured to 4 mm), the
+    default walk on the shipped loop loses its capture-point margin and the node holds within
+    1.5 s (from outside, 0.02 m/s^2 held it at the end of the walk). With
+    ``measured_acceleration`` false the loop closes on position and velocity, the acceleration
+    the references' own, and it walks on with the noiseless walk's margins."""
+    from lmpc_walking_ros.core.params import LipParams
+    from lmpc_walking_ros.core.simulation import LipSimulator
+    from lmpc_walking_ros.loop.settings import default_values
+    from lmpc_walking_ros.soak import Follower
+
+    START, TICKS = int(1e9), 300  # the walk starts in 1 s (the CoM shifts first): 1.5 s
+
+    def walk_noisy(measured: bool) -> tuple[int, float]:
+        settings = Settings.from_values(default_values()).replace(
+            measured_acceleration=measured)
+        lp = WalkingLoop(build_engine(settings), settings)
+        period = settings.control_period_ns
+        assert lp.offer_plan(StampedPlan.of(default_plan(), EPOCH + START), EPOCH) is None
+        sim = LipSimulator(LipParams(), initial_state(lp._pending.schedule), t0=0.0)
+        robot, rng = Follower(sim), np.random.default_rng(0)
+        holds, margin = 0, np.inf
+        for k in range(TICKS):
+            now = EPOCH + k * period
+            robot.advance(k * period * 1e-9)
+            measured_state = sim.state.copy()
+            measured_state[2] += 0.05 * rng.standard_normal(2)
+            assert lp.offer_state(measured_state, now, 'world', now_ns=now) is None
+            out = lp.tick(now)
+            lp.prepare_next()
+            holds += out.record.safety
+            if out.references is not None:
+                margin = min(margin, out.record.capture_margin)
+                refs = out.references
+                robot.take(k * period * 1e-9 + refs.offsets_ns * 1e-9, refs.states[:, 2])
+        lp.close()
+        return holds, margin
+
+    holds, _ = walk_noisy(True)
+    assert holds > 0
+    holds, margin = walk_noisy(False)
+    assert holds == 0 and margin > 0.01

@@ -132,6 +132,11 @@ class Settings:
                                     "the node's own model")
     state_timeout: float = _setting(0.05, 'a com_state older than this [s] is stale: open '
                                     'loop with a WARN', 0.001, 10.0)
+    measured_acceleration: bool = _setting(
+        True, "close the loop on com_state's acceleration too; false: on its position and "
+        "velocity, the acceleration the model's (the references' own, brought to the instant: "
+        'what the robot was told to do), for estimators whose acceleration is noisy or missing '
+        '(a robot that tracks the references feeds an acceleration noise back into itself)')
     world_frame: str = _setting('world', 'frame of the plan, the state and every output; '
                                 'inputs in another (non-empty) frame are refused')
     com_joint_name: str = _setting('com', 'joint name of the CoM in com_reference')

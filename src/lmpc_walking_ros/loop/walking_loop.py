@@ -533,8 +533,11 @@ class WalkingLoop:
                 age = age_ns * 1e-9
                 # the estimate is of time stamp: bring it to the control instant with the jerks
                 # commanded in between
-                return (self._bring(state, stamp - self.epoch_ns, t_ns), age,
-                        LoopMode.CLOSED_LOOP)
+                state = self._bring(state, stamp - self.epoch_ns, t_ns)
+                if not cfg.measured_acceleration and self._model is not None and (
+                        self.hold is None):  # the references' own acceleration at t_ns
+                    state[2] = self._model_state(t_ns)[2]
+                return state, age, LoopMode.CLOSED_LOOP
             else:
                 if not self._stale_reported:
                     self._report(Level.WARN, Source.STATE,
