@@ -21,6 +21,7 @@ from lmpc_walking_ros.loop.settings import Settings
 from lmpc_walking_ros.loop.walking_loop import WalkingLoop
 
 EPOCH = 7_000_000_000  # ROS time [ns] of the plans' time 0
+NS = 1_000_000_000
 PERIOD = 20_000_000  # the loop of Settings(): constant 20 ms sampling, one tick per window
 
 
@@ -442,3 +443,35 @@ def test_a_noisy_measured_acceleration_can_be_left_to_the_model():
     assert holds > 0
     holds, margin = walk_noisy(False)
     assert holds == 0 and margin > 0.01
+
+
+def test_ros_time_going_back_forgets_the_walk():
+    """A simulator reset sends /clock back: the plan, the state and the time axis are of the
+    time before. From outside the node went silent (diagnostics OK, 'no tick') until the clock
+    came back to its last instant, and every new state was refused as out of order. Now it
+    says so (ERROR), waits for a new plan, and takes the new plan and states."""
+    from lmpc_walking_ros.core.simulation import initial_state as stance
+    from lmpc_walking_ros.loop.settings import default_values
+
+    settings = Settings.from_values(default_values())  # the shipped 5 ms loop
+    events = []
+    lp = WalkingLoop(build_engine(settings), settings, on_event=events.append)
+    period = settings.control_period_ns
+    late = EPOCH + 10 * NS  # the clock before the reset
+    assert lp.offer_plan(StampedPlan.of(default_plan(), late, stamp_ns=late), late) is None
+    for k in range(40):
+        now = late + k * period
+        out = lp.tick(now)
+        lp.offer_state(out.references.states[0], now + period, 'world', now_ns=now)
+    reset = EPOCH + 2 * NS  # the simulator restarted 8 s earlier
+    assert lp.tick(reset) is None and lp.controller is None
+    assert any(e.level is Level.ERROR and 'ROS time went back by 8.195 s' in e.text
+               for e in events)
+    assert lp.offer_plan(StampedPlan.of(default_plan(), reset + NS, stamp_ns=reset),
+                         reset) is None
+    state = stance(lp._pending.schedule)
+    assert lp.offer_state(state, reset, 'world', now_ns=reset) is None  # not out of order
+    out = lp.tick(reset)
+    assert out.references is not None and out.record.mode is LoopMode.CLOSED_LOOP
+    assert not [e for e in events if e.level is Level.REFUSED]
+    lp.close()

@@ -51,6 +51,7 @@ from .settings import Settings
 
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
 JERK_HISTORY = 400  # [control periods] of applied jerks kept (2 s at 5 ms: any state_timeout)
+CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forgets the walk
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,13 +110,17 @@ class WalkingLoop:
         self.settings = settings or engine.settings
         self.rebuild = Rebuild()
         self._on_event = on_event or (lambda event: None)
+        self._forget_the_walk()
+
+    def _forget_the_walk(self) -> None:
+        """No plan, no time axis, no state: as built (and after ROS time went back)."""
         self.controller: RecedingHorizonController | None = None
         self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
         self._plan_stamp: int | None = None
         self._pending: _Candidate | None = None  # the plan offered, prepared
         self.hold: Hold | None = None  # the safe mode (safety.py): no reference published
         self._resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
-        self.monitor = Monitor(engine.params.lip)
+        self.monitor = Monitor(self.engine.params.lip)
         self._rejoin: tuple | None = None  # after a pause: the support it was on
         self._margin: float | None = None  # capture-point margin checked at this tick
         self._measured: tuple[int, Array] | None = None  # (stamp [ns], state)
@@ -198,6 +203,7 @@ class WalkingLoop:
         from ``now_ns`` (ROS time; default: the plan's start). The next tick swaps it in if
         the robot can join it then (``_take_plan``). A plan offered before that replaces it.
         Returns the reason it was refused, or None."""
+        self._clock_went_back(now_ns)  # (a plan of the time after a reset is judged on it)
         reason = self._frame_error(plan.frame_id)
         if reason:
             return self._refuse(Source.PLAN, reason)
@@ -267,6 +273,7 @@ class WalkingLoop:
         force, with the CoM at another height, or further than ``max_com_distance`` from the
         support polygon at its stamp is refused (the last good state stays in force); its age
         is judged at the tick."""
+        self._clock_went_back(now_ns)
         reason = self._frame_error(frame_id)
         if reason:
             return self._refuse(Source.STATE, reason)
@@ -595,11 +602,29 @@ class WalkingLoop:
 
     # -- the tick ------------------------------------------------------------------------------
 
+    def _clock_went_back(self, now_ns: int | None) -> bool:
+        """Whether ROS time ``now_ns`` is more than ``CLOCK_RESET`` before the last control
+        instant (a simulator reset, a bag played again): then the walk is forgotten (the plan,
+        the time axis, the state, whose stamps are of the time before) with an ERROR, and the
+        loop waits for a new plan as after configure. Less far back, the loop waits until the
+        clock passes the last instant again."""
+        last = self.last_tick_ns
+        if not now_ns or last is None or now_ns >= last - CLOCK_RESET:  # (0: no clock yet)
+            return False
+        self._forget_the_walk()
+        back = (last - now_ns) * 1e-9
+        self._report(Level.ERROR, Source.LOOP, f'ROS time went back by {back:.3f} s (a '
+                     'simulator reset?): the plan, the state and the time axis are '
+                     'dropped; no reference until a new plan')
+        return True
+
     def tick(self, now_ns: int) -> TickOutput | None:
         """One control instant at ROS time ``now_ns``: the pending plan or engine taken, the
         newest state, the solve, the references. None when there is nothing to tick (no plan
-        yet, or the instant was ticked already)."""
+        yet, the instant was ticked already, or ROS time went back: ``_clock_went_back``)."""
         started = time.perf_counter()
+        if self._clock_went_back(now_ns):
+            return None
         if self.epoch_ns is None and self._pending is None:
             self._swap_engine(0)  # nothing walks: a finished rebuild is taken at once
             return None
