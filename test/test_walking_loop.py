@@ -114,6 +114,20 @@ def test_stale_state_and_state_feedback_off_are_open_loop(loop):
     assert walk(loop, (6,))[0].record.mode is LoopMode.FEEDBACK_OFF
 
 
+def test_a_slow_estimator_warns_of_stale_states_at_most_once_a_second(loop):
+    """States at 10 Hz with the 50 ms state_timeout: a stale spell every 100 ms. Each is
+    open loop in the record, but the WARN comes at most once a second (from outside it came
+    ten times a second)."""
+    walk(loop, range(1), default_plan())
+    state = initial_state(loop.controller.schedule)
+    for k in range(1, 101):  # 2 s of 20 ms ticks, a state every 5th
+        if k % 5 == 0:
+            assert loop.offer_state(state, EPOCH + k * PERIOD, 'world') is None
+        loop.tick(EPOCH + k * PERIOD)
+    stale = [e for e in loop.events if e.level is Level.WARN and 'open loop' in e.text]
+    assert len(stale) == 2
+
+
 def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     plan = walking_plan(4)
     walk(loop, range(1), plan)

@@ -51,6 +51,7 @@ from .settings import Settings
 
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
 JERK_HISTORY = 400  # [control periods] of applied jerks kept (2 s at 5 ms: any state_timeout)
+STALE_WARN_EVERY = 1_000_000_000  # [ns] at most one stale-state WARN in this long
 CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forgets the walk
 
 
@@ -134,6 +135,7 @@ class WalkingLoop:
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
+        self._stale_warned: int | None = None  # [ns on the axis] of the last stale WARN
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
         self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
         self._points_ahead = PointsAhead()  # the next tick's points and check times, likewise
@@ -546,11 +548,14 @@ class WalkingLoop:
                     state[2] = self._model_state(t_ns)[2]
                 return state, age, LoopMode.CLOSED_LOOP
             else:
-                if not self._stale_reported:
-                    self._report(Level.WARN, Source.STATE,
-                                 f'com_state is {age_ns * 1e-9:.3f} s old (state_timeout '
-                                 f'{cfg.state_timeout} s): open loop')
-                    self._stale_reported = True
+                if not self._stale_reported:  # once a stale spell, at most once a second
+                    self._stale_reported = True  # (a 10 Hz estimator: one spell per state)
+                    if self._stale_warned is None or not (
+                            0 <= t_ns - self._stale_warned < STALE_WARN_EVERY):
+                        self._stale_warned = t_ns
+                        self._report(Level.WARN, Source.STATE,
+                                     f'com_state is {age_ns * 1e-9:.3f} s old (state_timeout '
+                                     f'{cfg.state_timeout} s): open loop')
                 return self._model_at(t_ns), age_ns * 1e-9, LoopMode.STATE_STALE
         mode = LoopMode.NO_STATE if cfg.state_feedback else LoopMode.FEEDBACK_OFF
         return self._model_at(t_ns), None, mode
