@@ -153,6 +153,7 @@ def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     assert 'shape' in loop.offer_state(np.zeros((2, 3)), EPOCH)
     assert 'frame' in loop.offer_state(np.zeros((3, 2)), EPOCH, 'odom')
     assert 'in the future' in loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD)
+    assert 'not stamped' in loop.offer_state(np.zeros((3, 2)), 0)  # (was taken: stale)
     out = walk(loop, (2,))[0]  # no state was taken: open loop
     assert out.record.mode is LoopMode.NO_STATE
     assert loop.controller.plan is in_use

@@ -284,6 +284,9 @@ class WalkingLoop:
         except InputError as exc:
             return self._refuse(Source.STATE, str(exc))
         stamp = int(stamp_ns)
+        if not stamp:  # (its age would be the ROS time itself: stale, or judged far away)
+            return self._refuse(Source.STATE, 'not stamped (header.stamp 0): stamp it with the '
+                                'estimation time')
         cfg = self.settings
         last = max(self.last_tick_ns or 0, now_ns or 0) or None  # (0: no clock yet)
         if last is not None and stamp > last + 2 * self.engine.control_period_ns:
