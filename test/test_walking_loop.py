@@ -334,6 +334,16 @@ def test_a_swap_keeps_the_schedule_and_the_warm_start_and_builds_with_short_swit
     assert out.step.solution.ok and out.step.solution.iterations <= 3  # warm, not cold
 
 
+def test_a_stall_past_the_last_preview_holds_with_the_reason(loop):
+    """No tick for longer than the last window's preview (a clock jumping 3 s forward): the
+    model would extrapolate the preview's end into no robot's state (from outside: a hold on
+    'capture point 563 mm outside'); the loop holds and says why."""
+    walk(loop, range(60), default_plan())
+    out = walk(loop, (300,))[0]  # 4.8 s later: past the 1.5 s preview
+    assert out.references is None and loop.hold is not None
+    assert 'past the last preview' in loop.hold.reason
+
+
 def test_after_a_stall_the_open_loop_model_follows_the_last_plan(loop):
     """No tick for 1.2 s (the process was not run): the model is the last good window's
     planned state at the instant, and the walk goes on on the hard QP, not on fallbacks."""

@@ -593,6 +593,14 @@ class WalkingLoop:
             # a long stall (the process was not run): the robot went on with the last
             # references' preview, so the model follows the last good window's plan to t
             # (stopping it instead leaves it behind the footsteps, for many windows)
+            t, end = t_ns * 1e-9, float(self.last_step.times[-1])
+            if t > end:  # past its preview (a clock jumping forward): its extrapolation would
+                # be no robot's state (from outside, 563 mm of capture point outside)
+                self._enter_hold(t, f'no tick for {gap * 1e-9:.3f} s, past the last preview '
+                                 f'(it ended at t = {end:.3f} s): nothing says where the robot '
+                                 'is')
+                self._model_t = t_ns
+                return self._model.copy()
             self._report(Level.WARN, Source.LOOP,
                          f'no tick for {gap * 1e-9:.3f} s: the model follows the last plan')
             states, jerks = self.last_step.state_at([t_ns * 1e-9])
