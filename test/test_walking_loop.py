@@ -21,6 +21,7 @@ from lmpc_walking_ros.loop.settings import Settings
 from lmpc_walking_ros.loop.walking_loop import WalkingLoop
 
 EPOCH = 7_000_000_000  # ROS time [ns] of the plans' time 0
+NS = 1_000_000_000
 PERIOD = 20_000_000  # the loop of Settings(): constant 20 ms sampling, one tick per window
 
 
@@ -87,6 +88,21 @@ def test_closed_loop_brings_the_state_to_the_instant(loop):
     assert rec['open_loop'] == 0.0 and rec['state_age'] == pytest.approx(0.01)
 
 
+def test_a_state_stamped_now_is_taken_when_the_tick_runs_late(loop):
+    """A robot stamps its state with its clock; a node whose tick is late (a long solve, a
+    busy core) receives it several periods after its last control instant. The state is not
+    from the future: it is judged against the receiving clock, and closes the loop."""
+    walk(loop, range(2), default_plan())
+    state = initial_state(loop.controller.schedule)
+    late = EPOCH + 4 * PERIOD  # the node's clock at receipt: two ticks not run yet
+    assert loop.offer_state(state, late, 'world', now_ns=late) is None
+    out = loop.tick(late)
+    assert out.record.mode is LoopMode.CLOSED_LOOP and out.record.state_age == 0.0
+    # stamped ahead of the receiving clock by more than two periods: from the future
+    ahead = late + 3 * PERIOD
+    assert 'in the future' in loop.offer_state(state, ahead, 'world', now_ns=late)
+
+
 def test_stale_state_and_state_feedback_off_are_open_loop(loop):
     walk(loop, range(1), default_plan())
     assert loop.offer_state(initial_state(loop.controller.schedule), EPOCH) is None
@@ -96,6 +112,20 @@ def test_stale_state_and_state_feedback_off_are_open_loop(loop):
     assert wire_values(outs[0].record)[[f.name for f in FIELDS].index('state_age')] == -1.0
     loop.apply(loop.settings.replace(state_feedback=False))
     assert walk(loop, (6,))[0].record.mode is LoopMode.FEEDBACK_OFF
+
+
+def test_a_slow_estimator_warns_of_stale_states_at_most_once_a_second(loop):
+    """States at 10 Hz with the 50 ms state_timeout: a stale spell every 100 ms. Each is
+    open loop in the record, but the WARN comes at most once a second (from outside it came
+    ten times a second)."""
+    walk(loop, range(1), default_plan())
+    state = initial_state(loop.controller.schedule)
+    for k in range(1, 101):  # 2 s of 20 ms ticks, a state every 5th
+        if k % 5 == 0:
+            assert loop.offer_state(state, EPOCH + k * PERIOD, 'world') is None
+        loop.tick(EPOCH + k * PERIOD)
+    stale = [e for e in loop.events if e.level is Level.WARN and 'open loop' in e.text]
+    assert len(stale) == 2
 
 
 def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
@@ -123,6 +153,7 @@ def test_bad_inputs_are_refused_with_a_reason_and_the_plan_in_use_stays(loop):
     assert 'shape' in loop.offer_state(np.zeros((2, 3)), EPOCH)
     assert 'frame' in loop.offer_state(np.zeros((3, 2)), EPOCH, 'odom')
     assert 'in the future' in loop.offer_state(np.zeros((3, 2)), EPOCH + 50 * PERIOD)
+    assert 'not stamped' in loop.offer_state(np.zeros((3, 2)), 0)  # (was taken: stale)
     out = walk(loop, (2,))[0]  # no state was taken: open loop
     assert out.record.mode is LoopMode.NO_STATE
     assert loop.controller.plan is in_use
@@ -303,6 +334,16 @@ def test_a_swap_keeps_the_schedule_and_the_warm_start_and_builds_with_short_swit
     assert out.step.solution.ok and out.step.solution.iterations <= 3  # warm, not cold
 
 
+def test_a_stall_past_the_last_preview_holds_with_the_reason(loop):
+    """No tick for longer than the last window's preview (a clock jumping 3 s forward): the
+    model would extrapolate the preview's end into no robot's state (from outside: a hold on
+    'capture point 563 mm outside'); the loop holds and says why."""
+    walk(loop, range(60), default_plan())
+    out = walk(loop, (300,))[0]  # 4.8 s later: past the 1.5 s preview
+    assert out.references is None and loop.hold is not None
+    assert 'past the last preview' in loop.hold.reason
+
+
 def test_after_a_stall_the_open_loop_model_follows_the_last_plan(loop):
     """No tick for 1.2 s (the process was not run): the model is the last good window's
     planned state at the instant, and the walk goes on on the hard QP, not on fallbacks."""
@@ -382,3 +423,80 @@ def test_what_is_made_after_the_tick_before_is_what_the_tick_would_make(monkeypa
     finally:
         ahead.close()
         alone.close()
+
+
+def test_a_noisy_measured_acceleration_can_be_left_to_the_model():
+    """A robot tracks the references' points, so the measured acceleration's noise fed back
+    into point 0 goes into the robot: with 0.05 m/s^2 of it (a ZMP measured to 4 mm), the
+    default walk on the shipped loop loses its capture-point margin and the node holds within
+    1.5 s (from outside, 0.02 m/s^2 held it at the end of the walk). With
+    ``measured_acceleration`` false the loop closes on position and velocity, the acceleration
+    the references' own, and it walks on with the noiseless walk's margins."""
+    from lmpc_walking_ros.core.params import LipParams
+    from lmpc_walking_ros.core.simulation import LipSimulator
+    from lmpc_walking_ros.loop.settings import default_values
+    from lmpc_walking_ros.soak import Follower
+
+    START, TICKS = int(1e9), 300  # the walk starts in 1 s (the CoM shifts first): 1.5 s
+
+    def walk_noisy(measured: bool) -> tuple[int, float]:
+        settings = Settings.from_values(default_values()).replace(
+            measured_acceleration=measured)
+        lp = WalkingLoop(build_engine(settings), settings)
+        period = settings.control_period_ns
+        assert lp.offer_plan(StampedPlan.of(default_plan(), EPOCH + START), EPOCH) is None
+        sim = LipSimulator(LipParams(), initial_state(lp._pending.schedule), t0=0.0)
+        robot, rng = Follower(sim), np.random.default_rng(0)
+        holds, margin = 0, np.inf
+        for k in range(TICKS):
+            now = EPOCH + k * period
+            robot.advance(k * period * 1e-9)
+            measured_state = sim.state.copy()
+            measured_state[2] += 0.05 * rng.standard_normal(2)
+            assert lp.offer_state(measured_state, now, 'world', now_ns=now) is None
+            out = lp.tick(now)
+            lp.prepare_next()
+            holds += out.record.safety
+            if out.references is not None:
+                margin = min(margin, out.record.capture_margin)
+                refs = out.references
+                robot.take(k * period * 1e-9 + refs.offsets_ns * 1e-9, refs.states[:, 2])
+        lp.close()
+        return holds, margin
+
+    holds, _ = walk_noisy(True)
+    assert holds > 0
+    holds, margin = walk_noisy(False)
+    assert holds == 0 and margin > 0.01
+
+
+def test_ros_time_going_back_forgets_the_walk():
+    """A simulator reset sends /clock back: the plan, the state and the time axis are of the
+    time before. From outside the node went silent (diagnostics OK, 'no tick') until the clock
+    came back to its last instant, and every new state was refused as out of order. Now it
+    says so (ERROR), waits for a new plan, and takes the new plan and states."""
+    from lmpc_walking_ros.core.simulation import initial_state as stance
+    from lmpc_walking_ros.loop.settings import default_values
+
+    settings = Settings.from_values(default_values())  # the shipped 5 ms loop
+    events = []
+    lp = WalkingLoop(build_engine(settings), settings, on_event=events.append)
+    period = settings.control_period_ns
+    late = EPOCH + 10 * NS  # the clock before the reset
+    assert lp.offer_plan(StampedPlan.of(default_plan(), late, stamp_ns=late), late) is None
+    for k in range(40):
+        now = late + k * period
+        out = lp.tick(now)
+        lp.offer_state(out.references.states[0], now + period, 'world', now_ns=now)
+    reset = EPOCH + 2 * NS  # the simulator restarted 8 s earlier
+    assert lp.tick(reset) is None and lp.controller is None
+    assert any(e.level is Level.ERROR and 'ROS time went back by 8.195 s' in e.text
+               for e in events)
+    assert lp.offer_plan(StampedPlan.of(default_plan(), reset + NS, stamp_ns=reset),
+                         reset) is None
+    state = stance(lp._pending.schedule)
+    assert lp.offer_state(state, reset, 'world', now_ns=reset) is None  # not out of order
+    out = lp.tick(reset)
+    assert out.references is not None and out.record.mode is LoopMode.CLOSED_LOOP
+    assert not [e for e in events if e.level is Level.REFUSED]
+    lp.close()

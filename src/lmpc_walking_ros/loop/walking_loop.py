@@ -51,6 +51,8 @@ from .settings import Settings
 
 MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
 JERK_HISTORY = 400  # [control periods] of applied jerks kept (2 s at 5 ms: any state_timeout)
+STALE_WARN_EVERY = 1_000_000_000  # [ns] at most one stale-state WARN in this long
+CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forgets the walk
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,13 +111,17 @@ class WalkingLoop:
         self.settings = settings or engine.settings
         self.rebuild = Rebuild()
         self._on_event = on_event or (lambda event: None)
+        self._forget_the_walk()
+
+    def _forget_the_walk(self) -> None:
+        """No plan, no time axis, no state: as built (and after ROS time went back)."""
         self.controller: RecedingHorizonController | None = None
         self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
         self._plan_stamp: int | None = None
         self._pending: _Candidate | None = None  # the plan offered, prepared
         self.hold: Hold | None = None  # the safe mode (safety.py): no reference published
         self._resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
-        self.monitor = Monitor(engine.params.lip)
+        self.monitor = Monitor(self.engine.params.lip)
         self._rejoin: tuple | None = None  # after a pause: the support it was on
         self._margin: float | None = None  # capture-point margin checked at this tick
         self._measured: tuple[int, Array] | None = None  # (stamp [ns], state)
@@ -129,6 +135,7 @@ class WalkingLoop:
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
+        self._stale_warned: int | None = None  # [ns on the axis] of the last stale WARN
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
         self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
         self._points_ahead = PointsAhead()  # the next tick's points and check times, likewise
@@ -198,6 +205,7 @@ class WalkingLoop:
         from ``now_ns`` (ROS time; default: the plan's start). The next tick swaps it in if
         the robot can join it then (``_take_plan``). A plan offered before that replaces it.
         Returns the reason it was refused, or None."""
+        self._clock_went_back(now_ns)  # (a plan of the time after a reset is judged on it)
         reason = self._frame_error(plan.frame_id)
         if reason:
             return self._refuse(Source.PLAN, reason)
@@ -236,6 +244,13 @@ class WalkingLoop:
                                    SwingTable.of(candidate[0], h), h)
         return None
 
+    def renew_plan_stamp(self, stamp_ns: int) -> None:
+        """The plan in use was received again, unchanged but stamped ``stamp_ns`` (a planner
+        re-stamping it in a loop): it is not taken again, but a plan stamped before that is
+        stale, as if it had been."""
+        if self._plan_stamp is not None and stamp_ns > self._plan_stamp:
+            self._plan_stamp = stamp_ns
+
     @property
     def walking(self) -> bool:
         """Whether a plan is being walked (the node publishes references on it)."""
@@ -254,11 +269,13 @@ class WalkingLoop:
                     height: float | None = None, now_ns: int | None = None) -> str | None:
         """The newest CoM state (3, 2) estimated at ``stamp_ns`` (``height``: its CoM height
         z, checked against com_height when given); returns the reason it was refused, or
-        None. A state from the future (stamped more than two control periods after the last
-        control instant, or before the first one after ``now_ns``, the caller's clock), older
-        than the one in force, with the CoM at another height, or further than
-        ``max_com_distance`` from the support polygon at its stamp is refused (the last good
-        state stays in force); its age is judged at the tick."""
+        None. A state from the future (stamped more than two control periods after both the
+        last control instant and ``now_ns``, the caller's clock when it receives it: a tick
+        that runs late must not make a state stamped now look early), older than the one in
+        force, with the CoM at another height, or further than ``max_com_distance`` from the
+        support polygon at its stamp is refused (the last good state stays in force); its age
+        is judged at the tick."""
+        self._clock_went_back(now_ns)
         reason = self._frame_error(frame_id)
         if reason:
             return self._refuse(Source.STATE, reason)
@@ -267,11 +284,16 @@ class WalkingLoop:
         except InputError as exc:
             return self._refuse(Source.STATE, str(exc))
         stamp = int(stamp_ns)
+        if not stamp:  # (its age would be the ROS time itself: stale, or judged far away)
+            return self._refuse(Source.STATE, 'not stamped (header.stamp 0): stamp it with the '
+                                'estimation time')
         cfg = self.settings
-        last = self.last_tick_ns if self.last_tick_ns is not None else (now_ns or None)
+        last = max(self.last_tick_ns or 0, now_ns or 0) or None  # (0: no clock yet)
         if last is not None and stamp > last + 2 * self.engine.control_period_ns:
+            what = ('the last control instant' if last == self.last_tick_ns
+                    else "the node's clock")
             return self._refuse(Source.STATE, f'stamped {(stamp - last) * 1e-9:.4f} s after '
-                                'the last control instant: in the future')
+                                f'{what}: in the future')
         if self._measured is not None and stamp < self._measured[0]:
             return self._refuse(Source.STATE, f'out of order: stamped '
                                 f'{(self._measured[0] - stamp) * 1e-9:.4f} s before the state '
@@ -281,7 +303,9 @@ class WalkingLoop:
             return self._refuse(Source.STATE, f'CoM height {height:.3f} m is not com_height '
                                 f'{h:g} m (com_height_tolerance {cfg.com_height_tolerance:g}'
                                 ' m)')
-        if self.controller is not None and self.epoch_ns is not None:
+        if self.controller is not None and self.epoch_ns is not None and self.hold is None:
+            # (in hold the robot stands where its own controller caught it, not on the plan's
+            # support at the stamp: a resume and a new plan judge the state where they use it)
             support = self.controller.schedule.phase_at((stamp - self.epoch_ns) * 1e-9)
             far = -float(support.polygon.margin(state[0]))
             if not far <= cfg.max_com_distance:
@@ -521,14 +545,20 @@ class WalkingLoop:
                 age = age_ns * 1e-9
                 # the estimate is of time stamp: bring it to the control instant with the jerks
                 # commanded in between
-                return (self._bring(state, stamp - self.epoch_ns, t_ns), age,
-                        LoopMode.CLOSED_LOOP)
+                state = self._bring(state, stamp - self.epoch_ns, t_ns)
+                if not cfg.measured_acceleration and self._model is not None and (
+                        self.hold is None):  # the references' own acceleration at t_ns
+                    state[2] = self._model_state(t_ns)[2]
+                return state, age, LoopMode.CLOSED_LOOP
             else:
-                if not self._stale_reported:
-                    self._report(Level.WARN, Source.STATE,
-                                 f'com_state is {age_ns * 1e-9:.3f} s old (state_timeout '
-                                 f'{cfg.state_timeout} s): open loop')
-                    self._stale_reported = True
+                if not self._stale_reported:  # once a stale spell, at most once a second
+                    self._stale_reported = True  # (a 10 Hz estimator: one spell per state)
+                    if self._stale_warned is None or not (
+                            0 <= t_ns - self._stale_warned < STALE_WARN_EVERY):
+                        self._stale_warned = t_ns
+                        self._report(Level.WARN, Source.STATE,
+                                     f'com_state is {age_ns * 1e-9:.3f} s old (state_timeout '
+                                     f'{cfg.state_timeout} s): open loop')
                 return self._model_at(t_ns), age_ns * 1e-9, LoopMode.STATE_STALE
         mode = LoopMode.NO_STATE if cfg.state_feedback else LoopMode.FEEDBACK_OFF
         return self._model_at(t_ns), None, mode
@@ -563,6 +593,14 @@ class WalkingLoop:
             # a long stall (the process was not run): the robot went on with the last
             # references' preview, so the model follows the last good window's plan to t
             # (stopping it instead leaves it behind the footsteps, for many windows)
+            t, end = t_ns * 1e-9, float(self.last_step.times[-1])
+            if t > end:  # past its preview (a clock jumping forward): its extrapolation would
+                # be no robot's state (from outside, 563 mm of capture point outside)
+                self._enter_hold(t, f'no tick for {gap * 1e-9:.3f} s, past the last preview '
+                                 f'(it ended at t = {end:.3f} s): nothing says where the robot '
+                                 'is')
+                self._model_t = t_ns
+                return self._model.copy()
             self._report(Level.WARN, Source.LOOP,
                          f'no tick for {gap * 1e-9:.3f} s: the model follows the last plan')
             states, jerks = self.last_step.state_at([t_ns * 1e-9])
@@ -580,11 +618,29 @@ class WalkingLoop:
 
     # -- the tick ------------------------------------------------------------------------------
 
+    def _clock_went_back(self, now_ns: int | None) -> bool:
+        """Whether ROS time ``now_ns`` is more than ``CLOCK_RESET`` before the last control
+        instant (a simulator reset, a bag played again): then the walk is forgotten (the plan,
+        the time axis, the state, whose stamps are of the time before) with an ERROR, and the
+        loop waits for a new plan as after configure. Less far back, the loop waits until the
+        clock passes the last instant again."""
+        last = self.last_tick_ns
+        if not now_ns or last is None or now_ns >= last - CLOCK_RESET:  # (0: no clock yet)
+            return False
+        self._forget_the_walk()
+        back = (last - now_ns) * 1e-9
+        self._report(Level.ERROR, Source.LOOP, f'ROS time went back by {back:.3f} s (a '
+                     'simulator reset?): the plan, the state and the time axis are '
+                     'dropped; no reference until a new plan')
+        return True
+
     def tick(self, now_ns: int) -> TickOutput | None:
         """One control instant at ROS time ``now_ns``: the pending plan or engine taken, the
         newest state, the solve, the references. None when there is nothing to tick (no plan
-        yet, or the instant was ticked already)."""
+        yet, the instant was ticked already, or ROS time went back: ``_clock_went_back``)."""
         started = time.perf_counter()
+        if self._clock_went_back(now_ns):
+            return None
         if self.epoch_ns is None and self._pending is None:
             self._swap_engine(0)  # nothing walks: a finished rebuild is taken at once
             return None
