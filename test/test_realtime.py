@@ -205,7 +205,19 @@ class _Timer:
         return self.node.epoch_ns + k * period + self.phase_ns - now
 
 
-def test_the_control_timer_is_moved_onto_the_control_grid():
+class _FrozenClock:
+    """The node's clock stopped at one instant (what the node and the timer read agree)."""
+
+    def __init__(self, ns: int) -> None:
+        self.ns = ns
+
+    def now(self):
+        from rclpy.time import Time
+
+        return Time(nanoseconds=self.ns)
+
+
+def test_the_control_timer_is_moved_onto_the_control_grid(monkeypatch):
     """A timer firing 3.2 ms after each instant gets one shortened period (to 1% of a period
     after them), set back at the firing after; one already on the grid is left alone."""
     from lmpc_walking_ros.ros import timers as timers_module
@@ -222,11 +234,13 @@ def test_the_control_timer_is_moved_onto_the_control_grid():
         timers.shifted = False  # (what the real timer's ticks did to the alignment)
         node, period = h.node, timers.period_ns
         assert period == 5_000_000
+        # the clock stopped: the node's reading and the timer's are the same instant
+        frozen = _FrozenClock(node.get_clock().now().nanoseconds)
+        monkeypatch.setattr(node, 'get_clock', lambda: frozen)
         timer = timers.running['control'] = _Timer(node, 3_200_000)
         timers.align()
         target = round(timers_module.ALIGN_TARGET * period)
-        # (the clock read between the node's and the timer's reading: a few us)
-        assert timer.timer_period_ns == pytest.approx(period - 3_200_000 + target, abs=50_000)
+        assert timer.timer_period_ns == period - 3_200_000 + target
         assert timers.shifted
         timers.align()  # the next firing: the period set back
         assert timer.timer_period_ns == period and not timers.shifted
