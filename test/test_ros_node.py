@@ -516,6 +516,35 @@ def test_a_plan_refused_again_for_the_same_reason_is_counted_not_logged_each_tim
     assert 'stale: stamped' in logged[0][0]
 
 
+def test_plans_taken_in_a_stream_are_logged_at_most_once_a_second(harness, monkeypatch):
+    """A planner changing its plan at every tick: each plan is taken, its INFO line throttled
+    to one a second (rclpy's throttle), not one line a tick."""
+    h = harness
+    plan = default_plan()
+    h.send_plan(msg=cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10))
+    h.tick(0)
+    logged = []
+    real = h.node.get_logger()
+
+    class Logger:  # what reaches the log, throttling included
+        def info(self, text, throttle_duration_sec=None):
+            logged.append((text, throttle_duration_sec))
+            real.info(text)
+
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+    monkeypatch.setattr(h.node, 'get_logger', lambda: Logger())
+    for k in range(1, 5):
+        moved = shifted(plan, 3, dx=0.001 * k)
+        h.send_plan(msg=cv.path_from_plan(moved, EPOCH, 'world', stamp=EPOCH + 10 + k))
+        assert finite_reference(h.tick(k))
+    h.tick(5)
+    assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.004)
+    taken = [t for text, t in logged if 'footsteps in use' in text]
+    assert taken == [1.0] * 4
+
+
 def test_visualisation_and_diagnostics_run_after_a_tick_while_the_loop_ticks(harness):
     """Their timers only mark the work due while the loop ticks (ros/timers.py): the next
     tick runs it once its references are out; with no tick for two periods, at once."""

@@ -112,6 +112,8 @@ class Reports:
             stats.error(event.text)
         elif event.level is Level.WARN:
             log.warning(event.text)
+        elif event.source is Source.PLAN:  # a plan taken: a planner replanning at 100 Hz
+            log.info(event.text, throttle_duration_sec=1.0)  # must not flood the log
         else:
             log.info(event.text)
         return False
