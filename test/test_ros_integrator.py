@@ -4,7 +4,14 @@ back), start-up under a log directory it cannot write."""
 
 from __future__ import annotations
 
+from array import array
+
+import yaml
 from diagnostic_msgs.msg import DiagnosticStatus
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import get_parameter_value, parameter_dict_from_yaml_file
 
 from lmpc_walking_ros.core.plans import default_plan
 from ros_harness import EPOCH, Harness, finite_reference
@@ -34,5 +41,51 @@ def test_ros_time_going_back_drops_the_walk():
         for k in range(10, 20):
             assert finite_reference(h.tick(k))
         assert node.controller is not None and node.stats.callback_errors == 0
+    finally:
+        h.close()
+
+
+def test_a_parameter_dump_loaded_back_sets_every_parameter_and_changes_nothing(tmp_path):
+    """``ros2 param dump`` then ``ros2 param load`` (rclpy reads the file and sends each value
+    as ``str(value)`` parsed again as YAML 1.1: the dump's ``solver_tolerance: 1.0e-09`` goes
+    as the string '1e-09'). It was refused ("expects a float, got '1e-09'"), and every
+    parameter set to its own value rebuilt the QP; now every one but the read-only is taken
+    and nothing is rebuilt. ``ros2 param set ... solver_tolerance 1e-10`` is taken too."""
+    h = Harness()
+    try:
+        node = h.node
+        h.send_plan(default_plan())
+        for k in range(5):
+            h.tick(k)
+        engine = node.engine
+        names = sorted(node._parameters)
+        before = {n: node.get_parameter(n).value for n in names}
+        dump = tmp_path / 'dump.yaml'
+        dump.write_text(yaml.safe_dump({node.get_fully_qualified_name(): {'ros__parameters': {
+            n: (list(v) if isinstance(v, array) else v) for n, v in before.items()}}}))
+        msgs = list(parameter_dict_from_yaml_file(str(dump)).values())
+        assert any(m.name == 'solver_tolerance' and m.value.type == ParameterType.PARAMETER_STRING
+                   for m in msgs)  # what the command line sends
+        client = h.probe.create_client(SetParameters,
+                                       f'{node.get_fully_qualified_name()}/set_parameters')
+        assert client.wait_for_service(timeout_sec=5.0)
+        fut = client.call_async(SetParameters.Request(parameters=msgs))
+        assert h.spin_until(fut.done)
+        refused = {m.name: r.reason for m, r in zip(msgs, fut.result().results,
+                                                                strict=True)
+                   if not r.successful}
+        assert set(refused) == {'autostart', 'start_type_description_service'}, refused
+        assert {n: node.get_parameter(n).value for n in names} == before
+        assert not node.rebuild_pending()
+        for k in range(5, 10):
+            h.tick(k)
+        assert node.engine is engine and node.stats.refused == 1  # autostart: read-only
+
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name='solver_tolerance', value=get_parameter_value('1e-10'))])
+        fut = client.call_async(request)
+        assert h.spin_until(fut.done) and fut.result().results[0].successful
+        assert node.get_parameter('solver_tolerance').value == 1e-10
+        assert node.rebuild_pending()
     finally:
         h.close()

@@ -60,14 +60,19 @@ class ParameterChanges:
 
     def _after_set(self, params: list[Parameter]) -> None:
         mine = [p.name for p in params if p.name in SPECS]
-        if not mine or self._loop() is None:
+        loop = self._loop()
+        if not mine or loop is None:
             return
         try:
             settings = Settings.from_values(parameters.values(self._node))
         except InputError as exc:  # a revert over other changes: keep what is in force
             self._node.get_logger().error(f'parameters inconsistent after a revert: {exc}')
             return
-        self._take(settings, [] if self._reverting else mine)
+        # a value set to what is in force rebuilds nothing (``ros2 param load`` of a dump sets
+        # every parameter); the others apply again (a real-time setting refused: retried)
+        before, after = loop.settings.values(), settings.values()
+        changed = [n for n in mine if before[n] != after[n] or not SPECS[n].rebuild]
+        self._take(settings, [] if self._reverting else changed)
 
     def revert(self, names: tuple[str, ...]) -> None:
         """Set ``names`` back to the values the loop's engine was built with."""

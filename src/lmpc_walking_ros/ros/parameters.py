@@ -3,12 +3,13 @@
 values as defaults, and the values users type made what the table expects.
 
 rclpy refuses an integer for a double parameter (``alpha: 10`` in a file, ``-p alpha:=3``,
-``ros2 param set ... alpha 3``) and raises on an out-of-range value at declare time, with a
-traceback. So the overrides (file, command line, ``parameter_overrides``) are coerced and
-checked against the table before anything is declared (:func:`declare`): an invalid one raises
-:class:`StartupParameterError` naming the parameter, the value and the allowed range (``main``
-logs it in one line and exits with code 2); at run time the node's pre-set callback coerces
-the same way (:func:`coerced`).
+``ros2 param set ... alpha 3``) and a number's text (``ros2 param set`` sends ``1e-9`` as a
+string), and raises on an out-of-range value at declare time, with a traceback. So the
+overrides (file, command line, ``parameter_overrides``) are coerced and checked against the
+table before anything is declared (:func:`declare`): an invalid one raises
+:class:`StartupParameterError` naming the parameter, the value and the allowed range
+(``main`` logs it in one line and exits with code 2); at run time the node's pre-set callback
+coerces the same way (:func:`coerced`).
 """
 
 from __future__ import annotations
@@ -57,12 +58,28 @@ def descriptor(name: str, spec: Spec | None = None) -> ParameterDescriptor:
     return d
 
 
+def _number_text(value: Any) -> Any:
+    """A string that reads as a number, as that float (else the string): the ``ros2 param``
+    command line parses values as YAML 1.1, where ``1e-9`` is a string, so ``ros2 param set
+    ... solver_tolerance 1e-9`` and ``ros2 param load`` of the node's own dump (which writes
+    ``1.0e-09``, sent as ``str(1e-09)``) would send one for a double."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    return value
+
+
 def coerced(param: Parameter) -> Parameter:
-    """``param`` with its value made the table's type where that is lossless (an integer for
-    a double, a list of numbers for a double array), else unchanged."""
+    """``param`` with its value made the table's type where that is lossless (an integer or a
+    number's text for a double, a list of numbers for a double array), else unchanged."""
     if param.name not in SPECS or param.type_ == Parameter.Type.NOT_SET:
         return param
-    value = coerce(param.name, param.value)
+    value = param.value
+    if SPECS[param.name].type is float:
+        value = _number_text(value)
+    value = coerce(param.name, value)
     if value is param.value or (isinstance(value, list) and not value):
         return param
     new = Parameter(param.name, value=value)
