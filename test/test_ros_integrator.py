@@ -4,6 +4,8 @@ back), start-up under a log directory it cannot write."""
 
 from __future__ import annotations
 
+import signal
+import subprocess
 from array import array
 
 import yaml
@@ -15,6 +17,7 @@ from rclpy.parameter import get_parameter_value, parameter_dict_from_yaml_file
 
 from lmpc_walking_ros.core.plans import default_plan
 from ros_harness import EPOCH, Harness, finite_reference
+from test_ros_process import ENV, FAST, SCRIPT, wait_for
 
 
 def test_ros_time_going_back_drops_the_walk():
@@ -89,3 +92,26 @@ def test_a_parameter_dump_loaded_back_sets_every_parameter_and_changes_nothing(t
         assert node.rebuild_pending()
     finally:
         h.close()
+
+
+def test_a_log_directory_it_cannot_write_leaves_out_the_log_file(tmp_path):
+    """``ROS_LOG_DIR`` a file, or a directory that cannot be made: rclpy.init raised ("failed
+    to initialize logging: Failed to create log directory") and the process ended with a
+    traceback, code 1. It now starts without the log file, says so (WARN), and ends with 0."""
+    blocked = tmp_path / 'a_file'
+    blocked.write_text('')
+    proc = subprocess.Popen([str(SCRIPT), '--ros-args', *FAST], stderr=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, text=True,
+                            env=dict(ENV, ROS_LOG_DIR=str(blocked)))
+    lines: list[str] = []
+    try:
+        assert wait_for(proc, ': active', lines), ''.join(lines)
+        assert any(f'no log file: cannot write the log directory {blocked}: not a directory'
+                   in x for x in lines), ''.join(lines)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=30) == 0
+        assert 'Traceback' not in ''.join(lines) + proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -14,6 +14,7 @@ start-up end it before it starts, with one line per parameter and code 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import textwrap
 from collections.abc import Callable, Mapping, Sequence
@@ -78,16 +79,49 @@ class StartError(Exception):
     """The node could not start (``start`` says why, already logged)."""
 
 
+def log_directory() -> str:
+    """Where rcl's logging writes its file: ``ROS_LOG_DIR``, else ``ROS_HOME``/log, else
+    ~/.ros/log (rcl_logging_interface's rule)."""
+    if os.environ.get('ROS_LOG_DIR'):
+        return os.path.expanduser(os.environ['ROS_LOG_DIR'])
+    home = os.path.expanduser(os.environ.get('ROS_HOME') or '~/.ros')
+    return os.path.join(home, 'log')
+
+
+def file_logging_refusal() -> str | None:
+    """Why rcl cannot write its log file (its directory cannot be made or written), or None.
+    ``rclpy.init`` then raises ("failed to initialize logging: Failed to create log
+    directory") and the process would end: :func:`run` starts without the file instead."""
+    path = log_directory()
+    if os.path.exists(path) and not os.path.isdir(path):
+        return f'{path}: not a directory'
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        return f'{path}: {exc.strerror or exc}'
+    if not os.access(path, os.W_OK | os.X_OK):
+        return f'{path}: not writable'
+    return None
+
+
 def run(make_node: Callable[[], Node], args: list[str] | None = None,
         executor: str = 'single', start: Callable[[Node], None] = lambda node: None) -> int:
     """``rclpy.init``, the node, ``start(node)``, spin until a signal, shutdown or the
     lifecycle's end, clean up. Returns the exit code: 0, or 2 if the parameters given at
-    start-up cannot be taken (logged in one line each, no traceback)."""
+    start-up cannot be taken (logged in one line each, no traceback). A log directory that
+    cannot be written leaves out the log file (console and /rosout only), with a WARN."""
+    no_file = file_logging_refusal()
+    if no_file:
+        args = [*(sys.argv if args is None else args), '--ros-args',
+                '--disable-external-lib-logs']
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = make_node()
+        if no_file:
+            node.get_logger().warning(f'no log file: cannot write the log directory {no_file}; '
+                                      'logging to the console and /rosout only')
         spinner = make_executor(executor)
         spinner.add_node(node)
         start(node)
