@@ -13,6 +13,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import SetParameters
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import get_parameter_value, parameter_dict_from_yaml_file
 
 from lmpc_walking_ros.core.plans import default_plan
@@ -115,3 +116,27 @@ def test_a_log_directory_it_cannot_write_leaves_out_the_log_file(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_an_exception_in_a_transition_is_reported(monkeypatch):
+    """rclpy 7.1.6 turns an exception out of on_configure into ERROR without a word: the log
+    said only "error in a transition" with no reason. It is now logged with its traceback and
+    counted like any callback's; the node ends unconfigured and configures once it can."""
+    from lmpc_walking_ros.ros import node as node_module
+
+    h = Harness(start=False)
+    try:
+        build = node_module.build_engine
+
+        def broken(*args, **kwargs):
+            raise TypeError('a backend that cannot be set up')
+
+        monkeypatch.setattr(node_module, 'build_engine', broken)
+        assert h.node.trigger_configure() == TransitionCallbackReturn.ERROR
+        assert h.node.lifecycle_state == 'unconfigured'
+        assert h.node.stats.callback_errors == 1
+        assert 'TypeError: a backend that cannot be set up' in h.node.stats.last_callback_error
+        monkeypatch.setattr(node_module, 'build_engine', build)
+        assert h.node.start()
+    finally:
+        h.close()

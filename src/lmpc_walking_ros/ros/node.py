@@ -177,7 +177,9 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.get_logger().error(f'error in a transition from {state.label}: releasing')
+        stats = self.stats
         self._release()
+        self.stats = stats  # the error stays counted (callback errors, in /diagnostics)
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self) -> None:

@@ -4,17 +4,31 @@ have from the current state is refused, as an answer.
 rclpy 7.1.6 lets the RCLError of such a transition (``configure`` while active, ...) escape
 from ``~/change_state`` and from ``trigger_*`` and end the process (ros2/rclpy issue 1209,
 fixed upstream later): :class:`GuardedLifecycleNode` checks every transition against the
-available ones first. A base class, not a part the node owns, because the ``trigger_*`` it
-guards are ``LifecycleNode``'s own methods.
+available ones first. It also swallows an exception out of a transition's callback without a
+word: each is guarded (reported with its traceback, then ERROR as rclpy makes it). A base
+class, not a part the node owns, because the ``trigger_*`` it guards are ``LifecycleNode``'s
+own methods.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
 from .reports import Guard
+
+
+def _erring(guarded: Callable[[LifecycleState], TransitionCallbackReturn | None]
+            ) -> Callable[[LifecycleState], TransitionCallbackReturn]:
+    """A guarded transition callback (None when it raised) whose exception is ERROR, as
+    rclpy makes it."""
+
+    def run(state: LifecycleState) -> TransitionCallbackReturn:
+        out = guarded(state)
+        return TransitionCallbackReturn.ERROR if out is None else out
+
+    return run
 
 
 class GuardedLifecycleNode(LifecycleNode):
@@ -25,6 +39,11 @@ class GuardedLifecycleNode(LifecycleNode):
         """Check every transition from now on: ``refused(reason)`` reports one refused;
         ``guarded`` wraps the ``~/change_state`` service's callback (it never raises)."""
         self._transition_refused = refused
+        # rclpy 7.1.6 turns an exception out of on_configure, on_activate, ... into ERROR
+        # without a word (its TODO "log sth here"): reported like any callback's, then ERROR
+        for state_id, callback in list(self._callbacks.items()):
+            self._callbacks[state_id] = _erring(guarded(
+                f'lifecycle {getattr(callback, "__name__", state_id)}', callback))
         service = getattr(self, '_service_change_state', None)
         if service is None:  # enable_communication_interface=False
             return
