@@ -29,12 +29,12 @@ setup(
         'console_scripts': [
             'lmpc-walking-demo = lmpc_walking_ros.demo:main',
             'lmpc-walking-bench = lmpc_walking_ros.bench:main',
-            'walking_pattern_generator = lmpc_walking_ros.ros.main:main',
-            'default_plan_publisher = lmpc_walking_ros.ros.plan_publisher:main',
+            'walking_pattern_generator = lmpc_walking_ros.ros.entry:walking_pattern_generator',
+            'default_plan_publisher = lmpc_walking_ros.ros.entry:default_plan_publisher',
             'lmpc-walking-bench-node = lmpc_walking_ros.bench_node:main',
             'lmpc-walking-soak = lmpc_walking_ros.soak:main',
-            'velocity_footstep_planner = lmpc_walking_ros.ros.velocity_planner:main',
-            'simulated_robot = lmpc_walking_ros.ros.sim_robot:main',
+            'velocity_footstep_planner = lmpc_walking_ros.ros.entry:velocity_footstep_planner',
+            'simulated_robot = lmpc_walking_ros.ros.entry:simulated_robot',
         ],
     },
 )

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from lmpc_walking_ros.ros import entry
 from lmpc_walking_ros.ros import interface as io
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,6 +101,8 @@ def test_help_is_complete_and_does_nothing_else(script):
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith('usage:') and not out.stderr, out.stderr
     module = SCRIPTS[script].split(':')[0]
+    if module == entry.__name__:  # the node's own module behind the entry point
+        module = entry.MODULES[script]
     first = ' '.join(importlib.import_module(module).__doc__.split('\n\n')[0].split())
     if script == 'walking_pattern_generator':  # the node module's, not main's
         first = ' '.join(importlib.import_module('lmpc_walking_ros.ros.node').__doc__

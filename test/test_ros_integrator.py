@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import signal
 import subprocess
+import sys
 from array import array
 
 import yaml
@@ -140,3 +141,26 @@ def test_an_exception_in_a_transition_is_reported(monkeypatch):
         assert h.node.start()
     finally:
         h.close()
+
+
+def _sigint_default() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # (a job started with & ignores it)
+
+
+def test_a_signal_while_a_node_loads_ends_with_code_0(tmp_path):
+    """SIGTERM or SIGINT while the console script loads its modules (about a second: a launch
+    stopped right after it started) ended the process as killed (code 143) or with a
+    KeyboardInterrupt traceback; the entry points (ros/entry.py) end it with code 0."""
+    (tmp_path / 'slow_node.py').write_text(
+        'import os, signal, sys, time\n'
+        'os.kill(os.getpid(), getattr(signal, sys.argv[1]))\n'
+        'time.sleep(30)  # the rest of the imports\n'
+        'def main():\n'
+        '    return 3\n')
+    code = ('import sys; sys.path.insert(0, sys.argv[2]); '
+            'from lmpc_walking_ros.ros.entry import load; sys.exit(load("slow_node")())')
+    for name in ('SIGTERM', 'SIGINT'):
+        proc = subprocess.run([sys.executable, '-c', code, name, str(tmp_path)],
+                              capture_output=True, text=True, timeout=20, env=ENV,
+                              preexec_fn=_sigint_default)  # (as in a terminal)
+        assert proc.returncode == 0 and 'Traceback' not in proc.stderr, (name, proc.stderr)
