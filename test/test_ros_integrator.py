@@ -15,9 +15,10 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import SetParameters
 from rclpy.lifecycle import TransitionCallbackReturn
-from rclpy.parameter import get_parameter_value, parameter_dict_from_yaml_file
+from rclpy.parameter import Parameter, get_parameter_value, parameter_dict_from_yaml_file
 
 from lmpc_walking_ros.core.plans import default_plan
+from lmpc_walking_ros.core.solvers import SOLVERS
 from ros_harness import EPOCH, Harness, finite_reference
 from test_ros_process import ENV, FAST, SCRIPT, wait_for
 
@@ -164,3 +165,25 @@ def test_a_signal_while_a_node_loads_ends_with_code_0(tmp_path):
                               capture_output=True, text=True, timeout=20, env=ENV,
                               preexec_fn=_sigint_default)  # (as in a terminal)
         assert proc.returncode == 0 and 'Traceback' not in proc.stderr, (name, proc.stderr)
+
+
+def test_names_and_choices_as_ros2_param_shows_them():
+    """``ros2 param describe`` of ``solver`` said "a name in core.solvers.SOLVERS" (a user
+    cannot see which); it lists them. An empty or blank ``world_frame`` or ``com_joint_name``
+    (every output's frame_id, the CoM's joint name) was taken; it is refused with the
+    reason, and the node walks on."""
+    h = Harness()
+    try:
+        node = h.node
+        allowed = node.describe_parameter('solver').additional_constraints
+        assert allowed == f'one of: {", ".join(sorted(SOLVERS))}' and 'proxsuite' in allowed
+        h.send_plan(default_plan())
+        h.tick(0)
+        for name, value in (('world_frame', ''), ('world_frame', ' '), ('com_joint_name', ''),
+                            ('left_foot_frame', ' ')):
+            result = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful and 'non-empty' in result.reason, (name, result)
+        assert node.get_parameter('world_frame').value == 'world'
+        assert finite_reference(h.tick(1))
+    finally:
+        h.close()

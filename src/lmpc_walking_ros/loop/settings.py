@@ -221,7 +221,10 @@ class Settings:
         if self.time_budget > period:
             raise InputError(f'time_budget {self.time_budget} s exceeds control_period '
                              f'{period} s')
-        if not (self.left_foot_frame and self.right_foot_frame) or (
+        for name in ('world_frame', 'com_joint_name'):  # (an empty frame_id: no frame)
+            if not getattr(self, name).strip():
+                raise InputError(f'{name} {getattr(self, name)!r} must be a non-empty name')
+        if not (self.left_foot_frame.strip() and self.right_foot_frame.strip()) or (
                 self.left_foot_frame == self.right_foot_frame):
             raise InputError(f'left_foot_frame {self.left_foot_frame!r} and right_foot_frame '
                              f'{self.right_foot_frame!r} must be two non-empty, different names')

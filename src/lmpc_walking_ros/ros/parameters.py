@@ -26,6 +26,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..core.errors import InputError
+from ..core.solvers import SOLVERS
 from ..loop.settings import SPECS, Spec, coerce, default_values, range_error
 from .share import params_file
 
@@ -47,8 +48,11 @@ class StartupParameterError(InputError):
 def descriptor(name: str, spec: Spec | None = None) -> ParameterDescriptor:
     """The descriptor of ``name`` from its spec (default: the generator's table)."""
     spec = spec or SPECS[name]
+    choices = spec.choices
+    if spec is SPECS.get('solver'):  # the backends that import here (``ros2 param describe``)
+        choices = f'one of: {", ".join(sorted(SOLVERS))}'
     d = ParameterDescriptor(name=name, type=ROS_TYPES[spec.type], description=spec.description,
-                            read_only=spec.read_only, additional_constraints=spec.choices)
+                            read_only=spec.read_only, additional_constraints=choices)
     if spec.low is not None and spec.type is float:
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
                                                      to_value=float(spec.high), step=0.0)]
