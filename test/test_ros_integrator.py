@@ -187,3 +187,22 @@ def test_names_and_choices_as_ros2_param_shows_them():
         assert finite_reference(h.tick(1))
     finally:
         h.close()
+
+
+def test_sim_time_without_a_clock_is_told(monkeypatch, capfd):
+    """``use_sim_time`` true and nothing on /clock: the control loop and /diagnostics (ROS
+    time timers) never ran and nothing said why; a WARN now says so once."""
+    from lmpc_walking_ros.ros import node as node_module
+
+    monkeypatch.setattr(node_module, 'CLOCK_WAIT', 0.05)
+    h = Harness()
+    try:
+        said = []
+
+        def told() -> bool:
+            said.append(capfd.readouterr().err)
+            return 'use_sim_time is true and no /clock came in 0.05 s' in ''.join(said)
+
+        assert h.spin_until(told)
+    finally:
+        h.close()

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -41,6 +42,7 @@ from .transitions import GuardedLifecycleNode
 from .visualization import publish_visualization
 
 NODE_NAME = 'walking_pattern_generator'
+CLOCK_WAIT = 5.0  # [s, steady] with use_sim_time and no /clock by then, a WARN
 
 
 class WalkingPatternGenerator(GuardedLifecycleNode):
@@ -75,6 +77,17 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.realtime_outcomes: list[realtime.Outcome] = []  # the last ones applied
         self._latest: References | None = None  # the last references out (reference_markers)
         self._feet_cdr: tuple | None = None  # (feet, stamp, the two messages) made ahead
+        if self.get_parameter('use_sim_time').value:  # silent until /clock: say so once
+            self._clock_wait = self.create_timer(
+                CLOCK_WAIT, self.guarded('clock wait', self._clock_wait_over),
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _clock_wait_over(self) -> None:
+        self.destroy_timer(self._clock_wait)
+        if self.get_clock().now().nanoseconds == 0:
+            self.get_logger().warning(
+                f'use_sim_time is true and no /clock came in {CLOCK_WAIT:g} s: the control '
+                'loop and /diagnostics run on ROS time, and wait for it')
 
     # -- what the tests and tools read ---------------------------------------------------------
 
