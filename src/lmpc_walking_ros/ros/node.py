@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -41,6 +42,7 @@ from .transitions import GuardedLifecycleNode
 from .visualization import publish_visualization
 
 NODE_NAME = 'walking_pattern_generator'
+CLOCK_WAIT = 5.0  # [s, steady] with use_sim_time and no /clock by then, a WARN
 
 
 class WalkingPatternGenerator(GuardedLifecycleNode):
@@ -75,6 +77,17 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self.realtime_outcomes: list[realtime.Outcome] = []  # the last ones applied
         self._latest: References | None = None  # the last references out (reference_markers)
         self._feet_cdr: tuple | None = None  # (feet, stamp, the two messages) made ahead
+        if self.get_parameter('use_sim_time').value:  # silent until /clock: say so once
+            self._clock_wait = self.create_timer(
+                CLOCK_WAIT, self.guarded('clock wait', self._clock_wait_over),
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _clock_wait_over(self) -> None:
+        self.destroy_timer(self._clock_wait)
+        if self.get_clock().now().nanoseconds == 0:
+            self.get_logger().warning(
+                f'use_sim_time is true and no /clock came in {CLOCK_WAIT:g} s: the control '
+                'loop and /diagnostics run on ROS time, and wait for it')
 
     # -- what the tests and tools read ---------------------------------------------------------
 
@@ -177,7 +190,9 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.get_logger().error(f'error in a transition from {state.label}: releasing')
+        stats = self.stats
         self._release()
+        self.stats = stats  # the error stays counted (callback errors, in /diagnostics)
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self) -> None:
@@ -286,6 +301,10 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         if not self.active or self.loop is None:
             return False
         now = self.get_clock().now().nanoseconds if now_ns is None else now_ns
+        last = self.loop.last_tick_ns
+        if last is not None and now < last - self.loop.engine.control_period_ns:
+            self._time_went_back(now, last)
+            return False
         if self.loop.controller is None:
             self._take_in_plan(now)  # nothing walks yet: the first plan can start now
         walked = self.loop.controller.plan if self.loop.controller else None
@@ -325,6 +344,26 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             observe(out.record)
         self.loop_timers.run_due()  # visualisation, diagnostics: with the period ahead
         return True
+
+    def _time_went_back(self, now_ns: int, last_ns: int) -> None:
+        """ROS time went back by more than a control period (a simulator reset, a bag played
+        again): the walk's time axis is gone, and the loop would skip every tick until the
+        clock passed its last instant again, then walk the old plan from there. The walk is
+        dropped as by cleanup and configure (the QP is kept) and the next plan starts anew."""
+        text = (f'ROS time went back by {(last_ns - now_ns) * 1e-9:.3f} s (from '
+                f'{last_ns * 1e-9:.3f} s to {now_ns * 1e-9:.3f} s: a simulator reset?): the walk '
+                'is dropped (plan, time axis, state, safe mode) as by cleanup and configure; '
+                'send a plan')
+        self.get_logger().error(text)
+        self.stats.error(text)
+        old = self.loop
+        pending = old.rebuild.names if old.rebuild.pending else ()
+        old.close()
+        self.loop = WalkingLoop(old.engine, self.settings, on_event=self._on_event)
+        if pending:  # the parameters changed meanwhile are still to be built
+            self.loop.request_rebuild(self.settings, pending)
+        self.inbox = PlanInbox()
+        self._latest = self._feet_cdr = None
 
     def _publish_references(self, out: TickOutput) -> None:
         refs = out.references
