@@ -23,28 +23,49 @@ from ros_harness import EPOCH, Harness, finite_reference
 from test_ros_process import ENV, FAST, SCRIPT, wait_for
 
 
-def test_ros_time_going_back_drops_the_walk():
+def test_ros_time_going_back_drops_the_walk(monkeypatch):
     """A simulator reset sets /clock back: the loop skipped every tick until the clock passed
-    its last instant again (silent, diagnostics OK), then walked the old plan from there. The
-    walk is now dropped as by cleanup and configure, with an ERROR, and a plan stamped on the
-    new time line walks."""
+    its last instant again (silent, diagnostics OK), then walked the old plan from there. Now
+    more than a second back (loop.walking_loop.CLOCK_RESET) the walk is dropped with an
+    ERROR, and a plan stamped on the new time line walks; less far back (a step of the system
+    clock) the loop waits, told by a WARN, and goes on when the clock is past its last
+    instant."""
     h = Harness()
     try:
         node = h.node
+        warned = []
+        real = node.get_logger()
+
+        class Logger:
+            def warning(self, text, throttle_duration_sec=None):
+                warned.append(text)
+                real.warning(text)
+
+            def __getattr__(self, name):
+                return getattr(real, name)
+
+        monkeypatch.setattr(node, 'get_logger', lambda: Logger())
         h.send_plan(default_plan())
-        for k in range(50):
+        for k in range(60):
             h.tick(k)
         n = len(h.got['com_reference'])
+        assert not node.tick(EPOCH + 30 * h.period_ns)  # 0.58 s back: waits
+        assert not node.tick(EPOCH + 31 * h.period_ns)
+        assert [w for w in warned if 'went back' in w] == [
+            'ROS time went back by 0.580 s: no reference until it passes the last control '
+            'instant again']
+        assert finite_reference(h.tick(60))  # past the last instant: the walk goes on
+        assert node.controller is not None
         engine = node.engine
-        assert not node.tick(EPOCH + 10 * h.period_ns)  # 39 periods back
+        assert not node.tick(EPOCH + 5 * h.period_ns)  # 1.1 s back: the walk is dropped
         assert node.epoch_ns is None and node.controller is None and node.engine is engine
         h.spin()
-        assert len(h.got['com_reference']) == n
+        assert len(h.got['com_reference']) == n + 1
         status = h.diagnostics()
         assert status.level == DiagnosticStatus.ERROR
-        assert 'ROS time went back by 0.780 s' in status.message, status.message
-        h.send_plan(default_plan(), start_ns=EPOCH + 10 * h.period_ns)
-        for k in range(10, 20):
+        assert 'ROS time went back by 1.100 s' in status.message, status.message
+        h.send_plan(default_plan(), start_ns=EPOCH + 5 * h.period_ns)
+        for k in range(5, 15):
             assert finite_reference(h.tick(k))
         assert node.controller is not None and node.stats.callback_errors == 0
     finally:

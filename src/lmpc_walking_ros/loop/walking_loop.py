@@ -136,6 +136,7 @@ class WalkingLoop:
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._stale_reported = False
         self._stale_warned: int | None = None  # [ns on the axis] of the last stale WARN
+        self._went_back = False  # ROS time is behind the last instant (told once: a WARN)
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
         self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
         self._points_ahead = PointsAhead()  # the next tick's points and check times, likewise
@@ -622,10 +623,20 @@ class WalkingLoop:
         """Whether ROS time ``now_ns`` is more than ``CLOCK_RESET`` before the last control
         instant (a simulator reset, a bag played again): then the walk is forgotten (the plan,
         the time axis, the state, whose stamps are of the time before) with an ERROR, and the
-        loop waits for a new plan as after configure. Less far back, the loop waits until the
-        clock passes the last instant again."""
+        loop waits for a new plan as after configure. Less far back (a step of the system
+        clock, which the robot did not make), the loop waits until the clock passes the last
+        instant again, told once by a WARN."""
         last = self.last_tick_ns
-        if not now_ns or last is None or now_ns >= last - CLOCK_RESET:  # (0: no clock yet)
+        if not now_ns or last is None:  # (0: no clock yet)
+            return False
+        if now_ns >= last - CLOCK_RESET:
+            if now_ns < last - self.engine.control_period_ns and not self._went_back:
+                self._went_back = True
+                self._report(Level.WARN, Source.LOOP, f'ROS time went back by '
+                             f'{(last - now_ns) * 1e-9:.3f} s: no reference until it passes '
+                             'the last control instant again')
+            elif now_ns >= last:
+                self._went_back = False
             return False
         self._forget_the_walk()
         back = (last - now_ns) * 1e-9

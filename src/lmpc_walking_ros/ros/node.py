@@ -301,10 +301,6 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         if not self.active or self.loop is None:
             return False
         now = self.get_clock().now().nanoseconds if now_ns is None else now_ns
-        last = self.loop.last_tick_ns
-        if last is not None and now < last - self.loop.engine.control_period_ns:
-            self._time_went_back(now, last)
-            return False
         if self.loop.controller is None:
             self._take_in_plan(now)  # nothing walks yet: the first plan can start now
         walked = self.loop.controller.plan if self.loop.controller else None
@@ -344,26 +340,6 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
             observe(out.record)
         self.loop_timers.run_due()  # visualisation, diagnostics: with the period ahead
         return True
-
-    def _time_went_back(self, now_ns: int, last_ns: int) -> None:
-        """ROS time went back by more than a control period (a simulator reset, a bag played
-        again): the walk's time axis is gone, and the loop would skip every tick until the
-        clock passed its last instant again, then walk the old plan from there. The walk is
-        dropped as by cleanup and configure (the QP is kept) and the next plan starts anew."""
-        text = (f'ROS time went back by {(last_ns - now_ns) * 1e-9:.3f} s (from '
-                f'{last_ns * 1e-9:.3f} s to {now_ns * 1e-9:.3f} s: a simulator reset?): the walk '
-                'is dropped (plan, time axis, state, safe mode) as by cleanup and configure; '
-                'send a plan')
-        self.get_logger().error(text)
-        self.stats.error(text)
-        old = self.loop
-        pending = old.rebuild.names if old.rebuild.pending else ()
-        old.close()
-        self.loop = WalkingLoop(old.engine, self.settings, on_event=self._on_event)
-        if pending:  # the parameters changed meanwhile are still to be built
-            self.loop.request_rebuild(self.settings, pending)
-        self.inbox = PlanInbox()
-        self._latest = self._feet_cdr = None
 
     def _publish_references(self, out: TickOutput) -> None:
         refs = out.references
