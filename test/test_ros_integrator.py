@@ -227,3 +227,31 @@ def test_sim_time_without_a_clock_is_told(monkeypatch, capfd):
         assert h.spin_until(told)
     finally:
         h.close()
+
+
+HANGING_TEARDOWN = """
+import time
+import rclpy
+from rclpy.node import Node
+from lmpc_walking_ros.ros import main
+
+main.EXIT_GRACE = 0.2
+
+
+class Hangs(Node):
+    def destroy_node(self):  # as Fast DDS deadlocked destroying a writer (issue 6502)
+        time.sleep(600)
+
+
+raise SystemExit(main.run(lambda: Hangs('hangs'), [], start=lambda node: rclpy.shutdown()))
+"""
+
+
+def test_a_teardown_that_hangs_ends_the_process_anyway():
+    """A node's teardown that never returns (Fast DDS deadlocked in a SIGTERM's teardown,
+    eProsima/Fast-DDS issue 6502, seen from outside): the process still ends, with the code
+    it had and one line on stderr, ``main.EXIT_GRACE`` after the teardown began."""
+    done = subprocess.run([sys.executable, '-c', HANGING_TEARDOWN], capture_output=True,
+                          text=True, env=ENV, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert 'the teardown did not end in 0.2 s' in done.stderr

@@ -17,6 +17,7 @@ import argparse
 import os
 import sys
 import textwrap
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -34,6 +35,11 @@ from .parameters import StartupParameterError
 from .share import params_file
 
 EXIT_BAD_PARAMETERS = 2
+# [s] the teardown (the node's publishers, DDS) may take before the process exits anyway: Fast
+# DDS can deadlock destroying a writer while its event thread checks the peers' liveliness
+# (eProsima/Fast-DDS issue 6502, seen here on a SIGTERM), and a process that does not end
+# keeps a launch waiting for its SIGKILL; the references stopped before the teardown began
+EXIT_GRACE = 3.0
 
 
 def _finalized(node: Node) -> bool:
@@ -141,13 +147,31 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None,
         # the context went down meanwhile (a signal during start-up: rclpy's lifecycle
         # publishes each transition, "publisher's context is invalid"): ending anyway, code 0
     finally:
+        guard = _exit_after(EXIT_GRACE, code)
         if node is not None:
             try:
                 node.destroy_node()
             except Exception:  # noqa: BLE001 - the context may be gone (a signal)
                 pass
         rclpy.try_shutdown()
+        guard.cancel()
     return code
+
+
+def _exit_after(seconds: float, code: int) -> threading.Timer:
+    """End the process with ``code`` unless the timer returned is cancelled within
+    ``seconds`` (a teardown that hangs: ``EXIT_GRACE``), with one line on stderr (the logging
+    may be gone)."""
+
+    def exit_now() -> None:
+        os.write(2, f'[{NODE_NAME}] the teardown did not end in {seconds:g} s (a DDS '
+                 f'deadlock?): exiting with code {code}\n'.encode())
+        os._exit(code)
+
+    timer = threading.Timer(seconds, exit_now)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def first_paragraph(doc: str) -> str:
