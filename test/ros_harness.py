@@ -170,3 +170,24 @@ def reference_state(msg: MultiDOFJointTrajectory, i: int = 0) -> np.ndarray:
 
 def finite_reference(msg: MultiDOFJointTrajectory) -> bool:
     return all(np.all(np.isfinite(reference_state(msg, i))) for i in range(len(msg.points)))
+
+
+def logged_at(node, monkeypatch, level: str) -> list[tuple[str, float | None]]:
+    """What ``node`` logs at ``level`` ('info', 'warning', 'error') from now on, as (text,
+    throttle_duration_sec) pairs: what reaches the log, throttling included (each line still
+    goes to the real logger)."""
+    logged: list[tuple[str, float | None]] = []
+    real = node.get_logger()
+
+    class Logger:
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+    def log(text, throttle_duration_sec=None):
+        logged.append((text, throttle_duration_sec))
+        getattr(real, level)(text)
+
+    logger = Logger()
+    setattr(logger, level, log)
+    monkeypatch.setattr(node, 'get_logger', lambda: logger)
+    return logged

@@ -19,7 +19,7 @@ from rclpy.parameter import Parameter, get_parameter_value, parameter_dict_from_
 
 from lmpc_walking_ros.core.plans import default_plan
 from lmpc_walking_ros.core.solvers import SOLVERS
-from ros_harness import EPOCH, Harness, finite_reference
+from ros_harness import EPOCH, Harness, finite_reference, logged_at
 from test_ros_process import ENV, FAST, SCRIPT, wait_for
 
 
@@ -33,25 +33,14 @@ def test_ros_time_going_back_drops_the_walk(monkeypatch):
     h = Harness()
     try:
         node = h.node
-        warned = []
-        real = node.get_logger()
-
-        class Logger:
-            def warning(self, text, throttle_duration_sec=None):
-                warned.append(text)
-                real.warning(text)
-
-            def __getattr__(self, name):
-                return getattr(real, name)
-
-        monkeypatch.setattr(node, 'get_logger', lambda: Logger())
+        warned = logged_at(node, monkeypatch, 'warning')
         h.send_plan(default_plan())
         for k in range(60):
             h.tick(k)
         n = len(h.got['com_reference'])
         assert not node.tick(EPOCH + 30 * h.period_ns)  # 0.58 s back: waits
         assert not node.tick(EPOCH + 31 * h.period_ns)
-        assert [w for w in warned if 'went back' in w] == [
+        assert [w for w, _ in warned if 'went back' in w] == [
             'ROS time went back by 0.580 s: no reference until it passes the last control '
             'instant again']
         assert finite_reference(h.tick(60))  # past the last instant: the walk goes on

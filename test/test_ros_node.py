@@ -17,7 +17,7 @@ from lmpc_walking_ros.core.simulation import Push, initial_state
 from lmpc_walking_ros.core.solvers import SolverStatus
 from lmpc_walking_ros.ros import conversions as cv
 from lmpc_walking_ros.ros.sim_robot import SimulatedRobot
-from ros_harness import EPOCH, Harness, finite_reference, reference_state
+from ros_harness import EPOCH, Harness, finite_reference, logged_at, reference_state
 
 
 @pytest.fixture
@@ -495,18 +495,7 @@ def test_a_plan_refused_again_for_the_same_reason_is_counted_not_logged_each_tim
     plan = default_plan()
     h.send_plan(msg=cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10))
     h.tick(0)
-    logged = []
-    real = h.node.get_logger()
-
-    class Logger:  # what reaches the log, throttling included
-        def error(self, text, throttle_duration_sec=None):
-            logged.append((text, throttle_duration_sec))
-            real.error(text)
-
-        def __getattr__(self, name):
-            return getattr(real, name)
-
-    monkeypatch.setattr(h.node, 'get_logger', lambda: Logger())
+    logged = logged_at(h.node, monkeypatch, 'error')
     stale = cv.path_from_plan(shifted(plan, 3, dx=0.001), EPOCH, 'world', stamp=EPOCH + 5)
     for k in range(1, 5):
         h.send_plan(msg=stale)
@@ -523,18 +512,7 @@ def test_plans_taken_in_a_stream_are_logged_at_most_once_a_second(harness, monke
     plan = default_plan()
     h.send_plan(msg=cv.path_from_plan(plan, EPOCH, 'world', stamp=EPOCH + 10))
     h.tick(0)
-    logged = []
-    real = h.node.get_logger()
-
-    class Logger:  # what reaches the log, throttling included
-        def info(self, text, throttle_duration_sec=None):
-            logged.append((text, throttle_duration_sec))
-            real.info(text)
-
-        def __getattr__(self, name):
-            return getattr(real, name)
-
-    monkeypatch.setattr(h.node, 'get_logger', lambda: Logger())
+    logged = logged_at(h.node, monkeypatch, 'info')
     for k in range(1, 5):
         moved = shifted(plan, 3, dx=0.001 * k)
         h.send_plan(msg=cv.path_from_plan(moved, EPOCH, 'world', stamp=EPOCH + 10 + k))
