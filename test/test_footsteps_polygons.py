@@ -182,3 +182,34 @@ def test_edge_ids_read_as_vertex_pairs_and_hash_as_ints():
         EdgeId((-1, 0), (0, 0))
     poly = foot_polygon(7, foot_corners(0.0, 0.0, 0.0, FOOT))
     assert [tuple(ei) for ei in poly.edge_ids] == [((7, c), (7, (c + 1) % 4)) for c in range(4)]
+
+
+def test_a_replanned_schedule_reuses_the_polygons_of_its_unchanged_footsteps():
+    """A plan with its last footstep moved (a planner in a loop): the phases on the footsteps
+    it kept have the very polygons of the plan before (``polygons.MADE_POLYGONS``: none made
+    again), the others new ones; every polygon is the one the plain construction makes."""
+    import dataclasses
+
+    from lmpc_walking_ros.core import polygons
+
+    plan = walking_plan(12)
+    last = len(plan) - 1
+    moved = FootstepPlan([dataclasses.replace(s, x=s.x + 0.001) if i == last else s
+                          for i, s in enumerate(plan.footsteps)])
+    before, after = SupportSchedule(plan, 0.1, FOOT), SupportSchedule(moved, 0.1, FOOT)
+    for j in range(len(after.phases)):
+        p, q = before.phase(j), after.phase(j)
+        on_last = q.step == last  # (a double support stands on footsteps step - 1, step)
+        assert (q.polygon is p.polygon) is not on_last
+        corners = {i: foot_corners(s.x, s.y, s.yaw, FOOT)
+                   for i, s in enumerate(moved.footsteps) if i in (q.step - 1, q.step)}
+        if q.kind == 'single':
+            plain = polygons.Polygon.from_vertices(
+                corners[q.step], tuple((q.step, c) for c in range(4)))
+        else:
+            plain = polygons._hull_polygon.__wrapped__(
+                tuple((i, c.tobytes()) for i, c in corners.items()))
+        assert q.polygon.edge_ids == plain.edge_ids
+        for a, b in ((q.polygon.vertices, plain.vertices), (q.polygon.normals, plain.normals),
+                     (q.polygon.offsets, plain.offsets)):
+            np.testing.assert_array_equal(a, b)

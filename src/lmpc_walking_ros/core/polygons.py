@@ -7,7 +7,7 @@ vertex ids, so that a constraint keeps its identity from one preview window to t
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -107,15 +107,35 @@ def foot_corners(x: float, y: float, yaw: float, foot: FootGeometry) -> Array:
     return local @ R.T + np.array([x, y])
 
 
+# Polygons made, by their footsteps' indices and corners (a Polygon is immutable): a plan
+# replanned at every tick (a planner in a loop) keeps most of its footsteps, and each new
+# plan's support schedule would otherwise make every phase's polygon again (a convex hull
+# about 0.1 ms: about 2 ms a plan on the default walk)
+MADE_POLYGONS = 512
+
+
 def foot_polygon(index: int, corners: Array) -> Polygon:
     """The rotated sole rectangle of footstep ``index`` (4 edges)."""
-    return Polygon.from_vertices(corners, tuple((index, c) for c in range(4)))
+    return _foot_polygon(index, np.ascontiguousarray(corners, dtype=float).tobytes())
 
 
 def hull_polygon(feet: dict[int, Array]) -> Polygon:
     """Convex hull of several soles (double support: about 6 edges, up to 8 when rotated)."""
-    ids = [(i, c) for i, corners in feet.items() for c in range(len(corners))]
-    points = np.concatenate(list(feet.values()), axis=0)
+    return _hull_polygon(tuple((i, np.ascontiguousarray(c, dtype=float).tobytes())
+                               for i, c in feet.items()))
+
+
+@lru_cache(maxsize=MADE_POLYGONS)
+def _foot_polygon(index: int, corners: bytes) -> Polygon:
+    return Polygon.from_vertices(np.frombuffer(corners).reshape(4, 2),
+                                 tuple((index, c) for c in range(4)))
+
+
+@lru_cache(maxsize=MADE_POLYGONS)
+def _hull_polygon(feet: tuple[tuple[int, bytes], ...]) -> Polygon:
+    soles = [np.frombuffer(corners).reshape(-1, 2) for _, corners in feet]
+    ids = [(i, c) for (i, _), sole in zip(feet, soles, strict=True) for c in range(len(sole))]
+    points = np.concatenate(soles, axis=0)
     hull = ConvexHull(points)  # 2-D: vertices come counter-clockwise
     order = hull.vertices
     return Polygon.from_vertices(points[order], tuple(ids[k] for k in order))
