@@ -1,5 +1,5 @@
 """The rate benchmark's measurement runs (short runs; their figures are not checked), with its
-options: parameter variants, rebuilds during the run, per-tick records."""
+options: parameter variants, rebuilds during the run, replanning, per-tick records."""
 
 from __future__ import annotations
 
@@ -54,3 +54,12 @@ def test_driven_ticks_back_to_back_or_paced(mode):
     if mode == 'paced':  # a period between tick starts, not back to back
         assert row['period_ms']['p50'] > 2.5
 
+
+
+def test_replanning_during_a_run():
+    """``--replan-rate``: the plan sent again at that rate, each one received by the node (its
+    last footstep moved and back: no copy of the plan in use), and the walk goes on."""
+    row = bench_node.measure('single', 50.0, 1.0, None, replan_rate=20.0)
+    assert row['replans']['sent'] >= 5
+    assert row['replans']['received'] >= row['replans']['sent']  # (and the first plan)
+    assert row['fallback_ticks'] == 0 and row['ticks'] >= 2

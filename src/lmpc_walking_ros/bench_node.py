@@ -23,7 +23,8 @@ Every figure is read off the node's per-tick records (``node.tick_observers``).
     lmpc-walking-bench-node [--duration 60] [--rate 200] [--executors single,events]
                             [--loads idle,busy,busy2] [--solver proxsuite]
                             [--variants 'shipped;name=value,...'] [--rounds 1]
-                            [--rebuild-every 0] [--records DIR] [--json out/bench_node.json]
+                            [--rebuild-every 0] [--replan-rate 0] [--records DIR]
+                            [--json out/bench_node.json]
     lmpc-walking-bench-node --encoders     # the CDR encoders against message objects
 """
 
@@ -38,6 +39,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -70,10 +72,12 @@ def parse_overrides(text: str) -> dict:
 
 def measure(executor_name: str, rate: float, duration: float, solver: str | None,
             overrides: dict | None = None, rebuild_every: float = 0.0,
-            records: Path | None = None) -> dict:
+            records: Path | None = None, replan_rate: float = 0.0) -> dict:
     """One run in this process: the node ticking at ``rate`` for ``duration`` seconds, with
     parameter ``overrides``; with ``rebuild_every`` > 0, a rebuild parameter (``alpha``)
-    changed that often from the executor's thread, as a ``ros2 param set`` would arrive. The
+    changed that often from the executor's thread, as a ``ros2 param set`` would arrive; with
+    ``replan_rate`` > 0, the plan sent again that often (not in the driven mode), its last
+    footstep moved by 1 mm one way and back, as a planner replanning in a loop would. The
     figures are the per-tick records' timing (``loop.record.TickTiming``); ``records`` gets
     every tick's record as CSV (the wire fields, ``loop.record.NAMES``)."""
     import gc
@@ -81,6 +85,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
     import rclpy
     from rclpy.parameter import Parameter
 
+    from .core.footsteps import FootstepPlan
     from .core.plans import walking_plan
     from .ros import conversions as cv
     from .ros.interface import FOOTSTEP_PLAN
@@ -134,7 +139,20 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         steps = math.ceil((duration + 5.0) / 0.8)
         assert node.start()  # then the plan, starting now (configure takes a while)
         now = DRIVEN_EPOCH if driven else node.get_clock().now().nanoseconds
-        pub.publish(cv.path_from_plan(walking_plan(steps), now, 'world'))
+        plan = walking_plan(steps)
+        pub.publish(cv.path_from_plan(plan, now, 'world'))
+        replans = [0]
+        if replan_rate > 0.0:
+            last = plan.footsteps[-1]
+            moved = [FootstepPlan([*plan.footsteps[:-1], replace(last, x=last.x + dx)])
+                     for dx in (0.001, 0.0)]
+
+            def replan() -> None:
+                replans[0] += 1
+                pub.publish(cv.path_from_plan(moved[replans[0] % 2], now, 'world',
+                                              stamp=publisher.get_clock().now().nanoseconds))
+
+            publisher.create_timer(1.0 / replan_rate, replan)
         warm_until = time.perf_counter() + 1.0
         while time.perf_counter() < warm_until:
             executor.spin_once(timeout_sec=0.05)
@@ -178,6 +196,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         finally:
             gc.callbacks.remove(on_gc)
         realtime = [o.text for o in node.realtime_outcomes]
+        plans_received = node.received[FOOTSTEP_PLAN.name]
         executor.shutdown()
         node.destroy_node()
         publisher.destroy_node()
@@ -187,6 +206,7 @@ def measure(executor_name: str, rate: float, duration: float, solver: str | None
         rows.write_csv(records)
     out = figures(rows, executor_name, rate, duration, solver, values, realtime, swaps,
                   requests)
+    out['replans'] = {'sent': replans[0], 'received': plans_received}
     out['gc'] = {'collections': [sum(g == k for g, _ in pauses) for k in range(3)],
                  'longest_ms': 1e3 * max((d for _, d in pauses), default=0.0),
                  'total_ms': 1e3 * sum(d for _, d in pauses)}
@@ -352,7 +372,7 @@ LOADS = {'idle': 0, 'busy': 1, 'busy2': 2}  # busy-loop processes beside the nod
 
 def run_one(executor: str, rate: float, duration: float, load: str, solver: str | None,
             variant: str = 'shipped', rebuild_every: float = 0.0,
-            records: Path | None = None) -> dict:
+            records: Path | None = None, replan_rate: float = 0.0) -> dict:
     """A fresh process for the run, with the ``variant``'s parameter overrides; busy-loop
     processes beside it as ``load`` says (``busy``: one, the other core; ``busy2``: two)."""
     # the busy loops, and the VM's stalls seen beside the node (stall_watch.py)
@@ -360,7 +380,7 @@ def run_one(executor: str, rate: float, duration: float, load: str, solver: str 
         out = subprocess.run(
             [sys.executable, '-m', 'lmpc_walking_ros.bench_node', '--child', executor,
              '--rate', str(rate), '--duration', str(duration), '--set', variant,
-             '--rebuild-every', str(rebuild_every)]
+             '--rebuild-every', str(rebuild_every), '--replan-rate', str(replan_rate)]
             + (['--solver', solver] if solver else [])
             + (['--records', str(records)] if records else []),
             capture_output=True, text=True, timeout=duration + 120,
@@ -480,6 +500,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--rebuild-every', type=float, default=0.0,
                         help='change a rebuild parameter (alpha) this often [s] and report '
                         "the loop's period during the rebuilds")
+    parser.add_argument('--replan-rate', type=float, default=0.0,
+                        help='send the plan again at this rate [Hz], its last footstep moved '
+                        'by 1 mm and back (a planner in a loop); 0: once')
     parser.add_argument('--records', type=Path, default=None,
                         help="a directory: every run's per-tick records as CSV")
     parser.add_argument('--json', type=Path, default=None)
@@ -500,7 +523,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         print(json.dumps(measure(args.child, args.rate, args.duration, args.solver,
                                  parse_overrides(args.set), args.rebuild_every,
-                                 args.records)))
+                                 args.records, args.replan_rate)))
         return 0
     # a SIGTERM (kill) ends the run through its finally blocks: the busy loops go with it
     signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
@@ -518,7 +541,8 @@ def main(argv: list[str] | None = None) -> int:
                            f'{variant.replace("=", "").replace(",", "_")}.csv'
                            if args.records else None)
                     rows.append(run_one(executor, args.rate, args.duration, load,
-                                        args.solver, variant, args.rebuild_every, csv))
+                                        args.solver, variant, args.rebuild_every, csv,
+                                        args.replan_rate))
                     rows[-1]['idle_before'] = idle
                     rows[-1]['started'] = time.strftime('%Y-%m-%d %H:%M:%S')
                     print(markdown(rows[-1:]).splitlines()[-1], flush=True)
@@ -531,6 +555,10 @@ def main(argv: list[str] | None = None) -> int:
           'the tick started after its instant; prepare, gc: after the publish):\n\n'
           + parts_markdown(rows), end='')
     print('\nGarbage collections:\n\n' + gc_markdown(rows), end='')
+    if args.replan_rate > 0:
+        print(f'\nReplanning at {args.replan_rate:g} Hz: plans sent / received by the node: '
+              + ', '.join(f'{r["variant"]} {r["load"]} {r["replans"]["sent"]} / '
+                          f'{r["replans"]["received"]}' for r in rows))
     if args.rebuild_every > 0:
         print('\nRebuilds (a change of alpha every '
               f'{args.rebuild_every:g} s):\n\n' + rebuild_markdown(rows), end='')
