@@ -24,6 +24,7 @@ HEADER = b'\x00\x01\x00\x00'  # CDR, little endian
 NS = 1_000_000_000
 _U32 = struct.Struct('<I')
 _TIME = struct.Struct('<iI')
+STAMP = slice(len(HEADER), len(HEADER) + _TIME.size)  # a leading Header's stamp (sec, nanosec)
 _DOUBLES = [struct.Struct(f'<{n}d') for n in range(8)]  # the sizes the encoders write
 
 
@@ -111,10 +112,17 @@ def _read_string(buf: bytes, offset: int) -> tuple[str, int]:
 def header_stamp(buf: bytes) -> int:
     """The stamp [ns] of a serialized message that starts with a ``std_msgs/Header`` (0 if
     the bytes are too short or not little-endian CDR: no stamp to order it by)."""
-    if len(buf) < 12 or buf[:2] != HEADER[:2]:
+    if len(buf) < STAMP.stop or buf[:2] != HEADER[:2]:
         return 0
-    sec, nsec = _TIME.unpack_from(buf, 4)
+    sec, nsec = _TIME.unpack_from(buf, STAMP.start)
     return sec * NS + nsec
+
+
+def same_but_stamp(a: bytes, b: bytes) -> bool:
+    """Whether two serialized messages that start with a ``std_msgs/Header`` differ at most
+    in its stamp."""
+    return (len(a) == len(b) and a[:STAMP.start] == b[:STAMP.start]
+            and a[STAMP.stop:] == b[STAMP.stop:])
 
 
 def read_path(buf: bytes) -> tuple[int, str, NDArray[np.int64], NDArray[np.float64]]:

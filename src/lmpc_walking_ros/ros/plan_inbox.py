@@ -25,7 +25,7 @@ class PlanInbox:
         plan: re-taking it at every tick reset the solver's warm start)."""
         stamp = cdr.header_stamp(data)
         self.renewed = 0
-        if walking and self._in_use is not None and _same_plan(data, self._in_use):
+        if walking and self._in_use is not None and cdr.same_but_stamp(data, self._in_use):
             self.renewed = stamp  # (the caller judges later plans' stamps against it)
             return True
         dropped = self._waiting is not None
@@ -49,12 +49,3 @@ class PlanInbox:
             self._in_use = self._offered
         self._offered = None
 
-
-_STAMP = slice(4, 12)  # the header stamp's bytes, after the CDR encapsulation (cdr.py)
-
-
-def _same_plan(a: bytes, b: bytes) -> bool:
-    """Whether two serialized plans differ at most in their header stamp (the same frame,
-    footsteps and touchdown stamps)."""
-    return (len(a) == len(b) and a[:_STAMP.start] == b[:_STAMP.start]
-            and a[_STAMP.stop:] == b[_STAMP.stop:])
