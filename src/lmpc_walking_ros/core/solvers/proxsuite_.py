@@ -111,6 +111,11 @@ _NO_PINS = np.zeros(0)
 _NO_PINS.setflags(write=False)
 
 
+def _accepted(status, z: np.ndarray, dual_tol: float) -> bool:
+    """A warm solve is accepted: SOLVED with no multiplier z below -dual_tol."""
+    return status == _SOLVED and _MIN(z, initial=0.0) >= -dual_tol
+
+
 @dataclass(frozen=True)
 class ProxsuiteSettings:
     eps_abs: float = 1e-9  # residual tolerance (absolute; eps_rel = 0)
@@ -456,8 +461,8 @@ class ProxsuiteSolver:
                 info = slot.res_info
                 iterations += info.iter
                 zk = slot.res_z[:k]
-                if info.status == _SOLVED and _MIN(zk, initial=0.0) >= -st.dual_tol:
-                    break  # accepted (the rule of ``_accepted``)
+                if _accepted(info.status, zk, st.dual_tol):
+                    break
             else:
                 return None, iterations  # rejected twice
             U = slot.res_x.copy()  # (a view of the object's buffer)
@@ -494,13 +499,8 @@ class ProxsuiteSolver:
         ps.max_iter_in = min(max_iter, _MAX_ITER_IN)
         ps.mu_min_in = mu_min_in
         solver.solve(U, None, z)
-        return self._accepted(solver.results)
-
-    def _accepted(self, res, rows: int | None = None) -> bool:
-        """A warm solve is accepted: SOLVED with no multiplier (of its first ``rows`` rows, or
-        all) below -dual_tol."""
-        z = res.z if rows is None else res.z[:rows]
-        return res.info.status == _SOLVED and float(z.min(initial=0.0)) >= -self.settings.dual_tol
+        res = solver.results
+        return _accepted(res.info.status, res.z, self.settings.dual_tol)
 
     def _solve_cold(self, solver) -> None:
         ps = solver.settings
