@@ -27,12 +27,12 @@ setup(
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
-            'lmpc-walking-demo = lmpc_walking_ros.demo:main',
-            'lmpc-walking-bench = lmpc_walking_ros.bench:main',
+            'lmpc-walking-demo = lmpc_walking_ros.demo.main:main',
+            'lmpc-walking-bench = lmpc_walking_ros.bench.main:main',
             'walking_pattern_generator = lmpc_walking_ros.ros.entry:walking_pattern_generator',
             'default_plan_publisher = lmpc_walking_ros.ros.entry:default_plan_publisher',
-            'lmpc-walking-bench-node = lmpc_walking_ros.bench_node:main',
-            'lmpc-walking-soak = lmpc_walking_ros.soak:main',
+            'lmpc-walking-bench-node = lmpc_walking_ros.bench.node:main',
+            'lmpc-walking-soak = lmpc_walking_ros.bench.soak:main',
             'velocity_footstep_planner = lmpc_walking_ros.ros.entry:velocity_footstep_planner',
             'simulated_robot = lmpc_walking_ros.ros.entry:simulated_robot',
         ],

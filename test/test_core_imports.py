@@ -14,8 +14,8 @@ PACKAGE = Path(lmpc_walking_ros.__file__).parent
 CORE, LOOP = PACKAGE / 'core', PACKAGE / 'loop'
 FORBIDDEN = ('rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'ament_index_python')
 # the layer of each part of the package; a module imports only from its own layer or below
-LAYERS = {'core': 0, 'loop': 1, 'ros': 2}
-SCRIPTS = 3  # the modules at the package's top (demo, benchmarks, plotting, ...)
+LAYERS = {'core': 0, 'loop': 1, 'ros': 2, 'bench': 3, 'demo': 3}
+SCRIPTS = 3  # the scripts' sub-packages: benchmarks (bench) and demos (demo)
 
 
 def _imported_modules(path: Path) -> set[str]:
@@ -41,7 +41,14 @@ def _layer(module: str) -> int:
     parts = module.split('.')
     if len(parts) < 2 or parts[0] != 'lmpc_walking_ros' or parts[1] == '__init__':
         return -1
-    return LAYERS.get(parts[1], SCRIPTS)
+    return LAYERS[parts[1]]  # (a module outside the layers: a KeyError names it)
+
+
+def test_the_package_top_holds_only_its_layers():
+    """Every module lives in a layer's sub-package; the top holds ``__init__.py`` only."""
+    assert sorted(p.name for p in PACKAGE.glob('*.py')) == ['__init__.py']
+    subpackages = {p.name for p in PACKAGE.iterdir() if (p / '__init__.py').exists()}
+    assert subpackages == set(LAYERS)
 
 
 @pytest.mark.parametrize('root', [CORE, LOOP], ids=['core', 'loop'])
