@@ -65,7 +65,7 @@ def hold_after_a_push(lp: WalkingLoop):
     sideways: the loop holds from 1.2 s; returns the state before the push."""
     lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
     walk(lp, 0.0, 1.2, track=True)
-    good = lp._measured[1].copy()
+    good = lp.robot.measured.state.copy()
     bad = good.copy()
     bad[1, 1] += 0.5
     lp.offer_state(bad, ns(1.2), 'world')
@@ -163,7 +163,7 @@ def test_a_push_the_footsteps_cannot_absorb_holds_instead_of_diverging(engine, p
     try:
         lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
         walk(lp, 0.0, 1.2, track=True)  # t = 1.2 s: single support on footstep 1
-        state = lp._measured[1].copy()
+        state = lp.robot.measured.state.copy()
         state[1, 1] += push
         lp.offer_state(state, ns(1.2), 'world')
         outs = walk(lp, 1.2, 2.0, track=True)

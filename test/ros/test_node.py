@@ -429,7 +429,8 @@ def test_floods_keep_the_newest_and_take_in_one_plan_per_tick(harness):
         swapped = 0.001 * (20 * k - 1) if k > 1 else 0.0  # the newest of the previous burst
         assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + swapped)
     assert h.node.stats.refused == 0
-    assert h.node.loop._measured[0] == EPOCH + 3 * h.period_ns - 1  # the newest state
+    newest = h.node.loop.robot.measured.stamp_ns  # the newest state
+    assert newest == EPOCH + 3 * h.period_ns - 1
     assert [r['open_loop'] for r in h.records()[1:]] == [0.0, 0.0, 0.0]
     h.tick(4)
     assert h.node.controller.plan[3].x == pytest.approx(plan[3].x + 0.079)

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.controller import ControlStep, RecedingHorizonController, check_state
+from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
 from ..core.feet import FootTrajectories, SwingTable
 from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
@@ -48,10 +47,8 @@ from .rebuild import Rebuild, RebuildError
 from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
 from .safety import Hold, Monitor, Safety, hold_at, same_feet
 from .settings import Settings
+from .state import RobotState
 
-MAX_MODEL_GAP = 50  # [control periods] the open-loop model is not extrapolated further
-JERK_HISTORY = 400  # [control periods] of applied jerks kept (2 s at 5 ms: any state_timeout)
-STALE_WARN_EVERY = 1_000_000_000  # [ns] at most one stale-state WARN in this long
 CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forgets the walk
 
 
@@ -124,18 +121,10 @@ class WalkingLoop:
         self.monitor = Monitor(self.engine.params.lip)
         self._rejoin: tuple | None = None  # after a pause: the support it was on
         self._margin: float | None = None  # capture-point margin checked at this tick
-        self._measured: tuple[int, Array] | None = None  # (stamp [ns], state)
-        self._model: Array | None = None  # own model: state at _model_t
-        self._model_t: int | None = None  # [ns] on the axis
-        self.jerk = np.zeros(2)  # the jerk applied since the last control instant
-        # the jerks applied from each recent control instant [ns on the axis], newest last: a
-        # state older than a period is brought to the instant through them
-        self._jerks: deque[tuple[int, Array]] = deque(maxlen=JERK_HISTORY)
+        self.robot = RobotState()  # the measured state, the model, the jerks (state.py)
         self._last_t: int | None = None  # last control instant ticked [ns on the axis]
         self.last_step: ControlStep | None = None  # the last window whose references went out
         self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
-        self._stale_reported = False
-        self._stale_warned: int | None = None  # [ns on the axis] of the last stale WARN
         self._went_back = False  # ROS time is behind the last instant (told once: a WARN)
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
         self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
@@ -163,9 +152,7 @@ class WalkingLoop:
         """Build the engine for ``settings`` on the worker; the tick swaps it in at a window
         start (``names``: the parameters changed, for the reports)."""
         plan = self.controller.plan if self.controller else None
-        warm = None
-        if plan is not None and self._model is not None and self._model_t is not None:
-            warm = (self._model_t * 1e-9, self._model.copy())
+        warm = self.robot.warm_start() if plan is not None else None
         self.rebuild.request(settings, names, plan, warm)
         self._report(Level.INFO, Source.PARAMETERS,
                      f'rebuilding the QP for {", ".join(self.rebuild.names)} off the loop')
@@ -175,7 +162,7 @@ class WalkingLoop:
         where the loop re-joins the plan only if the robot can follow it (``safety.py``)."""
         if self.controller is not None and self._last_t is not None:
             self._rejoin = on_ground(self.controller.schedule, self._last_t * 1e-9)
-        self._model_t = None
+        self.robot.model_t = None
         self._last_t = None
 
     def close(self) -> None:
@@ -185,6 +172,11 @@ class WalkingLoop:
         """The plan in use and the one offered next (what a parameter change must fit)."""
         out = [self.controller.plan] if self.controller is not None else []
         return out + ([self._pending.plan] if self._pending is not None else [])
+
+    @property
+    def jerk(self) -> Array:
+        """The jerk applied since the last control instant."""
+        return self.robot.jerk
 
     @property
     def last_tick_ns(self) -> int | None:
@@ -277,57 +269,16 @@ class WalkingLoop:
         support polygon at its stamp is refused (the last good state stays in force); its age
         is judged at the tick."""
         self._clock_went_back(now_ns)
-        reason = self._frame_error(frame_id)
-        if reason:
+        walked = self.controller is not None and self.hold is None
+        # (in hold the robot stands where its own controller caught it, not on the plan's
+        # support at the stamp: a resume and a new plan judge the state where they use it)
+        reason = self._frame_error(frame_id) or self.robot.offer(
+            state, stamp_ns, height, now_ns, self.last_tick_ns, self.settings,
+            self.engine.params.lip.com_height, self.engine.control_period_ns,
+            self.controller.schedule if walked else None, self.epoch_ns)
+        if reason is not None:
             return self._refuse(Source.STATE, reason)
-        try:
-            state = check_state(np.array(state, dtype=float))
-        except InputError as exc:
-            return self._refuse(Source.STATE, str(exc))
-        stamp = int(stamp_ns)
-        if not stamp:  # (its age would be the ROS time itself: stale, or judged far away)
-            return self._refuse(Source.STATE, 'not stamped (header.stamp 0): stamp it with the '
-                                'estimation time')
-        cfg = self.settings
-        last = max(self.last_tick_ns or 0, now_ns or 0) or None  # (0: no clock yet)
-        if last is not None and stamp > last + 2 * self.engine.control_period_ns:
-            what = ('the last control instant' if last == self.last_tick_ns
-                    else "the node's clock")
-            return self._refuse(Source.STATE, f'stamped {(stamp - last) * 1e-9:.4f} s after '
-                                f'{what}: in the future')
-        if self._measured is not None and stamp < self._measured[0]:
-            return self._refuse(Source.STATE, f'out of order: stamped '
-                                f'{(self._measured[0] - stamp) * 1e-9:.4f} s before the state '
-                                'in force')
-        h = self.engine.params.lip.com_height
-        if height is not None and not abs(height - h) <= cfg.com_height_tolerance:
-            return self._refuse(Source.STATE, f'CoM height {height:.3f} m is not com_height '
-                                f'{h:g} m (com_height_tolerance {cfg.com_height_tolerance:g}'
-                                ' m)')
-        if self.controller is not None and self.epoch_ns is not None and self.hold is None:
-            # (in hold the robot stands where its own controller caught it, not on the plan's
-            # support at the stamp: a resume and a new plan judge the state where they use it)
-            support = self.controller.schedule.phase_at((stamp - self.epoch_ns) * 1e-9)
-            far = -float(support.polygon.margin(state[0]))
-            if not far <= cfg.max_com_distance:
-                return self._refuse(Source.STATE, f'CoM ({state[0, 0]:.3f}, {state[0, 1]:.3f})'
-                                    f' m is {far:.3f} m from the support {support.label} '
-                                    f'(max_com_distance {cfg.max_com_distance:g} m)')
-        self._measured = (stamp, state)
         return None
-
-    def _fresh_state(self, t_ns: int, epoch_ns: int | None = None) -> Array | None:
-        """The measured state brought to the control instant t_ns, if state feedback is on
-        and it is fresh (neither stale nor from the future), else None."""
-        cfg = self.settings
-        if not cfg.state_feedback or self._measured is None:
-            return None
-        stamp, state = self._measured
-        age_ns = (self._epoch() if epoch_ns is None else epoch_ns) + t_ns - stamp
-        if age_ns < -self.engine.control_period_ns or age_ns > cfg.state_timeout * 1e9:
-            return None
-        return self._bring(state, stamp - (self._epoch() if epoch_ns is None else epoch_ns),
-                           t_ns)
 
     def _epoch(self) -> int:
         if self.epoch_ns is not None:
@@ -355,14 +306,14 @@ class WalkingLoop:
         if cand.controller is not None:
             self.controller = cand.controller
             self.epoch_ns = cand.epoch_ns
-            self._model = None  # at rest on the new plan's initial stance
+            self.robot.model = None  # at rest on the new plan's initial stance
             self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height,
                                          self._feet_table(cand))
         else:
             self.controller.set_plan(cand.schedule)
             self.feet.retarget(self.controller.schedule, t, table=self._feet_table(cand))
             if self.hold is not None and not measured:
-                self._model = None  # at rest on the new plan's initial stance
+                self.robot.model = None  # at rest on the new plan's initial stance
         self._plan_stamp = cand.stamp_ns or self._plan_stamp
         plan = cand.plan
         self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
@@ -390,7 +341,8 @@ class WalkingLoop:
         """
         t = t_ns * 1e-9
         schedule = cand.schedule
-        measured = self._fresh_state(t_ns, cand.epoch_ns)
+        measured = self.robot.fresh(t_ns, cand.epoch_ns, self.settings,
+                                    self.engine.control_period_ns)
         walked = cand.controller is None and self.hold is None  # taking over from a plan
         if walked:
             reason = handover_error(self.controller.schedule, schedule, t,
@@ -401,7 +353,8 @@ class WalkingLoop:
         if measured is not None:
             state, what = measured, 'the measured state'
         elif walked:
-            state, what = self._model_state(t_ns), "the loop's model"
+            state = self.robot.model_state(t_ns, self.controller.schedule)
+            what = "the loop's model"
         else:
             if schedule.index_at(t) != 0:
                 phase = schedule.phase_at(t)
@@ -416,13 +369,6 @@ class WalkingLoop:
                     f'{reason}'), measured is not None
         return None, measured is not None
 
-    def _model_state(self, t_ns: int) -> Array:
-        """The loop's model at t_ns (without moving it)."""
-        if self._model is None:
-            return initial_state(self.controller.schedule)
-        gap = t_ns - (self._model_t if self._model_t is not None else t_ns)
-        return integrate(self._model, self.jerk, gap * 1e-9) if gap > 0 else self._model.copy()
-
     # -- the safe mode (safety.py) -------------------------------------------------------------
 
     @property
@@ -430,8 +376,7 @@ class WalkingLoop:
         return Safety.WALKING if self.hold is None else Safety.HOLDING
 
     def _enter_hold(self, t: float, reason: str) -> None:
-        self.jerk = np.zeros(2)  # nothing is applied from here
-        self._jerks.append((round(t * 1e9), self.jerk))
+        self.robot.stop(round(t * 1e9))  # nothing is applied from here
         if self._resuming is not None:  # this tick's resume refused by its own references:
             # the hold goes on, as it began (since, support), the refusal kept for diagnostics
             self.hold = dataclasses.replace(
@@ -532,90 +477,19 @@ class WalkingLoop:
     # -- the state -----------------------------------------------------------------------------
 
     def _state_at(self, t_ns: int) -> tuple[Array, float | None, LoopMode]:
-        """(state at the control instant, its age [s] or None, mode)."""
-        cfg = self.settings
-        if cfg.state_feedback and self._measured is not None:
-            stamp, state = self._measured
-            age_ns = self.epoch_ns + t_ns - stamp
-            period = self.engine.control_period_ns
-            if age_ns < -period:
-                self._refuse(Source.STATE, f'stamped {-age_ns * 1e-9:.4f} s in the future')
-                self._measured = None
-            elif age_ns <= cfg.state_timeout * 1e9:
-                self._stale_reported = False
-                age = age_ns * 1e-9
-                # the estimate is of time stamp: bring it to the control instant with the jerks
-                # commanded in between
-                state = self._bring(state, stamp - self.epoch_ns, t_ns)
-                if not cfg.measured_acceleration and self._model is not None and (
-                        self.hold is None):  # the references' own acceleration at t_ns
-                    state[2] = self._model_state(t_ns)[2]
-                return state, age, LoopMode.CLOSED_LOOP
-            else:
-                if not self._stale_reported:  # once a stale spell, at most once a second
-                    self._stale_reported = True  # (a 10 Hz estimator: one spell per state)
-                    if self._stale_warned is None or not (
-                            0 <= t_ns - self._stale_warned < STALE_WARN_EVERY):
-                        self._stale_warned = t_ns
-                        self._report(Level.WARN, Source.STATE,
-                                     f'com_state is {age_ns * 1e-9:.3f} s old (state_timeout '
-                                     f'{cfg.state_timeout} s): open loop')
-                return self._model_at(t_ns), age_ns * 1e-9, LoopMode.STATE_STALE
-        mode = LoopMode.NO_STATE if cfg.state_feedback else LoopMode.FEEDBACK_OFF
-        return self._model_at(t_ns), None, mode
-
-    def _bring(self, state: Array, since_ns: int, t_ns: int) -> Array:
-        """``state`` at ``since_ns`` brought to ``t_ns`` (both on the axis) through the jerks
-        applied in between (the newest one before the oldest kept, if older)."""
-        if since_ns >= t_ns:
-            return state.copy()
-        out, t = state, since_ns
-        jerks = self._jerks
-        i = len(jerks)
-        while i > 0 and jerks[i - 1][0] > t:  # the first jerk in force at t
-            i -= 1
-        jerk = jerks[i - 1][1] if i > 0 else (jerks[0][1] if jerks else self.jerk)
-        for j in range(i, len(jerks)):  # (indexed from the near end, not copied)
-            start, nxt = jerks[j]
-            if start >= t_ns:
-                break
-            out = integrate(out, jerk, (start - t) * 1e-9)
-            t, jerk = start, nxt
-        return integrate(out, jerk, (t_ns - t) * 1e-9) if t_ns > t else out.copy()
-
-    def _model_at(self, t_ns: int) -> Array:
-        if self._model is None:
-            self._model = initial_state(self.controller.schedule)
-            self._model_t = t_ns
-        if self._model_t is None or self.hold is not None:
-            self._model_t = t_ns  # (holding: nothing is applied, the model stays as it was)
-        gap = t_ns - self._model_t
-        if gap > MAX_MODEL_GAP * self.engine.control_period_ns and self.last_step is not None:
-            # a long stall (the process was not run): the robot went on with the last
-            # references' preview, so the model follows the last good window's plan to t
-            # (stopping it instead leaves it behind the footsteps, for many windows)
-            t, end = t_ns * 1e-9, float(self.last_step.times[-1])
-            if t > end:  # past its preview (a clock jumping forward): its extrapolation would
-                # be no robot's state (from outside, 563 mm of capture point outside)
-                self._enter_hold(t, f'no tick for {gap * 1e-9:.3f} s, past the last preview '
-                                 f'(it ended at t = {end:.3f} s): nothing says where the robot '
-                                 'is')
-                self._model_t = t_ns
-                return self._model.copy()
-            self._report(Level.WARN, Source.LOOP,
-                         f'no tick for {gap * 1e-9:.3f} s: the model follows the last plan')
-            states, jerks = self.last_step.state_at([t_ns * 1e-9])
-            self._model, self._model_t = states[0].copy(), t_ns
-            self.jerk = jerks[0].copy()
-            return self._model.copy()
-        if gap > MAX_MODEL_GAP * self.engine.control_period_ns or gap < 0:
-            # a clock jump: do not extrapolate the jerk over it
-            self._report(Level.WARN, Source.LOOP,
-                         f'time jumped by {gap * 1e-9:.3f} s: holding the model')
-            self._model_t = t_ns
-            self._model[1:] = 0.0
-            gap = 0
-        return integrate(self._model, self.jerk, gap * 1e-9) if gap else self._model.copy()
+        """(state at the control instant, its age [s] or None, mode), with what its read
+        says reported (``state.py``) and the hold it asks for entered."""
+        read = self.robot.read(t_ns, self.epoch_ns, self.settings, self.engine.control_period_ns,
+                               self.controller.schedule, self.hold is not None, self.last_step)
+        if read.refused is not None:
+            self._refuse(Source.STATE, read.refused)
+        if read.stale is not None:
+            self._report(Level.WARN, Source.STATE, read.stale)
+        if read.jumped is not None:
+            self._report(Level.WARN, Source.LOOP, read.jumped)
+        if read.hold is not None:
+            self._enter_hold(t_ns * 1e-9, read.hold)
+        return read.state, read.age, read.mode
 
     # -- the tick ------------------------------------------------------------------------------
 
@@ -863,10 +737,7 @@ class WalkingLoop:
         if not (finite or all_finite(jerk, ref)):  # (the previews were checked by the caller)
             return None
         first = int(offsets[0])
-        self.jerk = np.array(jerk, dtype=float)  # (a copy)
-        self._jerks.append((t_ns, self.jerk))
-        self._model = ref.copy()
-        self._model_t = t_ns + first
+        self.robot.applied(t_ns, jerk, ref, t_ns + first)
         self._last_refs = (t_ns + first, zmp)
         feet = support = None
         if self.settings.publish_feet:  # the feet at the same instants (core/feet.py)
@@ -878,7 +749,7 @@ class WalkingLoop:
             else:
                 feet, support = sampled
         return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
-                          jerk=self.jerk, zmp=zmp, feet=feet, support=support)
+                          jerk=self.robot.jerk, zmp=zmp, feet=feet, support=support)
 
     # -- visualisation -------------------------------------------------------------------------
 
