@@ -445,7 +445,7 @@ def test_a_noisy_measured_acceleration_can_be_left_to_the_model():
         lp = WalkingLoop(build_engine(settings), settings)
         period = settings.control_period_ns
         assert lp.offer_plan(StampedPlan.of(default_plan(), EPOCH + START), EPOCH) is None
-        sim = LipSimulator(LipParams(), initial_state(lp._pending.schedule), t0=0.0)
+        sim = LipSimulator(LipParams(), initial_state(lp.intake.pending.schedule), t0=0.0)
         robot, rng = Follower(sim), np.random.default_rng(0)
         holds, margin = 0, np.inf
         for k in range(TICKS):
@@ -494,7 +494,7 @@ def test_ros_time_going_back_forgets_the_walk():
                for e in events)
     assert lp.offer_plan(StampedPlan.of(default_plan(), reset + NS, stamp_ns=reset),
                          reset) is None
-    state = stance(lp._pending.schedule)
+    state = stance(lp.intake.pending.schedule)
     assert lp.offer_state(state, reset, 'world', now_ns=reset) is None  # not out of order
     out = lp.tick(reset)
     assert out.references is not None and out.record.mode is LoopMode.CLOSED_LOOP

@@ -18,19 +18,17 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..core.controller import ControlStep, RecedingHorizonController
-from ..core.errors import InputError, LmpcError
-from ..core.feet import FootTrajectories, SwingTable
-from ..core.footsteps import FootstepPlan, SupportSchedule, initial_state
-from ..core.kinematics import check_kinematics
+from ..core.errors import LmpcError
+from ..core.feet import FootTrajectories
+from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array, integrate
 from .engine import Engine
-from .handover import handover_error, on_ground
+from .handover import on_ground
 from .inout import (
     Event,
     Level,
@@ -42,6 +40,7 @@ from .inout import (
     active_edges,
     all_finite,
 )
+from .intake import Intake, frame_error
 from .points import FeetAhead, PointsAhead, sample_feet
 from .rebuild import Rebuild, RebuildError
 from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
@@ -50,23 +49,6 @@ from .settings import Settings
 from .state import RobotState
 
 CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forgets the walk
-
-
-@dataclass(frozen=True, eq=False)
-class _Candidate:
-    """A plan offered, validated and prepared, waiting for the next tick."""
-
-    schedule: SupportSchedule  # with the phases in reach built
-    controller: RecedingHorizonController | None  # a first plan's own controller
-    engine: Engine  # it was prepared for
-    epoch_ns: int  # the time axis it is on
-    stamp_ns: int
-    feet: SwingTable | None = None  # the feet's table of its schedule (core/feet.py)
-    step_height: float = 0.0  # the table's
-
-    @property
-    def plan(self) -> FootstepPlan:
-        return self.schedule.plan
 
 
 def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
@@ -114,8 +96,7 @@ class WalkingLoop:
         """No plan, no time axis, no state: as built (and after ROS time went back)."""
         self.controller: RecedingHorizonController | None = None
         self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
-        self._plan_stamp: int | None = None
-        self._pending: _Candidate | None = None  # the plan offered, prepared
+        self.intake = Intake()  # the plan offered next, the stamp of the one in use (intake.py)
         self.hold: Hold | None = None  # the safe mode (safety.py): no reference published
         self._resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
         self.monitor = Monitor(self.engine.params.lip)
@@ -171,7 +152,8 @@ class WalkingLoop:
     def plans(self) -> list[FootstepPlan]:
         """The plan in use and the one offered next (what a parameter change must fit)."""
         out = [self.controller.plan] if self.controller is not None else []
-        return out + ([self._pending.plan] if self._pending is not None else [])
+        pending = self.intake.pending
+        return out + ([pending.plan] if pending is not None else [])
 
     @property
     def jerk(self) -> Array:
@@ -186,12 +168,6 @@ class WalkingLoop:
 
     # -- inputs --------------------------------------------------------------------------------
 
-    def _frame_error(self, frame_id: str) -> str | None:
-        world = self.settings.world_frame
-        if frame_id and frame_id != world:
-            return f'frame {frame_id!r}, expected {world!r}'
-        return None
-
     def offer_plan(self, plan: StampedPlan, now_ns: int | None = None) -> str | None:
         """Validate and prepare a plan now, off the control path: its frame, stamp, timing
         and kinematic limits, then its support schedule with the phases the preview reaches
@@ -199,64 +175,24 @@ class WalkingLoop:
         the robot can join it then (``_take_plan``). A plan offered before that replaces it.
         Returns the reason it was refused, or None."""
         self._clock_went_back(now_ns)  # (a plan of the time after a reset is judged on it)
-        reason = self._frame_error(plan.frame_id)
-        if reason:
-            return self._refuse(Source.PLAN, reason)
-        if len(plan) < 2:
-            return self._refuse(Source.PLAN, 'empty plan' if not len(plan) else
-                                f'a footstep plan needs at least 2 footsteps, got {len(plan)}')
-        stamp = plan.stamp_ns
-        if self._plan_stamp and stamp and stamp < self._plan_stamp:
-            return self._refuse(Source.PLAN, f'stale: stamped '
-                                f'{(self._plan_stamp - stamp) * 1e-9:.3f} s before the plan '
-                                'in use')
-        start = int(plan.touchdowns_ns[0])
-        if (self.settings.retime_late_plans and now_ns is not None and start < now_ns
-                and not self.walking):
-            plan = plan.shifted(now_ns - start)
-            self._report(Level.WARN, Source.PLAN, f'plan of {len(plan)} footsteps started '
-                         f'{(now_ns - start) * 1e-9:.3f} s ago: re-timed to start now '
-                         '(retime_late_plans)')
-            start = now_ns
-        epoch = self.epoch_ns if self.epoch_ns is not None else start
-        engine = self.engine
-        try:
-            core_plan = plan.on_axis(epoch, engine.params.timing.double_support_duration)
-            check_kinematics(core_plan.array, self.settings.kinematic_limits)
-            t = (now_ns - epoch) * 1e-9 if now_ns is not None else core_plan[0].time
-            # the next control instant, where the tick taking it will be
-            t = max(t // engine.control_period * engine.control_period + engine.control_period,
-                    core_plan[0].time)
-            candidate = self._prepare(core_plan, engine, t)
-            # the capture region's supports for what the next tick checks
-            self.monitor.prepare(candidate[0], t)
-        except InputError as exc:
-            return self._refuse(Source.PLAN, str(exc))
-        h = self.settings.step_height
-        self._pending = _Candidate(candidate[0], candidate[1], engine, epoch, stamp,
-                                   SwingTable.of(candidate[0], h), h)
+        offered = self.intake.offer(plan, now_ns, self.walking, self.epoch_ns, self.engine,
+                                    self.controller, self.monitor, self.settings)
+        if offered.retimed is not None:
+            self._report(Level.WARN, Source.PLAN, offered.retimed)
+        if offered.refused is not None:
+            return self._refuse(Source.PLAN, offered.refused)
         return None
 
     def renew_plan_stamp(self, stamp_ns: int) -> None:
         """The plan in use was received again, unchanged but stamped ``stamp_ns`` (a planner
         re-stamping it in a loop): it is not taken again, but a plan stamped before that is
         stale, as if it had been."""
-        if self._plan_stamp is not None and stamp_ns > self._plan_stamp:
-            self._plan_stamp = stamp_ns
+        self.intake.renew(stamp_ns)
 
     @property
     def walking(self) -> bool:
         """Whether a plan is being walked (the node publishes references on it)."""
         return self.controller is not None and self.hold is None
-
-    def _prepare(self, plan: FootstepPlan, engine: Engine, t: float
-                 ) -> tuple[SupportSchedule, RecedingHorizonController | None]:
-        """The plan's schedule with the phases in reach from t (and, for a first plan, its
-        controller): the work a plan costs, done once, off the tick."""
-        if self.controller is not None and engine is self.engine:
-            return self.controller.prepare_plan(plan, t), None
-        controller = engine.controller(plan)
-        return controller.prepare_plan(plan, t), controller
 
     def offer_state(self, state: Array, stamp_ns: int, frame_id: str = '',
                     height: float | None = None, now_ns: int | None = None) -> str | None:
@@ -272,7 +208,7 @@ class WalkingLoop:
         walked = self.controller is not None and self.hold is None
         # (in hold the robot stands where its own controller caught it, not on the plan's
         # support at the stamp: a resume and a new plan judge the state where they use it)
-        reason = self._frame_error(frame_id) or self.robot.offer(
+        reason = frame_error(frame_id, self.settings.world_frame) or self.robot.offer(
             state, stamp_ns, height, now_ns, self.last_tick_ns, self.settings,
             self.engine.params.lip.com_height, self.engine.control_period_ns,
             self.controller.schedule if walked else None, self.epoch_ns)
@@ -283,91 +219,38 @@ class WalkingLoop:
     def _epoch(self) -> int:
         if self.epoch_ns is not None:
             return self.epoch_ns
-        return self._pending.epoch_ns
+        return self.intake.pending.epoch_ns
 
     def _take_plan(self, t_ns: int) -> None:
         """Use the pending plan from the control instant t_ns on, if the robot can join it:
         its support agrees with the one in use, and the state (measured, else the loop's own
         model, else at rest on the plan's initial stance) can follow it."""
-        cand = self._pending
-        self._pending = None
         t = t_ns * 1e-9
-        if cand.engine is not self.engine:  # a rebuild came in between: prepare it again
-            try:
-                cand = _Candidate(*self._prepare(cand.plan, self.engine, t), self.engine,
-                                  cand.epoch_ns, cand.stamp_ns)
-            except InputError as exc:
-                self._refuse(Source.PLAN, str(exc))
-                return
-        reason, measured = self._join_error(cand, t_ns)
-        if reason:
-            self._refuse(Source.PLAN, reason)
+        joined = self.intake.take(t_ns, self.engine, self.controller, self.hold is not None,
+                                  self.robot, self.monitor, self.settings)
+        cand = joined.candidate
+        if cand is None:
+            self._refuse(Source.PLAN, joined.refused)
             return
+        h = self.settings.step_height
         if cand.controller is not None:
             self.controller = cand.controller
             self.epoch_ns = cand.epoch_ns
             self.robot.model = None  # at rest on the new plan's initial stance
-            self.feet = FootTrajectories(self.controller.schedule, self.settings.step_height,
-                                         self._feet_table(cand))
+            self.feet = FootTrajectories(self.controller.schedule, h,
+                                         cand.feet_table(h, self.controller.schedule))
         else:
             self.controller.set_plan(cand.schedule)
-            self.feet.retarget(self.controller.schedule, t, table=self._feet_table(cand))
-            if self.hold is not None and not measured:
+            self.feet.retarget(self.controller.schedule, t,
+                               table=cand.feet_table(h, self.controller.schedule))
+            if self.hold is not None and not joined.measured:
                 self.robot.model = None  # at rest on the new plan's initial stance
-        self._plan_stamp = cand.stamp_ns or self._plan_stamp
+        self.intake.in_use(cand)
         plan = cand.plan
         self._report(Level.INFO, Source.PLAN, f'plan of {len(plan)} footsteps in use from t = '
                      f'{t:.3f} s (last touchdown {plan.last_touchdown:.2f} s)')
         if self.hold is not None:
             self._resume(t, 'a new plan the robot can join')
-
-    def _feet_table(self, cand: _Candidate) -> SwingTable | None:
-        """The candidate's feet table, if made for its schedule and the step height now."""
-        ok = (cand.feet is not None and cand.step_height == self.settings.step_height
-              and (self.controller is None or self.controller.schedule is cand.schedule))
-        return cand.feet if ok else None
-
-    def _join_error(self, cand: _Candidate, t_ns: int) -> tuple[str | None, bool]:
-        """(why the robot cannot join the candidate plan at t_ns, or None; whether a
-        measured state was used).
-
-        The state judged is the measured one when fresh; without one, the loop's own model
-        (a plan taking over from the plan in use) or, when no plan is walked (the first one,
-        or in hold), the model at rest on the candidate's initial stance, which the plan must
-        still be on. A plan taking over from the one in use must also keep the footsteps on
-        the ground where they are (``handover.py``; not in hold: the new plan is the
-        supervisor's word on the feet). Then the state's capture point must lie in the
-        region the candidate's footsteps can still reach, and its CoM near their support.
-        """
-        t = t_ns * 1e-9
-        schedule = cand.schedule
-        measured = self.robot.fresh(t_ns, cand.epoch_ns, self.settings,
-                                    self.engine.control_period_ns)
-        walked = cand.controller is None and self.hold is None  # taking over from a plan
-        if walked:
-            reason = handover_error(self.controller.schedule, schedule, t,
-                                    self.settings.plan_position_tolerance,
-                                    self.settings.plan_yaw_tolerance)
-            if reason:
-                return reason, measured is not None
-        if measured is not None:
-            state, what = measured, 'the measured state'
-        elif walked:
-            state = self.robot.model_state(t_ns, self.controller.schedule)
-            what = "the loop's model"
-        else:
-            if schedule.index_at(t) != 0:
-                phase = schedule.phase_at(t)
-                return (f'plan already under way: at t = {t:.3f} s it is in {phase.label} '
-                        f'(its initial stance ended at {schedule.phases[0].end:.3f} s); no '
-                        'measured state to join it (publish com_state, send a plan that '
-                        'starts later, or set retime_late_plans)'), False
-            state, what = initial_state(schedule), 'at rest on its initial stance, the robot'
-        reason, _ = self.monitor.state_error(state, t, schedule, self.settings)
-        if reason:
-            return (f'the robot cannot follow the plan from t = {t:.3f} s: {what}: '
-                    f'{reason}'), measured is not None
-        return None, measured is not None
 
     # -- the safe mode (safety.py) -------------------------------------------------------------
 
@@ -526,7 +409,7 @@ class WalkingLoop:
         started = time.perf_counter()
         if self._clock_went_back(now_ns):
             return None
-        if self.epoch_ns is None and self._pending is None:
+        if self.epoch_ns is None and self.intake.pending is None:
             self._swap_engine(0)  # nothing walks: a finished rebuild is taken at once
             return None
         engine = self.engine
@@ -538,7 +421,7 @@ class WalkingLoop:
             t_ns = (now_ns - self._epoch()) // period * period
         if self._last_t is not None and t_ns <= self._last_t:
             return None
-        if self._pending is not None:
+        if self.intake.pending is not None:
             self._take_plan(t_ns)
         if self.controller is None:
             return None
