@@ -31,22 +31,28 @@ The loop leaves the hold when the robot can follow again:
 ``deactivate`` / ``activate`` does not leave it; after a pause the loop re-joins the plan only
 if the state (measured, else its model) is viable on it and, without a measured state, the
 plan's support is the one of the pause (the robot does not walk while the node is inactive).
+
+:class:`SafeMode` holds the loop's side of it: the hold, the resume a tick tries, the support
+a pause left, the margin checked at the tick, and the monitor; its methods return the reason
+or the text to report, and the walking loop (``walking_loop.py``) reports it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.footsteps import SupportSchedule
+from ..core.footsteps import Footstep, SupportSchedule
 from ..core.lip import Array
 from ..core.params import LipParams
 from ..core.polygons import Polygon
 from ..core.viability import CaptureRegion, capture_point, distance_to_polygon
 from .handover import on_ground
+from .record import LoopMode
 from .settings import Settings
 
 SPAN = 0.2  # [s] the span of phases a check reads (the node's previews: 0.12 s shipped)
@@ -206,3 +212,116 @@ def same_feet(a: tuple, b: list, position_tolerance: float, yaw_tolerance: float
         if math.hypot(p.x - q.x, p.y - q.y) > position_tolerance or dyaw > yaw_tolerance:
             return False
     return True
+
+
+class SafeMode:
+    """The loop's hold (None: walking), the hold a resume at this tick ends if its references
+    pass (``resuming``), the support a pause left the plan on (``rejoin``), the capture-point
+    margin checked at this tick, and the :class:`Monitor` that checks."""
+
+    def __init__(self, lip: LipParams) -> None:
+        self.monitor = Monitor(lip)
+        self.hold: Hold | None = None  # no reference published
+        self.resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
+        self.rejoin: tuple[str, list[Footstep]] | None = None  # after a pause: its support
+        self.margin: float | None = None  # capture-point margin checked at this tick [m]
+
+    @property
+    def safety(self) -> Safety:
+        return Safety.WALKING if self.hold is None else Safety.HOLDING
+
+    def enter(self, schedule: SupportSchedule, t: float, reason: str) -> str | None:
+        """Hold from t on ``schedule``'s support for ``reason``; returns the ERROR to report
+        (None when it is this tick's resume that was refused: the hold goes on as it was)."""
+        if self.resuming is not None:  # this tick's resume refused by its own references:
+            # the hold goes on, as it began (since, support), the refusal kept for diagnostics
+            self.hold = dataclasses.replace(
+                self.resuming, retried=f'a resume at t = {t:.3f} s was refused: {reason}')
+            self.resuming = None
+            return None
+        self.hold = hold_at(schedule, t, reason)
+        return (f'holding from t = {t:.3f} s on {self.hold.support}: {reason}. No reference is '
+                'published until the robot can follow one: a measured state that can follow '
+                'this plan on this support, a new plan it can join, or cleanup and configure')
+
+    def resume(self, t: float, why: str, hold: Hold | None = None) -> str:
+        """Leave the hold (or ``hold``) at t; returns the WARN to report."""
+        held = t - (hold or self.hold).since
+        self.hold = None
+        return f'resumed at t = {t:.3f} s after holding {held:.3f} s: {why}'
+
+    def resumed(self, t: float, published: bool) -> str | None:
+        """The end of a tick that tried a resume: it resumes if its references were
+        ``published`` (the WARN to report), else the hold goes on; None if none was tried."""
+        held, self.resuming = self.resuming, None
+        if held is None:
+            return None
+        if published:
+            return self.resume(t, 'the measured state can follow the plan again', held)
+        self.hold = held  # (non-finite references: reported by the loop)
+        return None
+
+    def state_error(self, state: Array, t: float, schedule: SupportSchedule,
+                    settings: Settings) -> str | None:
+        """Why the state (3, 2) at t cannot follow ``schedule`` (its margin kept), or None."""
+        reason, self.margin = self.monitor.state_error(state, t, schedule, settings)
+        return reason
+
+    def references_error(self, times: Array, states: Array, schedule: SupportSchedule,
+                         settings: Settings, finite: bool = False) -> str | None:
+        """Why the states a tick publishes cannot be followed (``Monitor.check``; the margin
+        kept), or None; a tick leaving a hold also needs ``resume_margin`` (a hysteresis)."""
+        reason, self.margin = self.monitor.check(times, states, schedule, settings,
+                                                 finite=finite)
+        if not reason and self.resuming is not None and not (
+                self.margin >= settings.resume_margin):  # leaving a hold: a hysteresis
+            reason = (f'the capture points are only {self.margin * 1e3:.1f} mm inside the '
+                      'region the footsteps can still reach (resume_margin '
+                      f'{settings.resume_margin * 1e3:g} mm)')
+        return reason
+
+    def may_resume(self, t_ns: int, state: Array, mode: LoopMode, schedule: SupportSchedule,
+                   settings: Settings, window_period_ns: int) -> bool:
+        """In hold, at a window start: whether a fresh measured state can follow the plan in
+        use on the support the hold began on. Then the tick solves, and the loop resumes only
+        if the references it makes pass the viability check too (``resumed``); otherwise the
+        hold goes on as it was, without a resume and a new hold in the log at every window
+        start."""
+        if mode is not LoopMode.CLOSED_LOOP or t_ns % window_period_ns:
+            return False
+        t = t_ns * 1e-9
+        _, feet = on_ground(schedule, t)
+        cfg = settings
+        if not same_feet(self.hold.feet, feet, cfg.plan_position_tolerance,
+                         cfg.plan_yaw_tolerance):
+            return False
+        if self.state_error(state, t, schedule, cfg):
+            return False
+        self.resuming, self.hold = self.hold, None
+        return True
+
+    def paused(self, schedule: SupportSchedule, t: float) -> None:
+        """The node paused at t (deactivate): the support to re-join."""
+        self.rejoin = on_ground(schedule, t)
+
+    def rejoin_error(self, t: float, state: Array, mode: LoopMode, schedule: SupportSchedule,
+                     settings: Settings) -> str | None:
+        """After a pause (not in hold): why the robot cannot follow the plan from here (the
+        loop holds), or None."""
+        if self.rejoin is None or self.hold is not None:
+            return None
+        label, feet_then = self.rejoin
+        self.rejoin = None
+        cfg = settings
+        reason = None
+        if mode is not LoopMode.CLOSED_LOOP:
+            now_label, feet = on_ground(schedule, t)
+            if not same_feet(tuple(feet_then), feet, cfg.plan_position_tolerance,
+                             cfg.plan_yaw_tolerance):
+                reason = (f'the plan went on while the node was inactive ({label} then, '
+                          f'{now_label} now) and no measured state says where the robot is')
+        if reason is None:
+            reason, _ = self.monitor.state_error(state, t, schedule, cfg)
+        if reason:
+            return f'cannot rejoin the plan after the pause: {reason}'
+        return None

@@ -15,7 +15,6 @@ gives is in ``inout.py``.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable, Iterable
 
@@ -28,7 +27,6 @@ from ..core.feet import FootTrajectories
 from ..core.footsteps import FootstepPlan, SupportSchedule
 from ..core.lip import Array, integrate
 from .engine import Engine
-from .handover import on_ground
 from .inout import (
     Event,
     Level,
@@ -44,7 +42,7 @@ from .intake import Intake, frame_error
 from .points import FeetAhead, PointsAhead, sample_feet
 from .rebuild import Rebuild, RebuildError
 from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
-from .safety import Hold, Monitor, Safety, hold_at, same_feet
+from .safety import Hold, Monitor, SafeMode, Safety
 from .settings import Settings
 from .state import RobotState
 
@@ -97,11 +95,7 @@ class WalkingLoop:
         self.controller: RecedingHorizonController | None = None
         self.epoch_ns: int | None = None  # ROS time of t = 0 on the axis
         self.intake = Intake()  # the plan offered next, the stamp of the one in use (intake.py)
-        self.hold: Hold | None = None  # the safe mode (safety.py): no reference published
-        self._resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
-        self.monitor = Monitor(self.engine.params.lip)
-        self._rejoin: tuple | None = None  # after a pause: the support it was on
-        self._margin: float | None = None  # capture-point margin checked at this tick
+        self.safe = SafeMode(self.engine.params.lip)  # the hold, resumes, checks (safety.py)
         self.robot = RobotState()  # the measured state, the model, the jerks (state.py)
         self._last_t: int | None = None  # last control instant ticked [ns on the axis]
         self.last_step: ControlStep | None = None  # the last window whose references went out
@@ -142,7 +136,7 @@ class WalkingLoop:
         """After a pause (deactivate): the held model restarts at the next control instant,
         where the loop re-joins the plan only if the robot can follow it (``safety.py``)."""
         if self.controller is not None and self._last_t is not None:
-            self._rejoin = on_ground(self.controller.schedule, self._last_t * 1e-9)
+            self.safe.paused(self.controller.schedule, self._last_t * 1e-9)
         self.robot.model_t = None
         self._last_t = None
 
@@ -255,66 +249,26 @@ class WalkingLoop:
     # -- the safe mode (safety.py) -------------------------------------------------------------
 
     @property
+    def hold(self) -> Hold | None:
+        """The hold the loop is in (no reference published), or None while walking."""
+        return self.safe.hold
+
+    @property
     def safety(self) -> Safety:
-        return Safety.WALKING if self.hold is None else Safety.HOLDING
+        return self.safe.safety
+
+    @property
+    def monitor(self) -> Monitor:
+        return self.safe.monitor
 
     def _enter_hold(self, t: float, reason: str) -> None:
         self.robot.stop(round(t * 1e9))  # nothing is applied from here
-        if self._resuming is not None:  # this tick's resume refused by its own references:
-            # the hold goes on, as it began (since, support), the refusal kept for diagnostics
-            self.hold = dataclasses.replace(
-                self._resuming, retried=f'a resume at t = {t:.3f} s was refused: {reason}')
-            self._resuming = None
-            return
-        self.hold = hold_at(self.controller.schedule, t, reason)
-        self._report(Level.ERROR, Source.SAFETY, f'holding from t = {t:.3f} s on '
-                     f'{self.hold.support}: {reason}. No reference is published until the '
-                     'robot can follow one: a measured state that can follow this plan on '
-                     'this support, a new plan it can join, or cleanup and configure')
+        text = self.safe.enter(self.controller.schedule, t, reason)
+        if text is not None:
+            self._report(Level.ERROR, Source.SAFETY, text)
 
-    def _resume(self, t: float, why: str, hold: Hold | None = None) -> None:
-        held = t - (hold or self.hold).since
-        self.hold = None
-        self._report(Level.WARN, Source.SAFETY, f'resumed at t = {t:.3f} s after holding '
-                     f'{held:.3f} s: {why}')
-
-    def _may_resume(self, t_ns: int, state: Array, mode: LoopMode) -> bool:
-        """In hold, at a window start: whether a fresh measured state can follow the plan in
-        use on the support the hold began on. Then the tick solves, and the loop resumes only
-        if the references it makes pass the viability check too (``tick``); otherwise the hold
-        goes on as it was, without a resume and a new hold in the log at every window start."""
-        if mode is not LoopMode.CLOSED_LOOP or t_ns % self.engine.window_period_ns:
-            return False
-        t = t_ns * 1e-9
-        schedule = self.controller.schedule
-        _, feet = on_ground(schedule, t)
-        cfg = self.settings
-        if not same_feet(self.hold.feet, feet, cfg.plan_position_tolerance,
-                         cfg.plan_yaw_tolerance):
-            return False
-        reason, self._margin = self.monitor.state_error(state, t, schedule, cfg)
-        if reason:
-            return False
-        self._resuming, self.hold = self.hold, None
-        return True
-
-    def _rejoin_check(self, t: float, state: Array, mode: LoopMode) -> None:
-        """After a pause: hold unless the robot can follow the plan from here."""
-        label, feet_then = self._rejoin
-        self._rejoin = None
-        schedule = self.controller.schedule
-        cfg = self.settings
-        reason = None
-        if mode is not LoopMode.CLOSED_LOOP:
-            now_label, feet = on_ground(schedule, t)
-            if not same_feet(tuple(feet_then), feet, cfg.plan_position_tolerance,
-                             cfg.plan_yaw_tolerance):
-                reason = (f'the plan went on while the node was inactive ({label} then, '
-                          f'{now_label} now) and no measured state says where the robot is')
-        if reason is None:
-            reason, _ = self.monitor.state_error(state, t, schedule, cfg)
-        if reason:
-            self._enter_hold(t, f'cannot rejoin the plan after the pause: {reason}')
+    def _resume(self, t: float, why: str) -> None:
+        self._report(Level.WARN, Source.SAFETY, self.safe.resume(t, why))
 
     # -- the rebuild ---------------------------------------------------------------------------
 
@@ -334,7 +288,7 @@ class WalkingLoop:
                          f'rebuild for {", ".join(names)} failed: {exc}', revert=names)
             return
         self.engine = engine
-        self.monitor = Monitor(engine.params.lip)  # com_height may have changed omega
+        self.safe.monitor = Monitor(engine.params.lip)  # com_height may have changed omega
         if controller is not None:
             self.controller = controller
             self.feet.retarget(controller.schedule, t_ns * 1e-9)  # T_d may have changed
@@ -430,13 +384,16 @@ class WalkingLoop:
         state, age, mode = self._state_at(t_ns)
         timing.state_read = time.perf_counter() - mark
         t = t_ns * 1e-9
-        self._margin = None
-        if self._rejoin is not None and self.hold is None:
-            self._rejoin_check(t, state, mode)
-        if self.hold is not None and not self._may_resume(t_ns, state, mode):
+        safe, schedule, cfg = self.safe, self.controller.schedule, self.settings
+        safe.margin = None
+        reason = safe.rejoin_error(t, state, mode, schedule, cfg)
+        if reason:
+            self._enter_hold(t, reason)
+        if safe.hold is not None and not safe.may_resume(t_ns, state, mode, schedule, cfg,
+                                                         self.engine.window_period_ns):
             self._last_t = t_ns  # holding: nothing solved, nothing published
             facts = (t, mode, age, None, '', None, np.zeros(2), None,
-                     self.controller.schedule, timing, Safety.HOLDING, self._margin)
+                     self.controller.schedule, timing, Safety.HOLDING, safe.margin)
             timing.loop = time.perf_counter() - started - timing.state_read
             return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=None,
                               step=None, timing=timing,
@@ -453,18 +410,15 @@ class WalkingLoop:
         else:
             refs = self._references(t_ns, state, step)
         self._last_t = t_ns
-        if self._resuming is not None:  # a resume this tick tried, not refused by a check
-            held, self._resuming = self._resuming, None
-            if refs is not None:
-                self._resume(t, 'the measured state can follow the plan again', held)
-            else:  # (non-finite references: reported below)
-                self.hold = held
+        resumed = safe.resumed(t, refs is not None)  # a resume this tick tried, if not refused
+        if resumed is not None:
+            self._report(Level.WARN, Source.SAFETY, resumed)
         if refs is None and self.hold is None:
             self._report(Level.ERROR, Source.LOOP,
                          f'non-finite references at t = {t:.3f} s were not published')
         facts = (t, mode, age, step, reason, previous, self.jerk if refs else np.zeros(2),
                  self._last_refs if refs else None, self.controller.schedule, timing,
-                 self.safety, self._margin)
+                 self.safety, safe.margin)
         timing.loop = time.perf_counter() - started - timing.state_read - step_time
         return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=refs,
                           step=step, timing=timing, make_record=lambda: self._record(*facts))
@@ -566,13 +520,8 @@ class WalkingLoop:
         if not finite and not all_finite(previews):
             return None
         t = t_ns * 1e-9
-        reason, self._margin = self.monitor.check(times, checked, self.controller.schedule,
-                                                  self.settings, finite=finite)
-        if not reason and self._resuming is not None and not (
-                self._margin >= self.settings.resume_margin):  # leaving a hold: a hysteresis
-            reason = (f'the capture points are only {self._margin * 1e3:.1f} mm inside the '
-                      'region the footsteps can still reach (resume_margin '
-                      f'{self.settings.resume_margin * 1e3:g} mm)')
+        reason = self.safe.references_error(times, checked, self.controller.schedule,
+                                            self.settings, finite=finite)
         if reason:
             self._enter_hold(t, reason)
             return None
@@ -584,7 +533,7 @@ class WalkingLoop:
     def _fallback_references(self, t_ns: int, state: Array, why: str) -> References | None:
         period = self.engine.control_period_ns
         t = t_ns * 1e-9
-        if self._resuming is not None:  # a resume needs the window from the measured state:
+        if self.safe.resuming is not None:  # a resume needs the window from the measured state:
             # the last good window's trajectory is from before the hold
             self._enter_hold(t, f'the window from the measured state was not solved ({why})')
             return None
@@ -593,7 +542,7 @@ class WalkingLoop:
             # (at rest, the capture point is the CoM)
             ref = state.copy()
             ref[1:] = 0.0
-            reason, self._margin = self.monitor.state_error(
+            reason = self.safe.state_error(
                 ref, t + period * 1e-9, self.controller.schedule, self.settings)
             if reason:
                 self._enter_hold(t, f'no window solved yet; at rest where it is: {reason}')
@@ -602,7 +551,7 @@ class WalkingLoop:
         # the last good window's trajectory: its jerk now, its state a period later, if the
         # robot can still follow it from there
         states, jerks = self.last_step.state_at([t, t + period * 1e-9])
-        reason, self._margin = self.monitor.state_error(
+        reason = self.safe.state_error(
             states[1], t + period * 1e-9, self.controller.schedule, self.settings)
         if reason:
             self._enter_hold(t, f"the last good window's trajectory: {reason}")
