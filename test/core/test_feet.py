@@ -186,14 +186,14 @@ def test_the_feet_made_a_tick_ahead_are_those_of_its_points(monkeypatch):
     """After a tick, the loop samples the feet at the next tick's points (loop/points.py): on
     the 5 ms scheme every tick but the first takes them, at window starts too, and they are
     the feet at its own points."""
-    from lmpc_walking_ros.loop import walking_loop
+    from lmpc_walking_ros.loop import references, walking_loop
     from lmpc_walking_ros.loop.engine import build_engine
     from lmpc_walking_ros.loop.inout import StampedPlan
     from lmpc_walking_ros.loop.settings import Settings
 
     on_path = []
-    sample = walking_loop.sample_feet
-    monkeypatch.setattr(walking_loop, 'sample_feet',
+    sample = references.sample_feet
+    monkeypatch.setattr(references, 'sample_feet',
                         lambda *a: on_path.append(a[1]) or sample(*a))
     settings = Settings().replace(sampling_scheme='variable', sub_intervals=4,
                                   control_period=0.005)

@@ -72,6 +72,22 @@ class PointsAhead:
         self.prepared = (t_ns, t, t0, seq, period_ns, count, offsets, keep, times)
         return offsets, times
 
+    def after(self, step, controller, t_ns: int, period_ns: int,
+              count: int) -> tuple[NDArray[np.int64], Array] | None:
+        """(offsets [ns], check times [s]) of the points the tick after the one at ``t_ns``
+        publishes if it goes on as expected (None if that tick, which solved ``step``, the
+        last window whose references went out, published none), made now for it: the next
+        sub-interval of ``step``'s window, or the first of the next window (at the start the
+        ``controller`` gives it; its sequence by the scheme)."""
+        if step is None or step.t != t_ns * 1e-9:  # (the tick's own t, the same float)
+            self.prepared = None
+            return None
+        if step.tick + 1 < controller.sub_intervals:
+            t0, seq = step.qp.t0, step.qp.seq
+        else:
+            t0, seq = controller.window_after(step.qp.t0)
+        return self.prepare(t_ns + period_ns, t0, seq, period_ns, count)
+
     def take(self, t_ns: int, step, period_ns: int,
              count: int) -> tuple[NDArray[np.int64], NDArray[np.intp], Array]:
         """(offsets, the window's sample indices, check times) of the tick at ``t_ns`` that

@@ -1,7 +1,9 @@
 """The rebuild after a parameter change: the new engine is built on a worker thread, off the
 control loop, and handed over at the start of a window (T_1) on its own grid, so no window's
 pinned jerks are lost; a build that fails is handed over as a :class:`RebuildError` (the
-loop keeps its engine, the caller sets the parameters back).
+loop keeps its engine, the caller sets the parameters back). At the swap
+(:meth:`Rebuild.swap`) the new engine gets its controller on the plan in use
+(:func:`controller_for`, warm).
 
 While a build runs, the interpreter's thread switch interval is cut from CPython's 5 ms to
 the settings' ``rebuild_switch_interval``: the build is Python on the worker thread, and the
@@ -16,7 +18,9 @@ import sys
 import threading
 from collections.abc import Iterable
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 
+from ..core.controller import RecedingHorizonController
 from ..core.errors import LmpcError
 from ..core.footsteps import FootstepPlan
 from ..core.lip import Array
@@ -67,6 +71,33 @@ class RebuildError(LmpcError):
         self.names = names
 
 
+def controller_for(old: RecedingHorizonController,
+                   engine: Engine) -> RecedingHorizonController:
+    """The controller of a new engine on the plan of ``old`` (the one in use), cheap enough for
+    the tick of the swap: the support schedule in use when the new parameters keep its T_d and
+    feet (else the plan's own, rebuilt), and the warm start of the controller in use (the
+    guess works by row keys, whatever the QP), so that the first window after a swap is not
+    solved cold."""
+    timing, foot = engine.params.timing, engine.params.foot
+    same_support = (old.schedule.double_support == timing.double_support_duration
+                    and old.schedule.foot == foot)
+    controller = engine.controller(old.schedule if same_support else old.plan)
+    if controller.warm_starter is not None and old.warm_starter is not None:
+        controller.warm_starter = old.warm_starter
+    return controller
+
+
+@dataclass(frozen=True, eq=False)
+class Swap:
+    """A finished rebuild taken at a window start: the new engine and, with a plan in use,
+    its controller; or (``engine`` None) why it failed and the parameters to set back."""
+
+    engine: Engine | None
+    controller: RecedingHorizonController | None = None
+    error: str = ''
+    names: tuple[str, ...] = ()
+
+
 class Rebuild:
     """At most one engine in the making (a newer request replaces an older one)."""
 
@@ -110,6 +141,23 @@ class Rebuild:
             return None  # wait for the start of a window (T_1) on the new grid
         self._future = None
         return engine
+
+    def swap(self, t_ns: int, controller: RecedingHorizonController | None) -> Swap | None:
+        """The new engine, once built, at a window start ``t_ns`` on its grid (``take``), with
+        the ``controller`` in use carried over to it (``controller_for``); a failure of either
+        as a :class:`Swap` without an engine; else None."""
+        try:
+            engine = self.take(t_ns)
+            if engine is None:
+                return None
+            new = controller_for(controller, engine) if controller else None
+        except RebuildError as exc:
+            return Swap(None, error=str(exc), names=exc.names)
+        except Exception as exc:  # noqa: BLE001 - the plan in use does not fit it: keep the old
+            names = self.names
+            return Swap(None, error=f'rebuild for {", ".join(names)} failed: {exc}',
+                        names=names)
+        return Swap(engine, new)
 
     def wait(self, timeout: float | None = None) -> None:
         """Until the engine in the making is built or failed (or ``timeout`` [s])."""

@@ -1,7 +1,8 @@
 """The per-tick record: what one tick did (:class:`TickRecord`, with its timing breakdown
-:class:`TickTiming`), the loop modes and the solver status codes on the wire, and ONE table of
-the record's wire fields (:data:`FIELDS`: name, unit, meaning, and how each is read off a
-record) from which the encoder, the readers and the docs' table are built.
+:class:`TickTiming`, built from what the tick knew, :class:`TickFacts`, when first read), the
+loop modes and the solver status codes on the wire, and ONE table of the record's wire fields
+(:data:`FIELDS`: name, unit, meaning, and how each is read off a record) from which the
+encoder, the readers and the docs' table are built.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.controller import ControlMode
+from ..core.controller import ControlMode, ControlStep
+from ..core.footsteps import SupportSchedule
 from ..core.lip import Array
 from ..core.solvers import SolverStatus
 
@@ -111,6 +113,65 @@ class TickRecord:
     @property
     def deadline_miss(self) -> bool:
         return self.timing.compute > self.period
+
+
+def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
+    """Rows (by key) entering or leaving the active set between two consecutive windows,
+    over the samples both windows have: how far the last active set is from a perfect guess
+    of the next (Sec. III-C), whatever the solver."""
+    if prev is None:
+        return len(step.solution.active)
+    times = step.qp.seq.prediction.times  # (step.times without making them: the same floats)
+    lo = round((step.qp.t0 + times[0]) * 1e6)
+    hi = min(round((prev.qp.t0 + prev.qp.seq.prediction.times[-1]) * 1e6),
+             round((step.qp.t0 + times[-1]) * 1e6))
+    # the keys (time_us, edge) of both windows' samples in one set and not the other: the
+    # difference's keys on those samples (one pass over the few that changed)
+    changed = prev.solution.active_keys(prev.qp) ^ step.solution.active_keys(step.qp)
+    return sum(1 for k in changed if lo <= k[0] <= hi)
+
+
+@dataclass(slots=True, eq=False)
+class TickFacts:
+    """What a tick knew when its references went out: its record is built from them when
+    first read (:meth:`record`; its bookkeeping, the active-set delta and the ZMP margin, off
+    the control path)."""
+
+    t: float  # the control instant [s on the loop's axis]
+    mode: LoopMode
+    age: float | None  # of the measured state used [s]
+    step: ControlStep | None  # the window solved (None: not solved)
+    fallback: str  # why the solver's jerks were not used ('' when they were)
+    previous: ControlStep | None  # the last window whose references went out before
+    jerk: Array  # applied from the instant
+    last_refs: tuple[int, Array] | None  # (time [ns on the axis], ZMP) of the references out
+    schedule: SupportSchedule  # the support schedule in use
+    timing: TickTiming
+    safety: int = 0  # the record's safety code (safety.Safety.code)
+    margin: float | None = None  # the worst capture-point margin checked [m]
+
+    def record(self, period: float, solve_budget: float) -> TickRecord:
+        """The tick's record (``period``: the control period [s], ``solve_budget`` [s])."""
+        step = self.step
+        sol = step.solution if step is not None else None
+        rec = TickRecord(
+            t=self.t, period=period, mode=self.mode, state_age=self.age,
+            status=sol.status if sol else None, iterations=sol.iterations if sol else 0,
+            active_set_changes=sol.active_set_changes if sol else 0,
+            active_constraints=len(sol.active) if sol else 0,
+            active_set_delta=0 if step is None else active_set_delta(self.previous, step),
+            guess_exact=step.guess_exact if step else None,
+            over_budget=bool(sol and sol.solve_time > solve_budget),
+            fallback=self.fallback, sequence=step.sequence if step else 'n/a',
+            rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
+            jerk=self.jerk.copy(), timing=self.timing, safety=self.safety,
+            capture_margin=self.margin,
+            control_mode=mode_code(step.mode) if step is not None else NOT_SOLVED)
+        if self.last_refs is not None:
+            t_ref, zmp = self.last_refs
+            rec.zmp = zmp
+            rec.zmp_margin = float(self.schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp))
+        return rec
 
 
 @dataclass(frozen=True)

@@ -19,50 +19,31 @@ import time
 from collections.abc import Callable, Iterable
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import LmpcError
 from ..core.feet import FootTrajectories
-from ..core.footsteps import FootstepPlan, SupportSchedule
-from ..core.lip import Array, integrate
+from ..core.footsteps import FootstepPlan
+from ..core.lip import Array
 from .engine import Engine
 from .inout import (
     Event,
     Level,
     Preview,
-    References,
     Source,
     StampedPlan,
     TickOutput,
-    active_edges,
     all_finite,
 )
 from .intake import Intake, frame_error
-from .points import FeetAhead, PointsAhead, sample_feet
-from .rebuild import Rebuild, RebuildError
-from .record import NOT_SOLVED, LoopMode, TickRecord, TickTiming, mode_code
+from .rebuild import Rebuild
+from .record import LoopMode, TickFacts, TickRecord, TickTiming
+from .references import Outputs, Walk
 from .safety import Hold, Monitor, SafeMode, Safety
 from .settings import Settings
 from .state import RobotState
 
 CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forgets the walk
-
-
-def active_set_delta(prev: ControlStep | None, step: ControlStep) -> int:
-    """Rows (by key) entering or leaving the active set between two consecutive windows,
-    over the samples both windows have: how far the last active set is from a perfect guess
-    of the next (Sec. III-C), whatever the solver."""
-    if prev is None:
-        return len(step.solution.active)
-    times = step.qp.seq.prediction.times  # (step.times without making them: the same floats)
-    lo = round((step.qp.t0 + times[0]) * 1e6)
-    hi = min(round((prev.qp.t0 + prev.qp.seq.prediction.times[-1]) * 1e6),
-             round((step.qp.t0 + times[-1]) * 1e6))
-    # the keys (time_us, edge) of both windows' samples in one set and not the other: the
-    # difference's keys on those samples (one pass over the few that changed)
-    changed = prev.solution.active_keys(prev.qp) ^ step.solution.active_keys(step.qp)
-    return sum(1 for k in changed if lo <= k[0] <= hi)
 
 
 # -- the loop ----------------------------------------------------------------------------------
@@ -97,13 +78,10 @@ class WalkingLoop:
         self.intake = Intake()  # the plan offered next, the stamp of the one in use (intake.py)
         self.safe = SafeMode(self.engine.params.lip)  # the hold, resumes, checks (safety.py)
         self.robot = RobotState()  # the measured state, the model, the jerks (state.py)
+        self.out = Outputs()  # the last window out, the points and feet ahead (references.py)
         self._last_t: int | None = None  # last control instant ticked [ns on the axis]
-        self.last_step: ControlStep | None = None  # the last window whose references went out
-        self._last_refs: tuple[int, Array] | None = None  # (time [ns on the axis], ZMP)
         self._went_back = False  # ROS time is behind the last instant (told once: a WARN)
         self.feet: FootTrajectories | None = None  # the feet's references on the plan in use
-        self._feet_ahead = FeetAhead()  # the feet at the next tick's points, made after this one
-        self._points_ahead = PointsAhead()  # the next tick's points and check times, likewise
 
     # -- events, settings, lifecycle -----------------------------------------------------------
 
@@ -274,42 +252,20 @@ class WalkingLoop:
 
     def _swap_engine(self, t_ns: int) -> None:
         """Take a finished rebuild at a window start on its grid (or report its failure)."""
-        try:
-            engine = self.rebuild.take(t_ns)
-            if engine is None:
-                return
-            controller = self._controller_for(engine) if self.controller else None
-        except RebuildError as exc:
-            self._report(Level.ERROR, Source.PARAMETERS, str(exc), revert=exc.names)
+        swap = self.rebuild.swap(t_ns, self.controller)
+        if swap is None:
             return
-        except Exception as exc:  # noqa: BLE001 - the plan in use does not fit it: keep the old
-            names = self.rebuild.names
-            self._report(Level.ERROR, Source.PARAMETERS,
-                         f'rebuild for {", ".join(names)} failed: {exc}', revert=names)
+        if swap.engine is None:
+            self._report(Level.ERROR, Source.PARAMETERS, swap.error, revert=swap.names)
             return
-        self.engine = engine
+        self.engine = engine = swap.engine
         self.safe.monitor = Monitor(engine.params.lip)  # com_height may have changed omega
-        if controller is not None:
-            self.controller = controller
-            self.feet.retarget(controller.schedule, t_ns * 1e-9)  # T_d may have changed
+        if swap.controller is not None:
+            self.controller = swap.controller
+            self.feet.retarget(swap.controller.schedule, t_ns * 1e-9)  # T_d may have changed
         self._report(Level.INFO, Source.PARAMETERS,
                      f'QP rebuilt ({", ".join(self.rebuild.names)}), swapped in at t = '
                      f'{t_ns * 1e-9:.3f} s')
-
-    def _controller_for(self, engine: Engine) -> RecedingHorizonController:
-        """The controller of a new engine on the plan in use, cheap enough for the tick of
-        the swap: the support schedule in use when the new parameters keep its T_d and feet
-        (else the plan's own, rebuilt), and the warm start of the controller in use (the
-        guess works by row keys, whatever the QP), so that the first window after a swap is
-        not solved cold."""
-        old = self.controller
-        timing, foot = engine.params.timing, engine.params.foot
-        same_support = (old.schedule.double_support == timing.double_support_duration
-                        and old.schedule.foot == foot)
-        controller = engine.controller(old.schedule if same_support else old.plan)
-        if controller.warm_starter is not None and old.warm_starter is not None:
-            controller.warm_starter = old.warm_starter
-        return controller
 
     # -- the state -----------------------------------------------------------------------------
 
@@ -392,12 +348,13 @@ class WalkingLoop:
         if safe.hold is not None and not safe.may_resume(t_ns, state, mode, schedule, cfg,
                                                          self.engine.window_period_ns):
             self._last_t = t_ns  # holding: nothing solved, nothing published
-            facts = (t, mode, age, None, '', None, np.zeros(2), None,
-                     self.controller.schedule, timing, Safety.HOLDING, safe.margin)
+            facts = TickFacts(t, mode, age, None, '', None, np.zeros(2), None,
+                              self.controller.schedule, timing, Safety.HOLDING.code,
+                              safe.margin)
             timing.loop = time.perf_counter() - started - timing.state_read
             return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=None,
                               step=None, timing=timing,
-                              make_record=lambda: self._record(*facts))
+                              make_record=lambda: self._record(facts))
         mark = time.perf_counter()
         step, reason = self._solve(t, state)
         step_time = time.perf_counter() - mark
@@ -405,10 +362,14 @@ class WalkingLoop:
         timing.solve = sol.solve_time if sol is not None else 0.0
         timing.window = step_time - timing.solve
         previous = self.last_step
-        if step is None:
-            refs = self._fallback_references(t_ns, state, reason)
-        else:
-            refs = self._references(t_ns, state, step)
+        walk = self._walk()
+        made = (self.out.of_fallback(t_ns, state, reason, walk) if step is None
+                else self.out.of_window(t_ns, state, step, walk))
+        if made.feet_error is not None:
+            self._report(Level.ERROR, Source.LOOP, made.feet_error)
+        if made.hold is not None:
+            self._enter_hold(t, made.hold)
+        refs = made.references
         self._last_t = t_ns
         resumed = safe.resumed(t, refs is not None)  # a resume this tick tried, if not refused
         if resumed is not None:
@@ -416,76 +377,41 @@ class WalkingLoop:
         if refs is None and self.hold is None:
             self._report(Level.ERROR, Source.LOOP,
                          f'non-finite references at t = {t:.3f} s were not published')
-        facts = (t, mode, age, step, reason, previous, self.jerk if refs else np.zeros(2),
-                 self._last_refs if refs else None, self.controller.schedule, timing,
-                 self.safety, safe.margin)
+        facts = TickFacts(t, mode, age, step, reason, previous,
+                          self.jerk if refs else np.zeros(2), self.out.last_refs if refs else None,
+                          self.controller.schedule, timing, self.safety.code, safe.margin)
         timing.loop = time.perf_counter() - started - timing.state_read - step_time
         return TickOutput(t_ns=t_ns, stamp_ns=self.epoch_ns + t_ns, references=refs,
-                          step=step, timing=timing, make_record=lambda: self._record(*facts))
+                          step=step, timing=timing, make_record=lambda: self._record(facts))
 
-    def _record(self, t: float, mode: LoopMode, age: float | None, step: ControlStep | None,
-                reason: str, previous: ControlStep | None, jerk: Array,
-                last_refs: tuple[int, Array] | None, schedule: SupportSchedule,
-                timing: TickTiming, safety: Safety = Safety.WALKING,
-                margin: float | None = None) -> TickRecord:
-        """The record of a tick (built when it is first read, after the references are out:
-        its bookkeeping, the active-set delta and the ZMP margin, is off the control path)."""
-        sol = step.solution if step is not None else None
-        rec = TickRecord(
-            t=t, period=self.engine.control_period, mode=mode, state_age=age,
-            status=sol.status if sol else None, iterations=sol.iterations if sol else 0,
-            active_set_changes=sol.active_set_changes if sol else 0,
-            active_constraints=len(sol.active) if sol else 0,
-            active_set_delta=0 if step is None else active_set_delta(previous, step),
-            guess_exact=step.guess_exact if step else None,
-            over_budget=bool(sol and sol.solve_time > self.engine.settings.solve_budget),
-            fallback=reason, sequence=step.sequence if step else 'n/a',
-            rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
-            jerk=jerk.copy(), timing=timing, safety=safety.code, capture_margin=margin,
-            control_mode=mode_code(step.mode) if step is not None else NOT_SOLVED)
-        if last_refs is not None:
-            t_ref, zmp = last_refs
-            rec.zmp = zmp
-            rec.zmp_margin = float(schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp))
-        return rec
+    def _record(self, facts: TickFacts) -> TickRecord:
+        """The record of a tick, built when it is first read (after the references are out)."""
+        return facts.record(self.engine.control_period, self.engine.settings.solve_budget)
+
+    def _walk(self) -> Walk:
+        return Walk(self.engine, self.settings, self.controller.schedule, self.feet,
+                    self.epoch_ns, self.safe, self.robot)
 
     def prepare_next(self) -> None:
         """After the references are out: the next window's rows and warm start (off the
         path of its first tick), the support values the next tick's viability check reads,
-        and the feet at the points it will publish."""
+        and the feet at the points it will publish (``references.py``)."""
         if self.controller is None or self._last_t is None:
             return
         self.controller.prepare_next()
-        t_ns = self._last_t + self.engine.control_period_ns
-        points = self._next_points()
-        self.monitor.warm(self.controller.schedule, t_ns * 1e-9,
-                          None if points is None else points[1])
-        if points is not None and self.feet is not None and self.settings.publish_feet:
-            self._feet_ahead.prepare(self.feet, t_ns, points[0])
+        self.out.prepare(self.controller, self._last_t, self._walk())
 
     @property
     def feet_prepared(self) -> tuple | None:
         """(instant [ns on the axis], offsets [ns], feet (k, 3, 2, 4), support) made for the
         next tick by ``prepare_next``, or None: a caller may encode them ahead too (the tick
         gives that very ``feet`` array in its references when it takes them)."""
-        return self._feet_ahead.prepared
+        return self.out.feet_ahead.prepared
 
-    def _next_points(self) -> tuple[NDArray[np.int64], Array] | None:
-        """(offsets [ns], check times [s]) of the points the next tick publishes if it goes
-        on as expected (None if this tick published none), kept for that tick
-        (``PointsAhead``): the next sub-interval of this tick's window, or the first of the
-        next window (at the start the controller gives it; its sequence by the scheme)."""
-        step, ctrl = self.last_step, self.controller
-        if step is None or step.t != self._last_t * 1e-9:  # (the tick's own t, the same float)
-            self._points_ahead.prepared = None
-            return None
-        period = self.engine.control_period_ns
-        if step.tick + 1 < ctrl.sub_intervals:
-            t0, seq = step.qp.t0, step.qp.seq
-        else:
-            t0, seq = ctrl.window_after(step.qp.t0)
-        return self._points_ahead.prepare(self._last_t + period, t0, seq, period,
-                                          self.settings.reference_preview_points)
+    @property
+    def last_step(self) -> ControlStep | None:
+        """The last window whose references went out."""
+        return self.out.last_step
 
     def _solve(self, t: float, state: Array) -> tuple[ControlStep | None, str]:
         """(step, '') when the solver's jerks are used; (step, why) when the core replaced
@@ -502,96 +428,9 @@ class WalkingLoop:
         # an early-stopped iterate is used by the core only if it is feasible
         return step, step.fallback
 
-    def _references(self, t_ns: int, state: Array, step: ControlStep) -> References | None:
-        period = self.engine.control_period_ns
-        ref = (step.next_state if abs(step.interval - period * 1e-9) < 1e-12  # (the core's)
-               else integrate(state, step.jerk, period * 1e-9))
-        # the points (made after the tick before, if for this window)
-        offs, keep, times = self._points_ahead.take(t_ns, step, period,
-                                                    self.settings.reference_preview_points)
-        previews = step.states_at(keep)  # (k, 3, 2)
-        # what is published must be followable: the state now, point 0, the previews
-        checked = np.empty((len(keep) + 2, 3, 2))
-        checked[0] = state
-        checked[1] = ref
-        checked[2:] = previews
-        states = checked[1:]
-        finite = all_finite(checked)  # (jerk: by _solve) else the previews first, as before
-        if not finite and not all_finite(previews):
-            return None
-        t = t_ns * 1e-9
-        reason = self.safe.references_error(times, checked, self.controller.schedule,
-                                            self.settings, finite=finite)
-        if reason:
-            self._enter_hold(t, reason)
-            return None
-        refs = self._out(t_ns, step.jerk, offs, states, finite=finite)
-        if refs is not None:
-            self.last_step = step
-        return refs
-
-    def _fallback_references(self, t_ns: int, state: Array, why: str) -> References | None:
-        period = self.engine.control_period_ns
-        t = t_ns * 1e-9
-        if self.safe.resuming is not None:  # a resume needs the window from the measured state:
-            # the last good window's trajectory is from before the hold
-            self._enter_hold(t, f'the window from the measured state was not solved ({why})')
-            return None
-        if self.last_step is None:
-            # nothing solved yet: the current position at rest, zero jerk, if it is viable
-            # (at rest, the capture point is the CoM)
-            ref = state.copy()
-            ref[1:] = 0.0
-            reason = self.safe.state_error(
-                ref, t + period * 1e-9, self.controller.schedule, self.settings)
-            if reason:
-                self._enter_hold(t, f'no window solved yet; at rest where it is: {reason}')
-                return None
-            return self._out(t_ns, np.zeros(2), np.array([period]), ref[None])
-        # the last good window's trajectory: its jerk now, its state a period later, if the
-        # robot can still follow it from there
-        states, jerks = self.last_step.state_at([t, t + period * 1e-9])
-        reason = self.safe.state_error(
-            states[1], t + period * 1e-9, self.controller.schedule, self.settings)
-        if reason:
-            self._enter_hold(t, f"the last good window's trajectory: {reason}")
-            return None
-        return self._out(t_ns, jerks[0], np.array([period]), states[1:])
-
-    def _out(self, t_ns: int, jerk: Array, offsets: NDArray[np.int64],
-             states: Array, finite: bool = False) -> References | None:
-        """The references (points at ``offsets`` [ns] after t_ns, ``states`` (k, 3, 2), point
-        0 the next control instant) unless something is non-finite (``finite``: the caller
-        checked them all, and the jerk); the loop's model moves to the next control
-        instant."""
-        ref = states[0]
-        zmp = ref[0] - self.engine.params.lip.zeta * ref[2]
-        if not (finite or all_finite(jerk, ref)):  # (the previews were checked by the caller)
-            return None
-        first = int(offsets[0])
-        self.robot.applied(t_ns, jerk, ref, t_ns + first)
-        self._last_refs = (t_ns + first, zmp)
-        feet = support = None
-        if self.settings.publish_feet:  # the feet at the same instants (core/feet.py)
-            sampled = (self._feet_ahead.take(self.feet, t_ns, offsets)  # made ahead (points.py)
-                       or sample_feet(self.feet, t_ns, offsets))
-            if sampled is None:  # (a validated plan gives finite feet: a bug, reported)
-                self._report(Level.ERROR, Source.LOOP, f'non-finite foot references at t = '
-                             f'{t_ns * 1e-9:.3f} s were not published')
-            else:
-                feet, support = sampled
-        return References(stamp_ns=self.epoch_ns + t_ns, offsets_ns=offsets, states=states,
-                          jerk=self.robot.jerk, zmp=zmp, feet=feet, support=support)
-
     # -- visualisation -------------------------------------------------------------------------
 
     def preview(self) -> Preview | None:
         """The last good window with the supports it saw, or None before the first."""
-        step, ctrl = self.last_step, self.controller
-        if step is None or ctrl is None:
-            return None
-        epoch = self.epoch_ns
-        return Preview(stamps_ns=[epoch + int(round(x * 1e9)) for x in step.times],
-                       com=step.com, zmp=step.zmp, schedule=ctrl.schedule,
-                       window_stamp_ns=epoch + round(step.t0 * 1e9),
-                       span=(step.t0, float(step.times[-1])), edges=active_edges(step))
+        ctrl = self.controller
+        return None if ctrl is None else self.out.preview(ctrl.schedule, self.epoch_ns)
