@@ -15,6 +15,8 @@ those; otherwise it samples them itself, on its path, as before.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -102,11 +104,21 @@ class PointsAhead:
         return offsets, keep, check_times(t_ns, offsets)
 
 
+@dataclass(frozen=True, eq=False)
+class FeetPrepared:
+    """The feet sampled for the next tick's points, before it (``FeetAhead.prepare``)."""
+
+    t_ns: int  # the next tick's instant [ns on the loop's axis]
+    offsets_ns: NDArray[np.int64]  # its points, after t_ns
+    feet: Array  # (k, 3, 2, 4) both feet at the points (``FootTrajectories.samples``)
+    support: SupportState  # at the first point
+
+
 class FeetAhead:
     """The feet sampled for the next tick's points, before it."""
 
     def __init__(self) -> None:
-        self.prepared: tuple | None = None  # (t_ns, offsets, feet, support) made ahead
+        self.prepared: FeetPrepared | None = None  # made ahead
         self._key: tuple | None = None  # (trajectories, their version)
 
     def clear(self) -> None:
@@ -118,7 +130,7 @@ class FeetAhead:
         if sampled is None:  # the tick samples them itself, and reports it
             self.clear()
             return
-        self.prepared = (t_ns, offsets, *sampled)
+        self.prepared = FeetPrepared(t_ns, offsets, *sampled)
         self._key = (feet, feet.version)
 
     def take(self, feet: FootTrajectories, t_ns: int,
@@ -126,7 +138,8 @@ class FeetAhead:
         """The feet made ahead for this tick, if they are those of its points (else None)."""
         ready, key = self.prepared, self._key
         self.clear()
-        if (ready is None or ready[0] != t_ns or key[0] is not feet or key[1] != feet.version
-                or not (ready[1] is offsets or np.array_equal(ready[1], offsets))):
+        if (ready is None or ready.t_ns != t_ns or key[0] is not feet
+                or key[1] != feet.version
+                or not (ready.offsets_ns is offsets or np.array_equal(ready.offsets_ns, offsets))):
             return None
-        return ready[2], ready[3]
+        return ready.feet, ready.support

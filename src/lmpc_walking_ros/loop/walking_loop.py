@@ -36,6 +36,7 @@ from .inout import (
     all_finite,
 )
 from .intake import Intake, frame_error
+from .points import FeetPrepared
 from .rebuild import Rebuild
 from .record import LoopMode, TickFacts, TickRecord, TickTiming
 from .references import Outputs, Walk
@@ -402,10 +403,10 @@ class WalkingLoop:
         self.out.prepare(self.controller, self._last_t, self._walk())
 
     @property
-    def feet_prepared(self) -> tuple | None:
-        """(instant [ns on the axis], offsets [ns], feet (k, 3, 2, 4), support) made for the
-        next tick by ``prepare_next``, or None: a caller may encode them ahead too (the tick
-        gives that very ``feet`` array in its references when it takes them)."""
+    def feet_prepared(self) -> FeetPrepared | None:
+        """The feet made for the next tick by ``prepare_next`` (its instant, points, feet and
+        support), or None: a caller may encode them ahead too (the tick gives that very
+        ``feet`` array in its references when it takes them)."""
         return self.out.feet_ahead.prepared
 
     @property

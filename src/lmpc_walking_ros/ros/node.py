@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -23,6 +24,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.controller import ControlStep, RecedingHorizonController
 from ..core.errors import InputError, LmpcError
+from ..core.lip import Array
 from ..loop import realtime
 from ..loop.engine import Engine, build_engine
 from ..loop.inout import Event, References, TickOutput
@@ -43,6 +45,17 @@ from .visualization import publish_visualization
 
 NODE_NAME = 'walking_pattern_generator'
 CLOCK_WAIT = 5.0  # [s, steady] with use_sim_time and no /clock by then, a WARN
+
+
+@dataclass(frozen=True, eq=False)
+class FeetMessages:
+    """A tick's ``foot_references`` and ``support_state``, encoded (before it, if made from
+    the loop's ``feet_prepared``)."""
+
+    feet: Array  # the loop's array they encode (that tick's references carry that very one)
+    stamp_ns: int  # their stamp (ROS time)
+    foot_references: bytes  # serialized trajectory_msgs/MultiDOFJointTrajectory
+    support_state: bytes  # serialized diagnostic_msgs/KeyValue (the support, its time left)
 
 
 class WalkingPatternGenerator(GuardedLifecycleNode):
@@ -76,7 +89,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self._realtime_due: frozenset[str] = frozenset()  # settings to apply at the next tick
         self.realtime_outcomes: list[realtime.Outcome] = []  # the last ones applied
         self._latest: References | None = None  # the last references out (reference_markers)
-        self._feet_cdr: tuple | None = None  # (feet, stamp, the two messages) made ahead
+        self._feet_cdr: FeetMessages | None = None  # the next tick's, made ahead
         if self.get_parameter('use_sim_time').value:  # silent until /clock: say so once
             self._clock_wait = self.create_timer(
                 CLOCK_WAIT, self.guarded('clock wait', self._clock_wait_over),
@@ -352,21 +365,19 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         self._pubs[io.ZMP_REFERENCE.name].publish(
             cv.zmp_cdr(refs.zmp, refs.zmp_stamp_ns, cfg.world_frame))
         if refs.feet is not None:  # the feet at the same instants, and the support
-            ahead, self._feet_cdr = self._feet_cdr, None
-            if ahead is not None and ahead[0] is refs.feet and ahead[1] == refs.stamp_ns:
-                feet, support = ahead[2:]  # encoded after the tick before
-            else:
-                feet, support = self._feet_messages(refs.stamp_ns, refs.offsets_ns, refs.feet,
-                                                    refs.support)
-            self._pubs[io.FOOT_REFERENCES.name].publish(feet)
-            self._pubs[io.SUPPORT_STATE.name].publish(support)
+            msgs, self._feet_cdr = self._feet_cdr, None  # (encoded after the tick before)
+            if msgs is None or msgs.feet is not refs.feet or msgs.stamp_ns != refs.stamp_ns:
+                msgs = self._feet_messages(refs.stamp_ns, refs.offsets_ns, refs.feet,
+                                           refs.support)
+            self._pubs[io.FOOT_REFERENCES.name].publish(msgs.foot_references)
+            self._pubs[io.SUPPORT_STATE.name].publish(msgs.support_state)
         self._latest = refs
 
-    def _feet_messages(self, stamp_ns: int, offsets, feet, support) -> tuple[bytes, bytes]:
+    def _feet_messages(self, stamp_ns: int, offsets, feet: Array, support) -> FeetMessages:
         cfg = self.settings
-        return (cv.feet_cdr(stamp_ns, cfg.world_frame,
-                            (cfg.left_foot_frame, cfg.right_foot_frame), offsets, feet),
-                cv.support_cdr(support.kind, support.time_left))
+        return FeetMessages(feet, stamp_ns, cv.feet_cdr(
+            stamp_ns, cfg.world_frame, (cfg.left_foot_frame, cfg.right_foot_frame), offsets,
+            feet), cv.support_cdr(support.kind, support.time_left))
 
     def _encode_feet_ahead(self) -> None:
         """The next tick's foot_references and support_state, encoded now from the feet the
@@ -374,9 +385,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         ahead = self.loop.feet_prepared
         self._feet_cdr = None
         if ahead is not None and self.loop.epoch_ns is not None:
-            t_ns, offsets, feet, support = ahead
-            stamp = self.loop.epoch_ns + t_ns
-            self._feet_cdr = (feet, stamp, *self._feet_messages(stamp, offsets, feet, support))
+            self._feet_cdr = self._feet_messages(self.loop.epoch_ns + ahead.t_ns,
+                                                 ahead.offsets_ns, ahead.feet, ahead.support)
 
     # -- parameters ----------------------------------------------------------------------------
 
