@@ -4,13 +4,16 @@ the window solved, the per-tick record).
 
 It owns the time axis: the core works in float seconds after an epoch, the touchdown stamp of
 footstep 0 of the first plan offered; control instants are the multiples of the control
-period on that axis, in integer nanoseconds (exact). It owns the plan in use and the one
-offered next (taken at a tick, if the support agrees: ``handover.py``), the measured state or
-its own open-loop model, the solve and its fallback, the feet's references on the plan in use
-(``core/feet.py``, retargeted without a jump when the plan, T_d or ``step_height`` change),
-and the engine (swapped at a window start after a rebuild: ``rebuild.py``). What it refuses,
-warns or reports goes to the ``on_event`` sink as an :class:`~.inout.Event`; what it takes and
-gives is in ``inout.py``.
+period on that axis, in integer nanoseconds (exact). It owns the tick, the plan in use (its
+controller, and the feet's references on it: ``core/feet.py``, retargeted without a jump when
+the plan, T_d or ``step_height`` change), the solve, and the engine (swapped at a window start
+after a rebuild: ``rebuild.py``). Its parts do the rest and return what the loop reports:
+the plan offered next and the checks of a plan (``intake.py``, the handover's in
+``handover.py``), the robot's state, measured or the loop's model (``state.py``), the hold and
+its resume (``safety.py``), the references and their fallback (``references.py``, their
+points and feet made ahead in ``points.py``) and the record's facts (``record.py``). What it
+refuses, warns or reports goes to the ``on_event`` sink as an :class:`~.inout.Event`; what it
+takes and gives is in ``inout.py``.
 """
 
 from __future__ import annotations
@@ -50,7 +53,8 @@ CLOCK_RESET = 1_000_000_000  # [ns] ROS time going back further than this forget
 # -- the loop ----------------------------------------------------------------------------------
 
 class WalkingLoop:
-    """The node's work between its messages: plan intake, the time axis, the tick.
+    """The node's work between its messages: the time axis and the tick, over its parts (plan
+    intake, the robot's state, the safe mode, the references: one object each).
 
     Parameters
     ----------
