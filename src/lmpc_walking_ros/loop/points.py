@@ -15,6 +15,8 @@ those; otherwise it samples them itself, on its path, as before.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -72,6 +74,22 @@ class PointsAhead:
         self.prepared = (t_ns, t, t0, seq, period_ns, count, offsets, keep, times)
         return offsets, times
 
+    def after(self, step, controller, t_ns: int, period_ns: int,
+              count: int) -> tuple[NDArray[np.int64], Array] | None:
+        """(offsets [ns], check times [s]) of the points the tick after the one at ``t_ns``
+        publishes if it goes on as expected (None if that tick, which solved ``step``, the
+        last window whose references went out, published none), made now for it: the next
+        sub-interval of ``step``'s window, or the first of the next window (at the start the
+        ``controller`` gives it; its sequence by the scheme)."""
+        if step is None or step.t != t_ns * 1e-9:  # (the tick's own t, the same float)
+            self.prepared = None
+            return None
+        if step.tick + 1 < controller.sub_intervals:
+            t0, seq = step.qp.t0, step.qp.seq
+        else:
+            t0, seq = controller.window_after(step.qp.t0)
+        return self.prepare(t_ns + period_ns, t0, seq, period_ns, count)
+
     def take(self, t_ns: int, step, period_ns: int,
              count: int) -> tuple[NDArray[np.int64], NDArray[np.intp], Array]:
         """(offsets, the window's sample indices, check times) of the tick at ``t_ns`` that
@@ -86,11 +104,21 @@ class PointsAhead:
         return offsets, keep, check_times(t_ns, offsets)
 
 
+@dataclass(frozen=True, eq=False)
+class FeetPrepared:
+    """The feet sampled for the next tick's points, before it (``FeetAhead.prepare``)."""
+
+    t_ns: int  # the next tick's instant [ns on the loop's axis]
+    offsets_ns: NDArray[np.int64]  # its points, after t_ns
+    feet: Array  # (k, 3, 2, 4) both feet at the points (``FootTrajectories.samples``)
+    support: SupportState  # at the first point
+
+
 class FeetAhead:
     """The feet sampled for the next tick's points, before it."""
 
     def __init__(self) -> None:
-        self.prepared: tuple | None = None  # (t_ns, offsets, feet, support) made ahead
+        self.prepared: FeetPrepared | None = None  # made ahead
         self._key: tuple | None = None  # (trajectories, their version)
 
     def clear(self) -> None:
@@ -102,7 +130,7 @@ class FeetAhead:
         if sampled is None:  # the tick samples them itself, and reports it
             self.clear()
             return
-        self.prepared = (t_ns, offsets, *sampled)
+        self.prepared = FeetPrepared(t_ns, offsets, *sampled)
         self._key = (feet, feet.version)
 
     def take(self, feet: FootTrajectories, t_ns: int,
@@ -110,7 +138,8 @@ class FeetAhead:
         """The feet made ahead for this tick, if they are those of its points (else None)."""
         ready, key = self.prepared, self._key
         self.clear()
-        if (ready is None or ready[0] != t_ns or key[0] is not feet or key[1] != feet.version
-                or not (ready[1] is offsets or np.array_equal(ready[1], offsets))):
+        if (ready is None or ready.t_ns != t_ns or key[0] is not feet
+                or key[1] != feet.version
+                or not (ready.offsets_ns is offsets or np.array_equal(ready.offsets_ns, offsets))):
             return None
-        return ready[2], ready[3]
+        return ready.feet, ready.support
