@@ -140,6 +140,6 @@ def test_the_guessed_rows_are_select_rows_of_the_keys_found(walk, request):
 def test_the_gathered_products_are_c_ordered(oracle_walk):
     """A solve gathers rows of B and A (W's members, the pins): C-ordered, a row is read at
     once."""
-    from lmpc_walking_ros.core.solvers.active_set_ import _Basis
-    basis = _Basis(oracle_walk.steps[0].qp.seq)
+    from lmpc_walking_ros.core.solvers.range_space import Basis
+    basis = Basis(oracle_walk.steps[0].qp.seq)
     assert basis.A.flags.c_contiguous and basis.B.flags.c_contiguous

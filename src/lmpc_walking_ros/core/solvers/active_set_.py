@@ -1,20 +1,17 @@
 """The paper's primal active-set solver with hot start (Sec. IV; Nocedal & Wright, Alg. 16.3).
 
-Range-space method on the walking QP's structure. With H factorised once per sampling sequence
-and G = Pu H^-1 Pu^T precomputed, the equality-constrained QP on a working set W
+Range-space method on the walking QP's structure (``range_space.py``: the Schur complement
+S = A_W H^-1 A_W^T of a working set W, its Cholesky factor extended by one row per added
+constraint, the minimiser on W as one product with W's rows of a per-sequence matrix). The
+fixed cost per solve is that of its few dozen numpy and LAPACK calls: the hot start's
+S lam = -c is one ``dposv``, and nothing of the anytime-safety path below is computed when the
+hot start is optimal.
 
-    min 1/2 U^T H U + g^T U   s.t.  a_w^T U + c_w = 0  (w in W)
-
-is solved through its Schur complement S = A_W H^-1 A_W^T, whose entries are read off G
-(S_rs = (n_r . n_s) G[k_r, k_s] for two ZMP rows with unit normals n at samples k) and off
-H^-1 Pu^T for the pinned jerks (eq. 16c). The Cholesky factor of S is extended by one row per
-added constraint (O(|W|^2)) and rebuilt only when a constraint is dropped: no factorisation of
-H or of the full KKT system during a solve. Iterates are (2, 2N) arrays of the jerks and the
-ZMP (rows x, y), so that one step evaluates all m rows with one gather, and the minimiser on W
-is one product with W's rows of a per-sequence matrix (``_Basis``, made by ``prepare`` at
-configure). The fixed cost per solve is that of its few dozen numpy and LAPACK calls: the hot
-start's S lam = -c is one ``dposv``, and nothing of the anytime-safety path below is computed
-when the hot start is optimal.
+The iterations (``ActiveSetSolver._iterate``, N&W Alg. 16.3) keep what they share in an
+``_Iterations`` (the working set, the rows in it or found dependent, the anchored start made
+on demand); one iteration is the minimiser on W, the ratio test of the step towards it
+(``_ratio_test``, N&W eq. 16.41) and then a blocking row joining W, the optimum, or the most
+negative multiplier leaving W.
 
 Made ahead. The hot start depends on the state only through U_unc and Z_unc, which are affine
 in it (g = Gs x_hat + state-free terms, eq. 12): ``hot_start`` does the range-space solve on
@@ -51,6 +48,7 @@ from ..feasible import feasible_point, select_rows, shifted_feasible
 from ..lip import Array
 from ..qp import SequenceQP, WindowQP
 from .base import QPSolution, SolverOptions, SolverStatus, WarmStart
+from .range_space import EMPTY, EMPTY2, Basis, WorkingSet, row_values
 
 
 @dataclass(frozen=True)
@@ -65,206 +63,10 @@ class ActiveSetSettings:
     dependent_tol: float = 1e-12  # relative pivot below which an added row is dependent
 
 
-class _Basis:
-    """What a solve reads of its sequence, in the solver's layout (made once per sequence).
-
-    Iterates are (2, 2N) arrays ``UZ``: row 0 the x axis, row 1 the y axis; columns 0..N-1
-    the jerks U, N..2N-1 the ZMP Z at the samples. A multiplier's effect on U and Z (the
-    step H^-1 a lam and Pu H^-1 a lam) is one row of A (a pinned jerk i: [H^-1 e_i,
-    H^-1 Pu^T e_i]) or of B (a ZMP row at sample k: [H^-1 Pu^T e_k, G e_k], times its
-    normal), so that the minimiser on W costs one product with W's rows gathered.
-    """
-
-    __slots__ = ('A', 'A_neg', 'B', 'B0', 'G', 'HinvPuT', 'N', 'X_state')
-
-    def __init__(self, seq: SequenceQP) -> None:
-        Hinv, HinvPuT = seq.H_inv_axis, seq.HinvPuT
-        self.N = seq.N
-        self.A = np.hstack((Hinv.T, HinvPuT))  # (N, 2N)
-        self.A_neg = -self.A  # g^T A_neg = [U_unc, Z_unc - Zs] (one axis a row)
-        # (N, 2N), C-ordered: a solve gathers its rows (hstack of transposes is F-ordered,
-        # whose rows are strided: a row's gather then reads 2N cache lines)
-        self.B = np.ascontiguousarray(np.hstack((HinvPuT.T, seq.G.T)))
-        self.B0 = self.B[:0]  # B's rows of an empty W
-        self.G, self.HinvPuT = seq.G, HinvPuT
-        # For ``ActiveSetSolver.hot_start``, in the layout v = [U^x, U^y, Z^x, Z^y] (4N):
-        # U_unc and Z_unc per unit of each entry of the state (3, 2) raveled (entry i of
-        # axis a is column 2i + a), without g's state-free terms (g_axis = Gs x_hat + ...,
-        # Z_unc = Ps x_hat + Pu U_unc, eq. 7, 12)
-        N = self.N
-        Ks = np.dot(seq.Gs.T, self.A_neg)  # (3, 2N) per axis: [U, Z]
-        Ks[:, N:] += seq.prediction.Ps.T
-        X = np.zeros((2, 2, N, 3, 2))  # [U/Z, axis, sample, state entry, its axis]
-        for a in range(2):
-            X[:, a, :, :, a] = Ks.reshape(3, 2, N).transpose(1, 2, 0)
-        self.X_state = np.ascontiguousarray(X.reshape(4 * N, 6).T)  # (6, 4N)
-        for arr in (self.A, self.A_neg, self.B, self.X_state):
-            arr.setflags(write=False)
-
-
-class _WorkingSet:
-    """W = the 2P pins (U^x_0..U^x_{P-1}, then U^y) and ZMP rows; S, its factor L and the
-    right-hand side -(A_W U_unc + c_W) of the multipliers, in that order."""
-
-    __slots__ = ('BR', 'L', 'P', 'S', 'UZ_unc', 'basis', 'e', 'k', 'kR', 'members', 'n2',
-                 'nR', 'nT', 'p', 'r', 'rhs')
-
-    def __init__(self, qp: WindowQP, basis: _Basis, UZ_unc: Array) -> None:
-        self.basis = basis
-        rows = qp.rows
-        self.k, self.n2, self.e = rows.sample, rows.normals, rows.e
-        self.UZ_unc = UZ_unc
-        self.P = P = len(qp.pins)
-        self.p = 2 * P
-        self.members: list[int] = []
-        self.kR, self.nR, self.nT, self.BR = _EMPTY_K, _EMPTY_N, _EMPTY_N.T, basis.B0
-        self.r = _EMPTY_K  # the members as an array
-        if P:
-            self.S, self.L = qp.seq.pin_block(P)
-            self.rhs = (UZ_unc[:, :P] - qp.pins.T).ravel()  # x pins, then y pins
-        else:
-            self.S = self.L = _EMPTY2
-            self.rhs = _EMPTY
-
-    @property
-    def size(self) -> int:
-        return self.p + len(self.members)
-
-    def _refresh(self) -> None:
-        r = self.r = np.array(self.members, dtype=np.intp)
-        k, n = self.k.take(r), self.n2.take(r, 0)
-        self.kR, self.nR, self.nT = k, n, n.T
-        self.BR = self.basis.B.take(k, 0)  # (w, 2N): the members' rows of B
-
-    def _column(self, r: int) -> tuple[Array, float, float]:
-        """a_r^T H^-1 a_w for the members w, a_r^T H^-1 a_r, and c_r at U_unc."""
-        k, n, G = int(self.k[r]), self.n2[r], self.basis.G
-        parts = []
-        if self.P:
-            h = self.basis.HinvPuT[:self.P, k]
-            parts += [n[0] * h, n[1] * h]
-        if self.members:
-            parts.append(np.dot(self.nR, n) * G[k].take(self.kR))
-        s = np.concatenate(parts) if parts else _EMPTY
-        z = self.UZ_unc[:, self.basis.N + k]
-        c = float(n @ z) + float(self.e[r])
-        return s, float(G[k, k]), c
-
-    def start(self, members: list[int], tol: float) -> Array | None:
-        """Add ``members`` at once (one small factorisation); if one of them is dependent,
-        add them one by one instead (the dependent ones are left out). Returns the
-        multipliers of the minimiser on the new W when they came with the factorisation
-        (None: call ``multipliers``)."""
-        if not members:
-            return None
-        basis = self.basis
-        N = basis.N
-        r = np.array(members, dtype=np.intp)
-        k = self.k.take(r)
-        n = self.n2.take(r, 0)
-        BR = basis.B.take(k, 0)  # (|r|, 2N)
-        rows = np.dot(n, n.T)
-        rows *= BR[:, N:].take(k, 1)  # (n_r . n_s) G[k_s, k_r]
-        nT = n.T
-        z = self.UZ_unc[:, N:].take(k, 1)  # (2, |r|): Z_unc at the rows' samples
-        z *= nT
-        c = z[0] + z[1]
-        c += self.e.take(r)
-        if self.p:
-            p, w = self.p, self.p + len(members)
-            h = basis.HinvPuT[:self.P].take(k, 1)  # (P, |r|)
-            S = np.empty((w, w))
-            S[:p, :p] = self.S
-            S[:self.P, p:] = h * n[:, 0]
-            S[self.P:p, p:] = h * n[:, 1]
-            S[p:, :p] = S[:p, p:].T
-            S[p:, p:] = rows
-            rhs = np.concatenate((self.rhs, c))
-        else:
-            S, rhs = rows, c
-        # S lam = -(A_W U_unc + c_W): potrf and potrs in one call (L: the lower triangle,
-        # the only one LAPACK reads of it here)
-        L, lam, info = _posv(S, rhs, lower=1)
-        if info != 0 or min(L.diagonal().tolist()) ** 2 <= tol * max(S.diagonal().tolist()):
-            for m in members:
-                self.add(m, tol)
-            return None
-        self.S, self.L, self.rhs = S, L, rhs
-        self.members = list(members)
-        self.r = r
-        self.kR, self.nR, self.nT, self.BR = k, n, nT, BR
-        lam *= -1.0
-        return lam
-
-    def add(self, r: int, tol: float) -> bool:
-        """Append ZMP row r (O(|W|^2)); False, and no change, if it is dependent on W."""
-        s, d, c = self._column(r)
-        w = self.size
-        if w:
-            l_row, _ = _lapack.dtrtrs(self.L, s, lower=1)
-            pivot = d - float(l_row @ l_row)
-        else:
-            l_row, pivot = s, d
-        if pivot <= tol * d:
-            return False
-        S = np.empty((w + 1, w + 1))
-        S[:w, :w] = self.S
-        S[w, :w] = S[:w, w] = s
-        S[w, w] = d
-        L = np.zeros((w + 1, w + 1))
-        L[:w, :w] = self.L
-        L[w, :w] = l_row
-        L[w, w] = np.sqrt(pivot)
-        self.S, self.L = S, L
-        self.rhs = np.append(self.rhs, c)
-        self.members.append(r)
-        self._refresh()
-        return True
-
-    def remove(self, position: int) -> None:
-        """Drop the ZMP row at ``position`` in ``members`` and refactorise S."""
-        keep = np.delete(np.arange(self.size), self.p + position)
-        self.S = self.S[np.ix_(keep, keep)]
-        self.rhs = self.rhs[keep]
-        self.L = np.linalg.cholesky(self.S) if len(keep) else _EMPTY2
-        del self.members[position]
-        self._refresh()
-
-    def multipliers(self) -> Array:
-        """lam of the minimiser on W: S lam = -(A_W U_unc + c_W)."""
-        lam, _ = _lapack.dpotrs(self.L, self.rhs, lower=1)
-        return -lam
-
-    def minimiser(self, lam: Array) -> Array:
-        """(2, 2N): U and Z of the minimiser on W, U_unc + H^-1 A_W^T lam and its ZMP."""
-        weighted = self.nT * (lam[self.p:] if self.p else lam)  # (2, w): n_r lam_r
-        UZ = np.dot(weighted, self.BR)
-        if self.P:  # x pins, then y pins
-            UZ += np.dot(lam[:self.p].reshape(2, self.P), self.basis.A[:self.P])
-        UZ += self.UZ_unc
-        return UZ
-
-
-def _values(UZ: Array, N: int, rows: WindowConstraints) -> Array:
-    """E Z + e (eq. 9) of every row at the ZMP of UZ (2, 2N): one gather."""
-    z = UZ[:, N:].take(rows.sample, 1)  # (2, m): the ZMP at the rows' samples
-    z *= rows.normals.T
-    c = z[0] + z[1]
-    c += rows.e
-    return c
-
-
-_EMPTY = np.zeros(0)
-_EMPTY2 = np.zeros((0, 0))
-_EMPTY_K = np.zeros(0, dtype=np.intp)
-_EMPTY_N = np.zeros((0, 2))
-for _arr in (_EMPTY, _EMPTY2, _EMPTY_K, _EMPTY_N):
-    _arr.setflags(write=False)
-_posv = _lapack.dposv
 _minimum = np.minimum.reduce  # (x.min() goes through numpy's Python layer first)
 _potrf = _lapack.dpotrf
 _potrs = _lapack.dpotrs
-_MAX_BASES = 256  # sequences whose _Basis a solver keeps (40 in the shipped scheme)
+_MAX_BASES = 256  # sequences whose Basis a solver keeps (40 in the shipped scheme)
 
 
 class ActiveSetSolver:
@@ -294,7 +96,7 @@ class ActiveSetSolver:
         self.settings = settings
         # per sampling sequence (a plain dict, read every solve; emptied when a rebuild's new
         # sequences have pushed it past _MAX_BASES, so that old ones are not kept)
-        self._bases: dict[SequenceQP, _Basis] = {}
+        self._bases: dict[SequenceQP, Basis] = {}
         # (g's state-free terms, basis, their U_unc and Z_unc in v) of the last hot start
         self._unc: tuple | None = None
 
@@ -303,12 +105,12 @@ class ActiveSetSolver:
         for seq in scheme.sequences:
             self._basis(seq)
 
-    def _basis(self, seq: SequenceQP) -> _Basis:
+    def _basis(self, seq: SequenceQP) -> Basis:
         basis = self._bases.get(seq)
         if basis is None:
             if len(self._bases) >= _MAX_BASES:
                 self._bases.clear()
-            basis = self._bases[seq] = _Basis(seq)
+            basis = self._bases[seq] = Basis(seq)
         return basis
 
     def solve(self, qp: WindowQP, warm: WarmStart | None = None) -> QPSolution:
@@ -336,16 +138,11 @@ class ActiveSetSolver:
         # the unconstrained minimiser and its ZMP: U_unc = -H^-1 g, Z_unc = Zs + Pu U_unc
         UZ_unc = np.dot(qp.g.reshape(2, N), basis.A_neg)
         UZ_unc[:, N:] += qp.Zs2.T
-        ws = _WorkingSet(qp, basis, UZ_unc)
+        ws = WorkingSet(qp, basis, UZ_unc)
         lam = ws.start(guess, cfg.dependent_tol) if guess else None
         # the hot start: the minimiser on the guessed W, U_W = U_unc + H^-1 A_W^T lam
-        if ws.members or ws.p:
-            if lam is None:
-                lam = ws.multipliers()
-            UZ_w = ws.minimiser(lam)
-        else:
-            lam, UZ_w = _EMPTY, UZ_unc
-        c_w = _values(UZ_w, N, rows)
+        lam, UZ_w = ws.minimum(lam)
+        c_w = row_values(UZ_w, N, rows)
         if (cfg.max_iter > 0 and float(_minimum(c_w)) >= -cfg.primal_tol
                 and self._optimal(lam, ws.p)):
             # feasible with no negative multiplier: the optimum at once (a right guess);
@@ -375,7 +172,7 @@ class ActiveSetSolver:
         N, P = basis.N, len(pins)
         p, m, n_w = 2 * P, rows.m, len(r)
         w = p + n_w
-        # XM, rows in the layout v of _Basis: U_unc and Z_unc per unit of each state entry,
+        # XM, rows in the layout v of Basis: U_unc and Z_unc per unit of each state entry,
         # then of g's state-free terms (7 rows); then the change of U and Z per unit
         # multiplier of each member of W (pins, then ZMP rows: the rows of A_W H^-1 ...)
         XM = np.zeros((7 + w, 4 * N))
@@ -425,7 +222,7 @@ class ActiveSetSolver:
             VT = np.dot(lam, XM[7:])  # U_W, Z_W = U_unc, Z_unc + H^-1 A_W^T lam
             VT += XM[:7]
         else:
-            lam, VT = _EMPTY2, XM[:7]
+            lam, VT = EMPTY2, XM[:7]
         a = p + m
         outT = np.zeros((7, a + m + 2 * N))  # [eq. multipliers, lam, U, E Z + e] per input
         if w:
@@ -461,102 +258,49 @@ class ActiveSetSolver:
                           solve_time=cfg.clock() - t_start, solver=self.name,
                           active_set_changes=0, eq_multipliers=res[:p])
 
-    def _iterate(self, qp: WindowQP, ws: _WorkingSet, shifted: Array | None,
+    def _iterate(self, qp: WindowQP, ws: WorkingSet, shifted: Array | None,
                  first: tuple[Array, Array, Array] | None, t_start: float) -> QPSolution:
-        """The iterations from the hot start, whose multipliers, minimiser and row values
-        on the guessed W are ``first``."""
+        """The primal active-set iterations (Sec. IV; N&W Alg. 16.3) from the hot start,
+        whose multipliers, minimiser and row values on the guessed W are ``first``.
+
+        Each iteration takes the minimiser U_W on W and steps towards it from the iterate,
+        as far as the first row it would violate (the ratio test): that row joins W. At U_W
+        (no row blocks), W's most negative multiplier leaves W, or there is none and U_W is
+        the optimum. The first step, from the hot start, may instead restart from the
+        anchored point (the shifted previous plan made feasible) when that is better.
+        """
         cfg = self.settings
-        clock = cfg.clock
-        rows, seq, basis, UZ_unc = qp.rows, qp.seq, ws.basis, ws.UZ_unc
-        N, p = basis.N, ws.p
-        g2 = qp.g.reshape(2, N)
-        Zs2 = qp.Zs2
-
-        def values(UZ: Array) -> Array:  # E Z + e (eq. 9), all rows at once
-            return _values(UZ, N, rows)
-
-        def objective(UZ: Array) -> float:  # eq. 12 on (N, 2) jerks
-            U2 = UZ[:, :N].T
-            return float(0.5 * np.vdot(U2, seq.H_axis @ U2) + np.vdot(g2.T, U2))
-
-        def at(U: Array) -> Array:  # (2, 2N): jerks U (2N,) and their ZMP
-            U2 = U.reshape(2, N).T
-            UZ = np.empty((2, 2 * N))
-            UZ[:, :N] = U2.T
-            UZ[:, N:] = (Zs2 + seq.prediction.Pu @ U2).T
-            return UZ
-
-        anchor: _Anchor | None = None
-
-        def anchored() -> _Anchor:
-            nonlocal anchor
-            if anchor is None:
-                U0, tight = shifted_feasible(qp, shifted)
-                UZ = at(U0)
-                anchor = _Anchor(UZ, objective(UZ), tight)
-            return anchor
-
-        def restart(a: _Anchor) -> _WorkingSet:
-            """W := the rows tight at the anchored point (a valid primal start)."""
-            w = _WorkingSet(qp, basis, UZ_unc)
-            w.start(a.tight.tolist(), cfg.dependent_tol)
-            return w
-
-        excluded: Array | None = None  # rows in W, or found dependent on W (made on demand)
-        tol = cfg.primal_tol
+        clock, budget, tol = cfg.clock, cfg.time_limit, cfg.primal_tol
+        it = _Iterations(qp, ws, shifted, cfg.dependent_tol)
+        p = ws.p
         UZ: Array | None = None  # the iterate
-        c = _EMPTY
+        c = EMPTY  # its row values
         changes = iterations = 0
         status = SolverStatus.MAX_ITER
-        lam = _EMPTY
+        lam = EMPTY
         while iterations < cfg.max_iter:
             # at least one step, whatever the time: else a budget below the cost of one
             # iteration would freeze the plan at the shifted previous one, tick after tick
-            if iterations and clock() - t_start > cfg.time_limit:
+            if iterations and clock() - t_start > budget:
                 status = SolverStatus.TIME_LIMIT
                 break
             iterations += 1
             if first is not None:  # the hot start, made by solve
                 (lam, UZ_w, c_w), first = first, None
-            else:
-                if ws.size:  # the minimiser on W: U_W = U_unc + H^-1 A_W^T lam
-                    lam = ws.multipliers()
-                    UZ_w = ws.minimiser(lam)
-                else:
-                    lam, UZ_w = _EMPTY, UZ_unc
-                c_w = values(UZ_w)
-            r, alpha = -1, 1.0
-            # rows in W sit at zero, so one minimum tells whether the step is blocked
-            blocked = False
-            if float(c_w.min()) < -tol:
-                if excluded is None:
-                    excluded = np.zeros(qp.m, dtype=bool)
-                    excluded.put(ws.members, True)
-                violated = (c_w < -tol) & ~excluded
-                blocked = bool(violated.any())
+            else:  # the minimiser on W: U_W = U_unc + H^-1 A_W^T lam, and E Z_W + e
+                lam, UZ_w = it.ws.minimum()
+                c_w = it.values(UZ_w)
+            violated = it.violated(c_w, tol)  # None: the step towards U_W is not blocked
             start = UZ is None  # the first step, from the hot start
-            UZ_from = UZ
-            if blocked:  # the step towards U_W is blocked
+            UZ_from, r, alpha = UZ, -1, 1.0
+            if violated is not None:
                 if UZ_from is None:  # U_0 of eq. 14 with the guess active
-                    U0, _ = feasible_point(qp, ws.members)
-                    UZ_from = at(U0)
-                    c = values(UZ_from)
-                decrease = c - c_w
-                idx = np.flatnonzero(violated & (decrease > 0.0))
-                if len(idx):
-                    ratios = c[idx] / decrease[idx]
-                    j = int(ratios.argmin())
-                    alpha = min(1.0, max(0.0, float(ratios[j])))
-                    r = int(idx[j])
-            if alpha == 1.0:
-                UZ_new, c_new = UZ_w, c_w
-            elif alpha > 0.0:
-                UZ_new = UZ_from + alpha * (UZ_w - UZ_from)
-                c_new = c + alpha * (c_w - c)
-            else:
-                UZ_new, c_new = UZ_from, c
+                    UZ_from = it.feasible_point()
+                    c = it.values(UZ_from)
+                r, alpha = _ratio_test(c, c_w, violated)
+            UZ_new, c_new = _step(UZ_from, c, UZ_w, c_w, alpha)
             optimal = self._optimal(lam, p)
-            if start and shifted is not None and (blocked or not optimal):
+            if start and shifted is not None and (violated is not None or not optimal):
                 # Anytime safety: the hot start did not end at the optimum. Iterate from
                 # the better of its first step and the shifted previous plan made feasible,
                 # with the rows tight there as W: every later step descends on its own W,
@@ -564,49 +308,39 @@ class ActiveSetSolver:
                 # MPC's "feasibility + cost decrease", Scokaert, Mayne & Rawlings, IEEE TAC
                 # 44(3), 1999). From a point off W's affine set the step towards U_W need
                 # not descend, hence the restart with a new W rather than a step.
-                a = anchored()
-                if objective(UZ_new) > a.q:
-                    ws = restart(a)
-                    excluded = np.zeros(qp.m, dtype=bool)
-                    excluded.put(ws.members, True)
-                    UZ, c = a.UZ.copy(), values(a.UZ)
-                    lam = _EMPTY
+                a = it.anchored()
+                if it.objective(UZ_new) > a.q:
+                    it.restart(a)
+                    UZ, c = a.UZ.copy(), it.values(a.UZ)
+                    lam = EMPTY
                     iterations -= 1  # the hot start made no step
                     continue
             UZ, c = UZ_new, c_new
             if r >= 0:  # a blocking row joins W (or is dependent on it and cannot block)
-                changes += ws.add(r, cfg.dependent_tol)
-                excluded[r] = True  # type: ignore[index]  (made when a row was violated)
+                changes += it.add(r)
                 continue
             if optimal:
                 status = SolverStatus.OPTIMAL
                 break
-            lam_in = lam[p:].tolist()
-            worst = lam_in.index(min(lam_in))
-            if excluded is None:
-                excluded = np.zeros(qp.m, dtype=bool)
-                excluded.put(ws.members, True)
-            excluded[ws.members[worst]] = False  # the most negative multiplier leaves W
-            ws.remove(worst)
+            it.drop_most_negative(lam)
             changes += 1
         if UZ is None:  # stopped before the first step
             if shifted is not None:  # the shifted plan, made feasible, with its tight rows
-                a = anchored()
-                ws = restart(a)
+                a = it.anchored()
+                it.restart(a)
                 UZ = a.UZ
             else:  # U_0 of eq. 14 with the guess active
-                U0, _ = feasible_point(qp, ws.members)
-                UZ = at(U0)
-            lam = _EMPTY
-        return self._solution(qp, ws, UZ, lam, status, iterations, changes, t_start)
+                UZ = it.feasible_point()
+            lam = EMPTY
+        return self._solution(qp, it.ws, UZ, lam, status, iterations, changes, t_start)
 
-    def _solution(self, qp: WindowQP, ws: _WorkingSet, UZ: Array, lam: Array,
+    def _solution(self, qp: WindowQP, ws: WorkingSet, UZ: Array, lam: Array,
                   status: SolverStatus, iterations: int, changes: int,
                   t_start: float) -> QPSolution:
         """The result at the iterate UZ on W, with the multipliers ``lam`` of the last
         minimiser if they are W's."""
         multipliers = np.zeros(len(qp.rows.e))
-        eq = _EMPTY
+        eq = EMPTY
         members, p = ws.members, ws.p
         if len(lam) == p + len(members):  # the last minimiser's multipliers, for the final W
             if members:
@@ -624,6 +358,116 @@ class ActiveSetSolver:
         lam_in = lam[p:].tolist()
         low, high = min(lam_in), max(lam_in)
         return low >= -self.settings.dual_tol * max(1.0, high, -low)
+
+
+class _Iterations:
+    """What the iterations of one solve share: the window's rows and objective, the working
+    set W (``ws``, replaced by a restart), the rows in W or found dependent on it
+    (``excluded``, made when first needed), and the anchored point (``anchored``, made once,
+    on demand)."""
+
+    __slots__ = ('H', 'N', 'Pu', 'UZ_unc', 'Zs2', 'anchor', 'excluded', 'g2', 'qp', 'rows',
+                 'shifted', 'tol', 'ws')
+
+    def __init__(self, qp: WindowQP, ws: WorkingSet, shifted: Array | None,
+                 tol: float) -> None:
+        self.qp, self.rows, self.ws, self.shifted = qp, qp.rows, ws, shifted
+        self.tol = tol  # dependent_tol
+        self.N = N = ws.basis.N
+        self.UZ_unc = ws.UZ_unc
+        self.H, self.Pu = qp.seq.H_axis, qp.seq.prediction.Pu
+        self.g2, self.Zs2 = qp.g.reshape(2, N), qp.Zs2
+        self.anchor: _Anchor | None = None
+        self.excluded: Array | None = None
+
+    def values(self, UZ: Array) -> Array:
+        """E Z + e (eq. 9) of every row at the ZMP of UZ."""
+        return row_values(UZ, self.N, self.rows)
+
+    def objective(self, UZ: Array) -> float:
+        """1/2 U^T H U + g^T U (eq. 12) of the jerks of UZ."""
+        U2 = UZ[:, :self.N].T
+        return float(0.5 * np.vdot(U2, self.H @ U2) + np.vdot(self.g2.T, U2))
+
+    def at(self, U: Array) -> Array:
+        """(2, 2N): jerks U (2N,) and their ZMP Z = Zs + Pu U (eq. 7)."""
+        N = self.N
+        U2 = U.reshape(2, N).T
+        UZ = np.empty((2, 2 * N))
+        UZ[:, :N] = U2.T
+        UZ[:, N:] = (self.Zs2 + self.Pu @ U2).T
+        return UZ
+
+    def feasible_point(self) -> Array:
+        """U_0 of eq. 14 with W's rows active, as an iterate."""
+        return self.at(feasible_point(self.qp, self.ws.members)[0])
+
+    def anchored(self) -> _Anchor:
+        """The shifted previous plan made feasible (made once)."""
+        if self.anchor is None:
+            U0, tight = shifted_feasible(self.qp, self.shifted)
+            UZ = self.at(U0)
+            self.anchor = _Anchor(UZ, self.objective(UZ), tight)
+        return self.anchor
+
+    def _exclude(self) -> Array:
+        excluded = self.excluded = np.zeros(self.qp.m, dtype=bool)
+        excluded.put(self.ws.members, True)
+        return excluded
+
+    def restart(self, a: _Anchor) -> None:
+        """W := the rows tight at the anchored point (a valid primal start)."""
+        self.ws = WorkingSet(self.qp, self.ws.basis, self.UZ_unc)
+        self.ws.start(a.tight.tolist(), self.tol)
+        self._exclude()
+
+    def violated(self, c_w: Array, tol: float) -> Array | None:
+        """The rows outside W that U_W violates (c_w: its row values), or None when there
+        are none: rows in W sit at zero, so one minimum tells whether the step is blocked."""
+        if float(c_w.min()) < -tol:
+            excluded = self._exclude() if self.excluded is None else self.excluded
+            violated = (c_w < -tol) & ~excluded
+            if violated.any():
+                return violated
+        return None
+
+    def add(self, r: int) -> bool:
+        """Row r joins W; False if it is dependent on W (and then cannot block)."""
+        added = self.ws.add(r, self.tol)
+        self.excluded[r] = True  # type: ignore[index]  (made when a row was violated)
+        return added
+
+    def drop_most_negative(self, lam: Array) -> None:
+        """The ZMP row of W with the most negative multiplier leaves W."""
+        ws = self.ws
+        lam_in = lam[ws.p:].tolist()
+        worst = lam_in.index(min(lam_in))
+        excluded = self._exclude() if self.excluded is None else self.excluded
+        excluded[ws.members[worst]] = False
+        ws.remove(worst)
+
+
+def _ratio_test(c: Array, c_w: Array, violated: Array) -> tuple[int, float]:
+    """(r, alpha): the first row r that the step from the iterate (row values c) towards
+    U_W (c_w) violates and the step length alpha in [0, 1] to it (N&W eq. 16.41); (-1, 1)
+    when no violated row decreases along the step."""
+    decrease = c - c_w
+    idx = np.flatnonzero(violated & (decrease > 0.0))
+    if not len(idx):
+        return -1, 1.0
+    ratios = c[idx] / decrease[idx]
+    j = int(ratios.argmin())
+    return int(idx[j]), min(1.0, max(0.0, float(ratios[j])))
+
+
+def _step(UZ: Array | None, c: Array, UZ_w: Array, c_w: Array,
+          alpha: float) -> tuple[Array, Array]:
+    """The iterate alpha of the way from UZ (row values c) to U_W (c_w), and its values."""
+    if alpha == 1.0:
+        return UZ_w, c_w
+    if alpha > 0.0:
+        return UZ + alpha * (UZ_w - UZ), c + alpha * (c_w - c)  # type: ignore[operator]
+    return UZ, c  # type: ignore[return-value]
 
 
 def _guess_rows(rows: WindowConstraints, warm: WarmStart) -> list[int]:
