@@ -62,9 +62,14 @@ def test_a_hot_start_is_only_used_for_the_qp_it_was_made_for(params):
     assert last.tick < 3  # the next tick is in the same window
     hot = c.warm_starter._prepared[2].hot
     qp = last.qp
-    nxt = c.window(qp.t0, last.window_state, c._pins_ahead[3])
+    ahead = c._pins_ahead  # made for the next tick of this window, after these jerks
+    assert ahead.fits(qp.t0, last.tick + 1, c._applied) and not ahead.fits(qp.t0, last.tick,
+                                                                             c._applied)
+    assert c._rows.fits(qp.t0, qp.seq, c.schedule) and c._rows.rows.after(
+        last.tick) is qp.rows  # the window's data, shared by its ticks
+    nxt = c.window(qp.t0, last.window_state, c._pins_ahead.pins)
     assert hot is not None and hot.fits(nxt)
-    assert not hot.fits(c.window(qp.t0, last.window_state, c._pins_ahead[3].copy()))
+    assert not hot.fits(c.window(qp.t0, last.window_state, c._pins_ahead.pins.copy()))
     assert not hot.fits(qp)  # this tick's rows and pins
     ref = RecedingHorizonController(p, default_plan(), make_solver('active-set'))
     ref.hot_start = None

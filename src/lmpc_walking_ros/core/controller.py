@@ -182,18 +182,16 @@ class RecedingHorizonController:
         self._window_t0: float | None = None
         self._applied: list[Array] = []  # jerks in force over the sub-intervals so far
         self._last: ControlStep | None = None
-        # (t0, sequence, schedule, rows, capture target, S_ref, g's state-free terms) of the
-        # last window (_window_data); the same for a schedule set_plan will take, and built
-        # ahead for the next window
-        self._rows: tuple | None = None
-        self._prepared_rows: tuple | None = None
-        self._next_rows: tuple | None = None
+        # what the last window's ticks share; the same for a schedule set_plan will take, and
+        # built ahead for the next window
+        self._rows: WindowData | None = None
+        self._prepared_rows: WindowData | None = None
+        self._next_rows: WindowData | None = None
         self.prepare_time = 0.0  # [s] wall time of the last prepare_next that did something
         # the solver's hot start made ahead (``ActiveSetSolver.hot_start``; None: none)
         self.hot_start = getattr(solver, 'hot_start', None) if warm_start else None
-        # (t0, tick, the jerks applied before it, their pins array) of the next tick, made
-        # by prepare_next: that tick's QP takes that array, which its hot start was made for
-        self._pins_ahead: tuple | None = None
+        # the next tick's pins and back-estimate, made by prepare_next
+        self._pins_ahead: PinsAhead | None = None
         self._back: dict[int, tuple] = {}  # (A^j, [B, A B, ..]) of the back-estimate, per j
         # (t0, schedule, its sequence) of the last two looked up: a window's ticks and the
         # next window's preparation, which alternate
@@ -244,7 +242,7 @@ class RecedingHorizonController:
         rows = window_constraints(schedule, t0, seq.prediction.times)
         rows.index  # noqa: B018 (built now, read by that tick)
         target = self._capture_target(t0, seq, CaptureRegion(schedule, self.params.lip.omega))
-        self._prepared_rows = _window_data(t0, seq, schedule, rows, target)
+        self._prepared_rows = WindowData.make(t0, seq, schedule, rows, target)
         return schedule
 
     def set_plan(self, plan: FootstepPlan | SupportSchedule) -> None:
@@ -254,7 +252,7 @@ class RecedingHorizonController:
         the window it is taken in)."""
         self.schedule = self.schedule_of(plan)
         prepared, self._prepared_rows = self._prepared_rows, None
-        if prepared is not None and prepared[2] is self.schedule:
+        if prepared is not None and prepared.schedule is self.schedule:
             self._rows = prepared
         if self.warm_starter:
             self.warm_starter.new_plan()  # carried by row key (warm.py)
@@ -264,23 +262,21 @@ class RecedingHorizonController:
         ``len(pins)`` jerks pinned (eq. 16c)."""
         seq = self._sequence_at(t0)
         cached, ahead, schedule = self._rows, self._next_rows, self._schedule
-        if (cached is not None and cached[0] == t0 and cached[1] is seq
-                and cached[2] is schedule):
+        if cached is not None and cached.fits(t0, seq, schedule):
             data = cached  # a later tick of the same window
-        elif (ahead is not None and ahead[0] == t0 and ahead[1] is seq
-              and ahead[2] is schedule):  # built ahead (the last tick was skipped)
-            data = ahead
+        elif ahead is not None and ahead.fits(t0, seq, schedule):
+            data = ahead  # built ahead (the last tick was skipped)
             self._rows, self._next_rows = ahead, None
         else:
             rows = window_constraints(self.schedule, t0, seq.prediction.times)
-            data = self._rows = _window_data(t0, seq, self.schedule, rows,
-                                             self._capture_target(t0, seq))
-        rows, target, s_ref, parts = data[3:]
+            data = self._rows = WindowData.make(t0, seq, self.schedule, rows,
+                                                self._capture_target(t0, seq))
         state = np.array(state, dtype=float)  # the window's own copy
         pins = _NO_PINS if pins is None else np.asarray(pins, dtype=float)
         return frozen_instance(WindowQP, {
-            'seq': seq, 't0': t0, 'state': state, 's_ref': s_ref, 'rows': rows.after(len(pins)),
-            'pins': pins, 'capture_target': target, 'g_parts': parts})
+            'seq': seq, 't0': t0, 'state': state, 's_ref': data.s_ref,
+            'rows': data.rows.after(len(pins)), 'pins': pins,
+            'capture_target': data.capture_target, 'g_parts': data.g_parts})
 
     def _sequence_at(self, t0: float) -> SequenceQP:
         """The sampling sequence of the window starting at t0 on the schedule in use (the
@@ -323,23 +319,23 @@ class RecedingHorizonController:
         if last.tick >= S - 2:
             t0, seq = self.window_after(last.t0)
             ahead = self._next_rows
-            if ahead is None or ahead[:3] != (t0, seq, self.schedule):
+            if ahead is None or not ahead.fits(t0, seq, self.schedule):
                 rows = window_constraints(self.schedule, t0, seq.prediction.times)
                 rows.index  # noqa: B018 (built now, used by the first tick)
-                ahead = self._next_rows = _window_data(t0, seq, self.schedule, rows,
-                                                       self._capture_target(t0, seq))
+                ahead = self._next_rows = WindowData.make(t0, seq, self.schedule, rows,
+                                                          self._capture_target(t0, seq))
             if last.tick == S - 1:  # the window's last tick: the next one's warm start
                 self._rows, self._next_rows = ahead, None
                 if self.warm_starter:
-                    self.warm_starter.prepare(t0, seq, ahead[3], self._hot(ahead, _NO_PINS))
+                    self.warm_starter.prepare(t0, seq, ahead.rows, self._hot(ahead, _NO_PINS))
         self.prepare_time = time.perf_counter() - started
 
     def _prepare_tick(self, last: ControlStep) -> None:
         """The warm start of the tick after ``last`` in its window, and the solver's hot
         start from it (the rows of that tick and its pins: the jerks applied so far)."""
         data, j = self._rows, last.tick + 1
-        if (not self.warm_starter or data is None or data[0] != last.t0
-                or data[1] is not last.qp.seq or data[2] is not self.schedule
+        if (not self.warm_starter or data is None
+                or not data.fits(last.t0, last.qp.seq, self.schedule)
                 or len(self._applied) != j):
             return
         pins = np.array(self._applied)
@@ -352,20 +348,19 @@ class RecedingHorizonController:
             for i in range(1, j):
                 B[:, i] = A @ B[:, i - 1]
             back = self._back[j] = (np.linalg.matrix_power(A, j), B)
-        self._pins_ahead = (last.t0, j, tuple(self._applied), pins,
-                            (back[0], np.dot(back[1], pins)))
-        rows = data[3].after(j)
+        self._pins_ahead = PinsAhead(last.t0, j, tuple(self._applied), pins,
+                                     (back[0], np.dot(back[1], pins)))
+        rows = data.rows.after(j)
         self.warm_starter.prepare_tick(rows, pins, self._hot(data, pins, rows))
 
-    def _hot(self, data: tuple, pins: Array, rows: WindowConstraints | None = None):
+    def _hot(self, data: WindowData, pins: Array, rows: WindowConstraints | None = None):
         """What makes the solver's hot start of a warm start for the window of ``data``
-        (``_window_data``) with ``pins`` and its rows after them, ``rows`` (None: no solver
-        hot start)."""
+        with ``pins`` and its rows after them, ``rows`` (None: no solver hot start)."""
         make = self.hot_start
         if make is None:
             return None
-        seq, all_rows, parts = data[1], data[3], data[6]
-        rows = all_rows if rows is None else rows
+        seq, parts = data.seq, data.g_parts
+        rows = data.rows if rows is None else rows
         return lambda warm: make(seq, rows, pins, parts, warm)
 
     def window_after(self, t0: float) -> tuple[float, SequenceQP]:
@@ -449,10 +444,8 @@ class RecedingHorizonController:
         (Phi, b) of the back-estimate S~0 = Phi S_j + b (eq. 16): those prepare_next made if
         they are of these jerks (else None)."""
         ahead, applied = self._pins_ahead, self._applied
-        if ahead is not None and ahead[0] == t0 and ahead[1] == j:
-            made = ahead[2]
-            if all(a is b for a, b in zip(made, applied, strict=False)):
-                return ahead[3], ahead[4]
+        if ahead is not None and ahead.fits(t0, j, applied):
+            return ahead.pins, ahead.back
         return np.array(applied[:j]), None
 
     def _usable(self, qp: WindowQP, sol: QPSolution
@@ -525,14 +518,46 @@ _NO_PINS = np.zeros((0, 2))
 _NO_PINS.setflags(write=False)
 
 
-def _window_data(t0: float, seq: SequenceQP, schedule: SupportSchedule,
-                 rows: WindowConstraints, target: Array | None) -> tuple:
-    """What a window's ticks share: (t0, seq, schedule, rows, capture target, S_ref of eq. 11
-    at the samples, the terms of g that do not depend on the state)."""
-    s_ref = rows.references
-    if s_ref is None:
-        s_ref = np.array([p.reference for p in rows.phases])
-    return (t0, seq, schedule, rows, target, s_ref, seq.gradient_parts(s_ref, target))
+@dataclass(frozen=True, eq=False)
+class WindowData:
+    """What a window's ticks share, built once per window (``make``)."""
+
+    t0: float  # the window's start [s]
+    seq: SequenceQP  # its sampling sequence
+    schedule: SupportSchedule  # the schedule it was built on
+    rows: WindowConstraints  # its ZMP rows (eq. 9), before any pins
+    capture_target: Array | None  # xi_ref at the last sample (None: no capture-point cost)
+    s_ref: Array  # S_ref of eq. 11 at the samples
+    g_parts: tuple[Array, Array | None]  # the terms of g that do not depend on the state
+
+    @classmethod
+    def make(cls, t0: float, seq: SequenceQP, schedule: SupportSchedule,
+             rows: WindowConstraints, target: Array | None) -> WindowData:
+        s_ref = rows.references
+        if s_ref is None:
+            s_ref = np.array([p.reference for p in rows.phases])
+        return cls(t0, seq, schedule, rows, target, s_ref, seq.gradient_parts(s_ref, target))
+
+    def fits(self, t0: float, seq: SequenceQP, schedule: SupportSchedule) -> bool:
+        """Built for the window starting at t0 with ``seq`` on ``schedule`` (by identity)."""
+        return self.t0 == t0 and self.seq is seq and self.schedule is schedule
+
+
+@dataclass(frozen=True, eq=False)
+class PinsAhead:
+    """The pins of a window's next tick and its back-estimate map, made by ``prepare_next``:
+    that tick's QP takes ``pins``, the array its hot start was made for."""
+
+    t0: float  # the window's start [s]
+    tick: int  # the tick j: jerks U_0..U_{j-1} pinned (eq. 16c)
+    applied: tuple[Array, ...]  # the jerks applied before it (compared by identity)
+    pins: Array  # (j, 2) the same, as one array
+    back: tuple[Array, Array]  # (Phi, b) of the back-estimate S~0 = Phi S_j + b (eq. 16)
+
+    def fits(self, t0: float, j: int, applied: list[Array]) -> bool:
+        """Made for tick j of the window starting at t0 after these very jerks."""
+        return (self.t0 == t0 and self.tick == j
+                and all(a is b for a, b in zip(self.applied, applied, strict=False)))
 
 
 def _objective_bound(qp: WindowQP, U: Array) -> float:
