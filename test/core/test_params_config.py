@@ -6,7 +6,7 @@ import pytest
 
 from lmpc_walking_ros.core.config import default_params_file, load_walking_params
 from lmpc_walking_ros.core.errors import InputError
-from lmpc_walking_ros.core.params import WalkingParams
+from lmpc_walking_ros.core.params import PARAM_SPECS, RANGES, ParamSpec, WalkingParams
 
 
 def test_defaults_are_the_papers_hrp2_values():
@@ -53,3 +53,18 @@ def test_plain_configuration_is_the_papers_lmpc():
     20 ms), i.e. the dataclass defaults."""
     path = default_params_file('hrp2_plain.yaml')
     assert load_walking_params(path).flat() == WalkingParams().flat()
+
+
+def test_every_parameter_is_declared_once_and_its_range_checked():
+    """Each core parameter has one declaration (its field's ParamSpec), in the order of
+    ``flat()``; the range checks are its bounds, at both ends."""
+    p = WalkingParams()
+    assert list(PARAM_SPECS) == list(p.flat())
+    assert RANGES == {n: (s.low, s.high) for n, s in PARAM_SPECS.items() if s.low is not None}
+    assert all(s.rebuild for s in PARAM_SPECS.values())
+    for name, (low, high) in RANGES.items():
+        assert p.with_values(**{name: high if name != 'sampling_period' else 0.02})
+        with pytest.raises(InputError, match=f'{name} = .* is outside'):
+            p.with_values(**{name: low - 1})
+    with pytest.raises(ValueError, match=r'does not name its unit \[m\]'):
+        ParamSpec('a length', 0.0, 1.0, unit='m')

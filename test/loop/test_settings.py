@@ -25,6 +25,20 @@ def test_settings_are_the_table_typed_and_frozen():
         s.solver = 'proxsuite'
 
 
+def test_the_core_parameters_are_the_cores_declarations():
+    """The table's rows of the core's parameters are made from ``core.params.PARAM_SPECS``
+    (description, range, unit, rebuild, choices), typed by their defaults."""
+    from lmpc_walking_ros.core.params import PARAM_SPECS
+
+    assert list(settings.WALKING_SPECS) == list(PARAM_SPECS) == list(SPECS)[:len(PARAM_SPECS)]
+    for name, core in PARAM_SPECS.items():
+        spec = SPECS[name]
+        assert (spec.description, spec.low, spec.high, spec.unit, spec.rebuild, spec.choices) == (
+            core.description, core.low, core.high, core.unit, core.rebuild, core.choices)
+    assert SPECS['variable_intervals'].type is list and SPECS['sub_intervals'].type is int
+    assert settings.range_text(SPECS['com_height']) == '[0.1, 3] m'
+
+
 def test_control_period_is_derived_and_a_given_one_must_agree():
     s = Settings.from_values(settings.default_values())
     assert s.control_period == pytest.approx(0.005) and s.control_period_ns == 5_000_000

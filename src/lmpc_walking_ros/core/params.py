@@ -1,4 +1,7 @@
-"""Parameters of the walking pattern generator, as frozen dataclasses with units.
+"""Parameters of the walking pattern generator, as frozen dataclasses with units, and the
+one declaration of each (:class:`ParamSpec`: meaning, range, unit, whether a change rebuilds
+the engine) that the range checks here and the loop's parameter table (``loop/settings.py``:
+the ROS descriptors and docs/interface.md) are made from.
 
 Defaults are the HRP-2 values of Dimitrov et al. (ICRA 2008), Sec. III-A and III-E.
 """
@@ -13,11 +16,36 @@ from .errors import InputError
 
 
 @dataclass(frozen=True)
+class ParamSpec:
+    """What users are told of a core parameter (``ros2 param describe``, docs/interface.md)."""
+
+    description: str  # one line; the unit, if any, in brackets where the sentence names it
+    low: float | None = None  # the range [low, high] (None: no numeric range)
+    high: float | None = None
+    unit: str = ''  # of the value and its range ('' for none)
+    rebuild: bool = True  # a change alters the QP, rebuilt off the loop (every core one does)
+    choices: str = ''  # the allowed strings, in words
+
+    def __post_init__(self) -> None:
+        if self.unit and f'[{self.unit}]' not in self.description:
+            raise ValueError(f'the description {self.description!r} does not name its unit '
+                             f'[{self.unit}]')
+
+
+def _param(default: Any, description: str, low: float | None = None,
+           high: float | None = None, *, unit: str = '', choices: str = '') -> Any:
+    """A field with its :class:`ParamSpec` (read back by :data:`PARAM_SPECS`)."""
+    spec = ParamSpec(description, low, high, unit, choices=choices)
+    return field(default=default, metadata={'spec': spec})
+
+
+@dataclass(frozen=True)
 class LipParams:
     """Linear inverted pendulum (eq. 1)."""
 
-    com_height: float = 0.814  # h [m], HRP-2
-    gravity: float = 9.81  # g [m/s^2]
+    com_height: float = _param(0.814, 'CoM height h [m] of the LIP (eq. 1)', 0.1, 3.0,
+                               unit='m')  # HRP-2
+    gravity: float = _param(9.81, 'gravity g [m/s^2] (eq. 1)', 1.0, 30.0, unit='m/s^2')
 
     @property
     def zeta(self) -> float:
@@ -34,19 +62,22 @@ class LipParams:
 class CostWeights:
     """Weights of the objective (eq. 11)."""
 
-    jerk_weight: float = 1.0  # weight of |U|^2
-    alpha: float = 10.0  # weight of |S_dot|^2 (CoM velocity), paper: 10
-    beta: float = 2.0  # weight of |S - S_ref|^2 (CoM to reference), paper: 2
-    # each sample's terms weighted by its interval / T_1, so that the sums of eq. 11 stand
-    # for the same integral whatever the sampling (no effect with constant T_k)
-    time_weighted: bool = True
-    # Gamma [s]: weight of the terminal capture-point cost (an extension of eq. 11, qp.py),
-    # (Gamma / T_1) / 2 |xi_N - xi_ref|^2 per axis: xi_N = c_N + c_dot_N / omega the capture
-    # point (divergent component of motion) of the last previewed state, xi_ref the capture
-    # point of the reference ZMP path at t_N (viability.CaptureRegion.reference); scaled by
-    # 1 / T_1 like the sums of eq. 11 and counted once whatever N, T_p and the sequence;
-    # 0: the paper's QP exactly (config/hrp2.yaml ships a value, docs/safety.md)
-    capture_weight: float = 0.0
+    jerk_weight: float = _param(1.0, 'weight of |U|^2 in the objective (eq. 11)', 1e-6, 1e6)
+    alpha: float = _param(10.0, 'alpha: weight of the CoM velocity |S_dot|^2 (eq. 11)', 0.0,
+                          1e6)  # paper: 10
+    beta: float = _param(2.0, 'beta: weight of the CoM-to-reference distance (eq. 11)', 0.0,
+                         1e6)  # paper: 2
+    # an extension of eq. 11 (qp.py): xi_N the capture point (divergent component of motion)
+    # of the last previewed state, xi_ref that of the reference ZMP path at t_N
+    # (viability.CaptureRegion.reference); scaled by 1 / T_1 like the sums of eq. 11 and
+    # counted once whatever N, T_p and the sequence (config/hrp2.yaml ships a value)
+    capture_weight: float = _param(
+        0.0, 'Gamma [s]: weight of the terminal capture-point cost (Gamma / T_1) / 2 |xi_N - '
+        'xi_ref|^2 on the capture point xi = c + c_dot / omega of the last previewed state, '
+        "added to eq. 11 (docs/safety.md); 0: the paper's QP", 0.0, 100.0, unit='s')
+    # the sums of eq. 11 then stand for the same integral whatever the sampling
+    time_weighted: bool = _param(True, "weight each sample's terms by T_k / T_1 (the same "
+                                 'integral for any sampling; no effect with constant T_k)')
 
 
 @dataclass(frozen=True)
@@ -57,16 +88,21 @@ class FootGeometry:
     HRP-2 (mpc-walkgen test set-up: soleWidth 0.2172 along x, soleHeight 0.138 along y).
     """
 
-    foot_length: float = 0.2172  # along the sole's x axis [m]
-    foot_width: float = 0.138  # along the sole's y axis [m]
+    foot_length: float = _param(0.2172, 'sole length along the foot x axis [m]', 0.02, 1.0,
+                                unit='m')
+    foot_width: float = _param(0.138, 'sole width along the foot y axis [m]', 0.02, 1.0,
+                               unit='m')
 
 
 @dataclass(frozen=True)
 class GaitTiming:
     """Support-phase durations (assumption a4)."""
 
-    single_support_duration: float = 0.7  # T_s [s]
-    double_support_duration: float = 0.1  # T_d [s]
+    single_support_duration: float = _param(
+        0.7, 'T_s [s], used by the variable sampling pattern', 0.05, 10.0, unit='s')
+    double_support_duration: float = _param(
+        0.1, 'T_d [s]: double support from each touchdown t_i to t_i + T_d', 0.005, 10.0,
+        unit='s')
 
     @property
     def step_period(self) -> float:
@@ -78,12 +114,21 @@ class GaitTiming:
 class PreviewParams:
     """Preview window and its sampling (Sec. III-A, III-E)."""
 
-    preview_duration: float = 1.5  # T_p [s]
-    sampling_period: float = 0.02  # T_k of the constant scheme, and T_1 of every scheme [s]
-    sampling_scheme: str = 'constant'  # 'constant' or 'variable' (Sec. III-E-2)
-    variable_intervals: tuple[float, ...] = (0.02, 0.04, 0.06)  # set of T_k [s]
-    variable_horizon: int = 32  # N of the variable scheme (paper: 32, 64 variables)
-    sub_intervals: int = 1  # the first interval split into this many (Sec. III-E-1)
+    preview_duration: float = _param(1.5, 'T_p [s], a multiple of sampling_period', 0.2, 5.0,
+                                     unit='s')
+    sampling_period: float = _param(
+        0.02, 'T_1 [s]: the constant T_k, the first interval of every sequence', 0.001, 0.2,
+        unit='s')
+    sampling_scheme: str = _param(
+        'constant', 'sampling of the preview: constant or variable (Sec. III-E-2)',
+        choices='one of: constant, variable')
+    variable_intervals: tuple[float, ...] = _param(
+        (0.02, 0.04, 0.06), 'allowed T_k of the variable scheme [s]; the smallest equals '
+        'sampling_period', unit='s')
+    variable_horizon: int = _param(32, 'N of the variable scheme (paper: 32 samples)', 2,
+                                   400)  # 64 variables
+    sub_intervals: int = _param(1, 'the first interval split into this many control periods '
+                                '(Sec. III-E-1)', 1, 10)
 
     @property
     def constant_horizon(self) -> int:
@@ -122,27 +167,17 @@ class WalkingParams:
 
 
 _GROUPS = ('lip', 'weights', 'foot', 'timing', 'preview')
-_FLAT_INDEX = {f.name: g for g, cls in zip(_GROUPS, (LipParams, CostWeights, FootGeometry,
-                                                     GaitTiming, PreviewParams), strict=True)
+_CLASSES = (LipParams, CostWeights, FootGeometry, GaitTiming, PreviewParams)
+_FLAT_INDEX = {f.name: g for g, cls in zip(_GROUPS, _CLASSES, strict=True)
                for f in fields(cls)}
 
-# (low, high) for every bounded value; the ROS node puts the same ranges in its descriptors.
+# every core parameter by its flat name (the ROS parameter name), in the order of flat()
+PARAM_SPECS: dict[str, ParamSpec] = {f.name: f.metadata['spec'] for cls in _CLASSES
+                                     for f in fields(cls)}
+# (low, high) for every bounded value (the loop's descriptors take them from PARAM_SPECS too)
 RANGES: dict[str, tuple[float, float]] = {
-    'com_height': (0.1, 3.0),
-    'gravity': (1.0, 30.0),
-    'jerk_weight': (1e-6, 1e6),
-    'alpha': (0.0, 1e6),
-    'beta': (0.0, 1e6),
-    'capture_weight': (0.0, 100.0),
-    'foot_length': (0.02, 1.0),
-    'foot_width': (0.02, 1.0),
-    'single_support_duration': (0.05, 10.0),
-    'double_support_duration': (0.005, 10.0),
-    'preview_duration': (0.2, 5.0),
-    'sampling_period': (0.001, 0.2),
-    'sub_intervals': (1, 10),
-    'variable_horizon': (2, 400),
-}
+    name: (s.low, s.high) for name, s in PARAM_SPECS.items()
+    if s.low is not None and s.high is not None}
 
 
 def validate(params: WalkingParams) -> None:

@@ -4,9 +4,9 @@ built from a full name -> value mapping and checked as a whole (the role generat
 library's ``Params`` plays in C++ nodes). ROS-free: ``ros/parameters.py`` turns the table into
 ``ParameterDescriptor``s.
 
-The table is :data:`SPECS`: the core's walking parameters (``core/params.py``, whose ranges it
-takes), ``control_period`` (derived; kept for parameter files that set it), then the fields of
-:class:`Settings` in their order, each declared with :func:`_setting`.
+The table is :data:`SPECS`: the core's walking parameters (made from their one declaration,
+``core.params.PARAM_SPECS``), ``control_period`` (derived; kept for parameter files that set
+it), then the fields of :class:`Settings` in their order, each declared with :func:`_setting`.
 
 Defaults come from ``config/hrp2.yaml`` (the file ``--params-file`` loads too), so that editing
 the YAML changes the node's defaults; a key missing from the file falls back to the core's
@@ -25,7 +25,7 @@ from ..core.config import default_params_file, read_ros_parameters
 from ..core.errors import InputError
 from ..core.footsteps import FootstepPlan, validate_plan
 from ..core.kinematics import KinematicLimits
-from ..core.params import RANGES, WalkingParams
+from ..core.params import PARAM_SPECS, ParamSpec, WalkingParams
 from ..core.sampling import check_scheme
 from ..core.solvers import SOLVERS
 
@@ -41,6 +41,7 @@ class Spec:
     rebuild: bool = False  # a change alters the QP (or the solver): rebuilt off the loop
     read_only: bool = False
     choices: str = ''  # the allowed strings, in words
+    unit: str = ''  # of the value and its range ('' for none, or not declared)
 
 
 def _setting(default: Any, description: str, low: float | None = None,
@@ -52,52 +53,17 @@ def _setting(default: Any, description: str, low: float | None = None,
     return field(default=default, metadata={'spec': spec})
 
 
-def _r(name: str) -> tuple[float, float]:
-    return RANGES[name]
+def _walking_spec(default: Any, spec: ParamSpec) -> Spec:
+    """The table's spec of a core parameter from its declaration (its type the default's; a
+    tuple is a list of floats)."""
+    kind = list if isinstance(default, tuple) else type(default)
+    return Spec(kind, spec.description, spec.low, spec.high, spec.rebuild, choices=spec.choices,
+                unit=spec.unit)
 
 
-# the core's walking parameters (core/params.py); every one alters the QP
-WALKING_SPECS: dict[str, Spec] = {
-    'com_height': Spec(float, 'CoM height h [m] of the LIP (eq. 1)', *_r('com_height'), True),
-    'gravity': Spec(float, 'gravity g [m/s^2] (eq. 1)', *_r('gravity'), True),
-    'jerk_weight': Spec(float, 'weight of |U|^2 in the objective (eq. 11)', *_r('jerk_weight'),
-                        True),
-    'alpha': Spec(float, 'alpha: weight of the CoM velocity |S_dot|^2 (eq. 11)', *_r('alpha'),
-                  True),
-    'beta': Spec(float, 'beta: weight of the CoM-to-reference distance (eq. 11)', *_r('beta'),
-                 True),
-    'capture_weight': Spec(float, 'Gamma [s]: weight of the terminal capture-point cost '
-                           '(Gamma / T_1) / 2 |xi_N - xi_ref|^2 on the capture point xi = c + '
-                           'c_dot / omega of the last previewed state, added to eq. 11 '
-                           "(docs/safety.md); 0: the paper's QP", *_r('capture_weight'),
-                           True),
-    'time_weighted': Spec(bool, "weight each sample's terms by T_k / T_1 (the same integral "
-                          'for any sampling; no effect with constant T_k)', rebuild=True),
-    'foot_length': Spec(float, 'sole length along the foot x axis [m]', *_r('foot_length'),
-                        True),
-    'foot_width': Spec(float, 'sole width along the foot y axis [m]', *_r('foot_width'), True),
-    'single_support_duration': Spec(float, 'T_s [s], used by the variable sampling pattern',
-                                    *_r('single_support_duration'), True),
-    'double_support_duration': Spec(float, 'T_d [s]: double support from each touchdown t_i '
-                                    'to t_i + T_d', *_r('double_support_duration'), True),
-    'preview_duration': Spec(float, 'T_p [s], a multiple of sampling_period',
-                             *_r('preview_duration'), True),
-    'sampling_period': Spec(float, 'T_1 [s]: the constant T_k, the first interval of every '
-                            'sequence', *_r('sampling_period'), True),
-    'sampling_scheme': Spec(str, 'sampling of the preview: constant or variable (Sec. III-E-2)',
-                            rebuild=True, choices='one of: constant, variable'),
-    'variable_intervals': Spec(list, 'allowed T_k of the variable scheme [s]; the smallest '
-                               'equals sampling_period', rebuild=True),
-    'variable_horizon': Spec(int, 'N of the variable scheme (paper: 32 samples)',
-                             *_r('variable_horizon'), True),
-    'sub_intervals': Spec(int, 'the first interval split into this many control periods '
-                          '(Sec. III-E-1)', *_r('sub_intervals'), True),
-}
-for _name, _value in WalkingParams().flat().items():  # every core parameter is declared
-    WALKING_SPECS.setdefault(_name, Spec(
-        bool if isinstance(_value, bool) else list if isinstance(_value, tuple)
-        else type(_value), f'{_name}: a parameter of the core (core/params.py)',
-        *RANGES.get(_name, (None, None)), True))
+# the core's walking parameters (core/params.py), in the order of WalkingParams.flat()
+WALKING_SPECS: dict[str, Spec] = {name: _walking_spec(value, PARAM_SPECS[name])
+                                  for name, value in WalkingParams().flat().items()}
 
 # derived, sampling_period / sub_intervals; a parameters file may still set it (checked)
 CONTROL_PERIOD = Spec(float, 'time between two ticks [s]: derived, sampling_period / '
@@ -396,6 +362,11 @@ def default_values(path: str | os.PathLike | None = None) -> dict[str, Any]:
 _TYPE_NAMES = {float: 'double', int: 'int', str: 'string', bool: 'bool', list: 'double[]'}
 
 
+def range_text(spec: Spec) -> str:
+    """The range of a bounded spec as the docs write it, with its unit: ``[0.1, 3] m``."""
+    return f'[{spec.low:g}, {spec.high:g}]' + (f' {spec.unit}' if spec.unit else '')
+
+
 def markdown_table(path: str | os.PathLike | None = None) -> str:
     """The parameter table of the docs: name, type, default (the parameters file's), range,
     whether a change rebuilds the QP, meaning."""
@@ -403,12 +374,7 @@ def markdown_table(path: str | os.PathLike | None = None) -> str:
     lines = ['| name | type | default | range | rebuilds the QP | meaning |',
              '|---|---|---|---|---|---|']
     for name, spec in SPECS.items():
-        if spec.low is not None:
-            span = f'[{spec.low:g}, {spec.high:g}]'
-        elif spec.choices:
-            span = spec.choices
-        else:
-            span = '-'
+        span = range_text(spec) if spec.low is not None else spec.choices or '-'
         meaning = spec.description.replace('|', '\\|') + (' (read-only)' * spec.read_only)
         lines.append(f'| `{name}` | {_TYPE_NAMES[spec.type]} | `{defaults[name]}` | {span} '
                      f'| {"yes" if spec.rebuild else "no"} | {meaning} |')

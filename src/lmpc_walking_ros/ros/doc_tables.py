@@ -1,9 +1,9 @@
 """The generated parts of the README and ``docs/``: each table is written from the one table in
-the code it shows (topics: ``ros/interface.py``; parameters: ``loop/settings.py``; the per-tick
-record and the loop modes: ``loop/record.py``; the diagnostics keys: ``loop/stats.py``; the
-velocity planner's parameters: ``ros/velocity_planner.py``), between
-the markers ``<!-- generated: NAME -->`` and ``<!-- end: NAME -->``. The tests check that the
-files hold them as generated.
+the code it shows (topics: ``ros/interface.py``; parameters: ``loop/settings.py``, the core's
+from ``core/params.py``; the per-tick record and the loop modes: ``loop/record.py``; the
+diagnostics keys: ``loop/stats.py``; the velocity planner's parameters:
+``ros/velocity_planner.py``), between the markers ``<!-- generated: NAME -->`` and
+``<!-- end: NAME -->``. The tests check that the files hold them as generated.
 
     python -m lmpc_walking_ros.ros.doc_tables           # rewrite them
     python -m lmpc_walking_ros.ros.doc_tables --check   # exit 1 if one is stale
@@ -33,7 +33,7 @@ def _planner_parameters() -> str:
     defaults = planner_defaults()
     lines = ['| name | type | default | range | meaning |', '|---|---|---|---|---|']
     for name, (_, spec) in SPECS.items():
-        span = f'[{spec.low:g}, {spec.high:g}]' if spec.low is not None else '-'
+        span = settings.range_text(spec) if spec.low is not None else '-'
         meaning = spec.description + (' (read-only)' * spec.read_only)
         lines.append(f'| `{name}` | {settings._TYPE_NAMES[spec.type]} | `{defaults[name]}` | '
                      f'{span} | {meaning} |')
