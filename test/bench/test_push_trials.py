@@ -32,7 +32,7 @@ CASES = [(i * 0.1, (0.05, 0.10, 0.15)[i % 3], 1 if i % 2 == 0 else -1,
 def controller(cap: str | None) -> RecedingHorizonController:
     options, settings = SolverOptions(), None
     if cap == 'time cap':
-        options = SolverOptions(time_limit=2.5e-4)
+        options = SolverOptions(time_budget=2.5e-4)
         settings = ActiveSetSettings(clock=TickingClock(1e-4))
     elif cap is not None:
         options = SolverOptions(max_iterations=int(cap[0]))

@@ -77,7 +77,7 @@ def test_stopped_early_returns_a_feasible_iterate_and_its_working_set(oracle_wal
     step = max(oracle_walk.steps, key=lambda s: len(s.solution.active))
     assert len(step.solution.active) > 10
     for settings, status in ((ActiveSetSettings(max_iter=4), SolverStatus.MAX_ITER),
-                             (ActiveSetSettings(time_limit=0.0), SolverStatus.TIME_LIMIT)):
+                             (ActiveSetSettings(time_budget=0.0), SolverStatus.TIME_LIMIT)):
         sol = ActiveSetSolver(settings).solve(step.qp)
         assert sol.status is status and not sol.ok and sol.status.stopped_early
         assert step.qp.constraint_values(sol.U).min() > -1e-9  # primal: always feasible

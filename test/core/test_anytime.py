@@ -21,7 +21,7 @@ from lmpc_walking_ros.core.warm import shift_jerks
 
 PARAMS = load_walking_params()
 SCHEME = make_scheme(PARAMS)  # shared by every controller here (built once)
-CAPS = {  # name: (max_iterations, time_limit, clock)
+CAPS = {  # name: (max_iterations, time_budget, clock)
     '1 iteration': (1, None, None),
     '2 iterations': (2, None, None),
     '3 iterations': (3, None, None),
@@ -31,10 +31,10 @@ CAPS = {  # name: (max_iterations, time_limit, clock)
 
 def shipped(cap: str | None = None, **kw) -> RecedingHorizonController:
     """The shipped configuration (config/hrp2.yaml) on the issue's walk, optionally capped."""
-    iters, limit, clock = CAPS[cap] if cap else (None, None, None)
+    iters, budget, clock = CAPS[cap] if cap else (None, None, None)
     settings = ActiveSetSettings(clock=clock()) if clock else None
     solver = make_solver('active-set', SolverOptions(tolerance=1e-9, max_iterations=iters,
-                                                     time_limit=limit), settings=settings)
+                                                     time_budget=budget), settings=settings)
     return RecedingHorizonController(PARAMS, walking_plan(12), solver, scheme=SCHEME, **kw)
 
 
@@ -119,7 +119,7 @@ def test_a_zero_time_budget_still_makes_one_step_from_the_better_start():
     """With no time at all, one step: from the better of the hot start and the shifted
     previous plan made feasible, so no worse than that plan (with less than one step a
     plan would freeze at the shifted one, tick after tick)."""
-    starved = make_solver('active-set', SolverOptions(time_limit=0.0))
+    starved = make_solver('active-set', SolverOptions(time_budget=0.0))
     previous = []
     stopped = []
 

@@ -31,7 +31,7 @@ def engine():
     engine = build_engine(SHIPPED)
     return dataclasses.replace(engine, solver=make_solver(SHIPPED.solver, SolverOptions(
         tolerance=SHIPPED.solver_tolerance, max_iterations=SHIPPED.solver_max_iterations,
-        time_limit=math.inf)))
+        time_budget=math.inf)))
 
 
 def make_loop(engine, **changes) -> WalkingLoop:

@@ -53,8 +53,8 @@ def test_control_period_is_derived_and_a_given_one_must_agree():
 
 def test_time_budget_zero_means_the_control_period():
     s = Settings()
-    assert s.time_budget == 0.0 and s.solve_budget == s.control_period == 0.02
-    assert s.replace(time_budget=0.004).solve_budget == 0.004
+    assert s.time_budget == 0.0 and s.effective_time_budget == s.control_period == 0.02
+    assert s.replace(time_budget=0.004).effective_time_budget == 0.004
     with pytest.raises(InputError, match='exceeds control_period'):
         s.replace(time_budget=0.03)
 

@@ -373,7 +373,7 @@ def test_what_is_made_after_the_tick_before_is_what_the_tick_would_make(monkeypa
     engine = build_engine(shipped)  # solves without a time limit: the same on a busy machine
     engine = dataclasses.replace(engine, solver=make_solver(shipped.solver, SolverOptions(
         tolerance=shipped.solver_tolerance, max_iterations=shipped.solver_max_iterations,
-        time_limit=math.inf)))
+        time_budget=math.inf)))
     ahead, alone = WalkingLoop(engine), WalkingLoop(engine)
     made = []  # the ticks that made their points themselves, per loop
     reference_points = points.reference_points

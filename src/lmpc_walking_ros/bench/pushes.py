@@ -144,10 +144,10 @@ class Mode:
     make: Callable[[object], RecedingHorizonController]  # plan -> controller
 
 
-def _active_set(max_iterations: int | None = None, time_cap: float | None = None):
-    settings = ActiveSetSettings(clock=time.thread_time) if time_cap is not None else None
+def _active_set(max_iterations: int | None = None, time_budget: float | None = None):
+    settings = ActiveSetSettings(clock=time.thread_time) if time_budget is not None else None
     return make_solver('active-set', SolverOptions(max_iterations=max_iterations,
-                                                   time_limit=time_cap), settings=settings)
+                                                   time_budget=time_budget), settings=settings)
 
 
 Overrides = tuple[tuple[str, Any], ...]
@@ -192,7 +192,7 @@ def grid_modes(time_cap: float, overrides: Overrides = ()) -> list[Mode]:
 
     return [mode('optimal'), mode('1 iteration', max_iterations=1),
             mode('2 iterations', max_iterations=2), mode('3 iterations', max_iterations=3),
-            mode(f'time cap {time_cap * 1e6:.0f} us', time_cap=time_cap)]
+            mode(f'time cap {time_cap * 1e6:.0f} us', time_budget=time_cap)]
 
 
 LIMIT_KEYS = ('paper', 'paper+recovery', 'capture', 'capture+soft')  # limit_modes' order

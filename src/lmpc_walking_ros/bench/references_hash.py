@@ -33,7 +33,7 @@ def fingerprint(ticks: int, push_at: float, push: float = 0.1) -> tuple[int, int
     engine = build_engine(settings)
     engine = dataclasses.replace(engine, solver=make_solver(settings.solver, SolverOptions(
         tolerance=settings.solver_tolerance, max_iterations=settings.solver_max_iterations,
-        time_limit=math.inf)))
+        time_budget=math.inf)))
     lp = WalkingLoop(engine, settings)
     period = engine.control_period_ns
     digest, published, held = hashlib.sha256(), 0, 0

@@ -59,12 +59,12 @@ BACKEND_ARGUMENTS: dict[str, dict] = {'proxsuite': {'warm_start': True}}
 
 
 def make_backend(settings: Settings) -> QPSolver:
-    """The QP backend with the settings' tolerance, iteration cap and time limit (each backend
+    """The QP backend with the settings' tolerance, iteration cap and time budget (each backend
     takes what it has of them: ``core.solvers.SolverOptions``), warm-started where the backend
     can be (``BACKEND_ARGUMENTS``)."""
     return make_solver(settings.solver, SolverOptions(
         tolerance=settings.solver_tolerance, max_iterations=settings.solver_max_iterations,
-        time_limit=settings.solve_budget), **BACKEND_ARGUMENTS.get(settings.solver, {}))
+        time_budget=settings.effective_time_budget), **BACKEND_ARGUMENTS.get(settings.solver, {}))
 
 
 def build_engine(settings: Settings, plan: FootstepPlan | None = None,

@@ -217,7 +217,7 @@ class Settings:
         return KinematicLimits(self.max_step_length, self.max_step_width, self.max_step_yaw)
 
     @property
-    def solve_budget(self) -> float:
+    def effective_time_budget(self) -> float:
         """Compute budget of one solve [s]: ``time_budget``, or the control period when 0."""
         return self.time_budget or self.control_period
 

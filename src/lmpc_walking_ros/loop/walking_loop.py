@@ -727,7 +727,7 @@ class WalkingLoop:
             active_constraints=len(sol.active) if sol else 0,
             active_set_delta=0 if step is None else active_set_delta(previous, step),
             guess_exact=step.guess_exact if step else None,
-            over_budget=bool(sol and sol.solve_time > self.engine.settings.solve_budget),
+            over_budget=bool(sol and sol.solve_time > self.engine.settings.effective_time_budget),
             fallback=reason, sequence=step.sequence if step else 'n/a',
             rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
             jerk=jerk.copy(), timing=timing, safety=safety.code, capture_margin=margin,

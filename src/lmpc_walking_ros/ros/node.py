@@ -325,7 +325,7 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
         mark = time.perf_counter()
         timing.prepare = mark - done
         timing.gc = self.collector.after_tick()
-        self.reports.fallback(out, self.loop.engine.settings.solve_budget)
+        self.reports.fallback(out, self.loop.engine.settings.effective_time_budget)
         self.stats.add(out.record)
         timing.cpu = time.thread_time() - cpu
         self._pubs[io.SOLVER_RECORD.name].publish(cv.record_cdr(wire_values(out.record)))

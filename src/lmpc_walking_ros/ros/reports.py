@@ -118,7 +118,7 @@ class Reports:
             log.info(event.text)
         return False
 
-    def fallback(self, out: TickOutput, solve_budget: float) -> None:
+    def fallback(self, out: TickOutput, time_budget: float) -> None:
         """Log what a tick's solve did not do, at the level ``config/hrp2.yaml`` promises: a
         solve stopped by its budget (over it, or its iterate replaced) is a WARN; a failed
         solve (infeasible, numerical error, an exception: the recovery QP or a fallback
@@ -135,5 +135,5 @@ class Reports:
                         throttle_duration_sec=1.0)
         elif rec.over_budget:
             log.warning(f'solve at t = {t:.3f} s over its time budget ({rec.solve_time * 1e3:.2f}'
-                        f' ms of {solve_budget * 1e3:g} ms); its feasible iterate was used',
+                        f' ms of {time_budget * 1e3:g} ms); its feasible iterate was used',
                         throttle_duration_sec=1.0)

@@ -54,8 +54,8 @@ from .range_space import EMPTY, EMPTY2, Basis, WorkingSet, row_values
 @dataclass(frozen=True)
 class ActiveSetSettings:
     max_iter: int = 500  # iterations (each one a step, an addition or a removal)
-    time_limit: float = float('inf')  # [s] per solve, read after each step (at least one)
-    clock: Callable[[], float] = time.perf_counter  # [s] read against time_limit
+    time_budget: float = float('inf')  # [s] per solve, read after each step (at least one)
+    clock: Callable[[], float] = time.perf_counter  # [s] read against time_budget
     # start from the shifted previous plan (warm.U) when the hot start is not optimal at once
     anchored: bool = True
     primal_tol: float = 1e-10  # [m] a row is violated below -primal_tol
@@ -76,7 +76,7 @@ class ActiveSetSolver:
     in ``qp``) or ``warm.active_rows``, and from ``warm.U`` (the shifted previous plan) when
     that guess is not optimal at once (see the module's docstring); with no warm start it
     starts from the polygons' centres with an empty working set ("cold"). ``settings.clock``
-    is what ``time_limit`` is read against (injectable, for deterministic tests).
+    is what ``time_budget`` is read against (injectable, for deterministic tests).
     """
 
     name = 'active-set'
@@ -90,8 +90,8 @@ class ActiveSetSolver:
                 changes.update(primal_tol=options.tolerance, dual_tol=options.tolerance)
             if options.max_iterations is not None:
                 changes['max_iter'] = options.max_iterations
-            if options.time_limit is not None:
-                changes['time_limit'] = options.time_limit
+            if options.time_budget is not None:
+                changes['time_budget'] = options.time_budget
             settings = replace(settings, **changes)
         self.settings = settings
         # per sampling sequence (a plain dict, read every solve; emptied when a rebuild's new
@@ -270,7 +270,7 @@ class ActiveSetSolver:
         anchored point (the shifted previous plan made feasible) when that is better.
         """
         cfg = self.settings
-        clock, budget, tol = cfg.clock, cfg.time_limit, cfg.primal_tol
+        clock, budget, tol = cfg.clock, cfg.time_budget, cfg.primal_tol
         it = _Iterations(qp, ws, shifted, cfg.dependent_tol)
         p = ws.p
         UZ: Array | None = None  # the iterate

@@ -104,13 +104,14 @@ class SolverOptions:
 
     ``tolerance``: primal feasibility [m] and optimality (active set: relative multipliers;
     proxsuite: residuals and duality gap; daqp: primal and dual); ``max_iterations``;
-    ``time_limit`` [s]: the active-set solver stops there with its feasible iterate; proxsuite,
-    daqp and quadprog have no time limit and ignore it.
+    ``time_budget`` [s] per solve (the node's ``time_budget`` parameter, its 0 made the control
+    period): the active-set solver stops there with its feasible iterate; proxsuite, daqp and
+    quadprog have no time limit and ignore it.
     """
 
     tolerance: float | None = None
     max_iterations: int | None = None
-    time_limit: float | None = None
+    time_budget: float | None = None
 
 
 class QPSolver(Protocol):
