@@ -77,7 +77,7 @@ def test_stopped_early_returns_a_feasible_iterate_and_its_working_set(oracle_wal
     step = max(oracle_walk.steps, key=lambda s: len(s.solution.active))
     assert len(step.solution.active) > 10
     for settings, status in ((ActiveSetSettings(max_iter=4), SolverStatus.MAX_ITER),
-                             (ActiveSetSettings(time_limit=0.0), SolverStatus.TIME_LIMIT)):
+                             (ActiveSetSettings(time_budget=0.0), SolverStatus.TIME_LIMIT)):
         sol = ActiveSetSolver(settings).solve(step.qp)
         assert sol.status is status and not sol.ok and sol.status.stopped_early
         assert step.qp.constraint_values(sol.U).min() > -1e-9  # primal: always feasible
@@ -140,6 +140,6 @@ def test_the_guessed_rows_are_select_rows_of_the_keys_found(walk, request):
 def test_the_gathered_products_are_c_ordered(oracle_walk):
     """A solve gathers rows of B and A (W's members, the pins): C-ordered, a row is read at
     once."""
-    from lmpc_walking_ros.core.solvers.active_set_ import _Basis
-    basis = _Basis(oracle_walk.steps[0].qp.seq)
+    from lmpc_walking_ros.core.solvers.range_space import Basis
+    basis = Basis(oracle_walk.steps[0].qp.seq)
     assert basis.A.flags.c_contiguous and basis.B.flags.c_contiguous

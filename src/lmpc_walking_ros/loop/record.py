@@ -150,8 +150,9 @@ class TickFacts:
     safety: int = 0  # the record's safety code (safety.Safety.code)
     margin: float | None = None  # the worst capture-point margin checked [m]
 
-    def record(self, period: float, solve_budget: float) -> TickRecord:
-        """The tick's record (``period``: the control period [s], ``solve_budget`` [s])."""
+    def record(self, period: float, time_budget: float) -> TickRecord:
+        """The tick's record (``period``: the control period [s], ``time_budget``: of a
+        solve [s])."""
         step = self.step
         sol = step.solution if step is not None else None
         rec = TickRecord(
@@ -161,7 +162,7 @@ class TickFacts:
             active_constraints=len(sol.active) if sol else 0,
             active_set_delta=0 if step is None else active_set_delta(self.previous, step),
             guess_exact=step.guess_exact if step else None,
-            over_budget=bool(sol and sol.solve_time > solve_budget),
+            over_budget=bool(sol and sol.solve_time > time_budget),
             fallback=self.fallback, sequence=step.sequence if step else 'n/a',
             rows=step.qp.m if step else 0, variables=step.qp.n if step else 0,
             jerk=self.jerk.copy(), timing=self.timing, safety=self.safety,

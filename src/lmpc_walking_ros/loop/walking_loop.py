@@ -391,7 +391,7 @@ class WalkingLoop:
 
     def _record(self, facts: TickFacts) -> TickRecord:
         """The record of a tick, built when it is first read (after the references are out)."""
-        return facts.record(self.engine.control_period, self.engine.settings.solve_budget)
+        return facts.record(self.engine.control_period, self.engine.settings.effective_time_budget)
 
     def _walk(self) -> Walk:
         return Walk(self.engine, self.settings, self.controller.schedule, self.feet,
