@@ -22,6 +22,7 @@
     # Sole rectangle centred on each footstep pose; HRP-2 sole 0.2172 m x 0.138 m
     foot_length: 0.2172        # [m], along the sole's x axis
     foot_width: 0.138          # [m], along the sole's y axis
+    zmp_margin: 0.01           # [m] the ZMP reference kept this far inside every sole and hull
     # Support phases (assumption a4): T_s, T_d
     single_support_duration: 0.7   # [s] (used by the variable sampling pattern)
     double_support_duration: 0.1   # [s]
@@ -45,7 +46,14 @@
     # State feedback: com_state closes the loop; none, or older than state_timeout -> open loop
     state_feedback: true
     state_timeout: 0.05        # [s]
-    measured_acceleration: true  # false: com_state's acceleration replaced by the model's
+    measured_acceleration: false # true: com_state's acceleration as it is; false: the model's
+    # How much of com_state is trusted (docs/safety.md): a Kalman estimate of position and
+    # velocity on the model; a departure beyond the gate is taken at once
+    state_filter: true
+    state_noise_position: 0.003      # [m] the estimator's (standard deviations)
+    state_noise_velocity: 0.02       # [m/s]
+    state_disturbance: 0.5           # [m/s^2] the robot's departure from the model
+    state_gate: 6.0                  # [standard deviations]
     # Frames and names
     world_frame: world         # frame of footstep_plan, com_state and every output
     com_joint_name: com        # joint name in com_reference

@@ -18,7 +18,9 @@ from lmpc_walking_ros.core.simulation import Push
 from lmpc_walking_ros.core.solvers import SolverOptions, make_solver
 from lmpc_walking_ros.core.solvers.active_set_ import ActiveSetSettings
 
-PARAMS = load_walking_params()
+# the paper's constraints (zmp_margin 0): the cases were sized at the limit of what its fixed
+# footsteps absorb; the shipped 1 cm margin lowers that limit (docs/safety.md)
+PARAMS = load_walking_params().with_values(zmp_margin=0.0)
 SCHEME = make_scheme(PARAMS)  # shared by every trial's controller
 PLAN = default_plan()
 STEP = 5  # the pushes land in the step cycle of footstep 5 (touchdown 4.0 s, right foot)

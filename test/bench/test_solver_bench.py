@@ -36,7 +36,8 @@ def test_every_mode_solves_every_window_of_a_quick_walk():
     assert min(nominal.oracle.solve_us) > 0.0
     rec = nominal.records['active-set-guess']
     assert nominal.push_window is None
-    assert solvers.summarise(nominal, 'active-set-guess', rec)['guess_exact_share'] > 0.97
+    # (97.4% on the full walk with the shipped zmp_margin, 98.4% without; the paper: ~95%)
+    assert solvers.summarise(nominal, 'active-set-guess', rec)['guess_exact_share'] > 0.95
 
 
 def test_window_and_intake_options_report_their_figures(tmp_path):

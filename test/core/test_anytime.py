@@ -90,7 +90,8 @@ def test_every_capped_iterate_is_no_worse_than_the_shifted_plan(cap):
 
 def test_the_issues_repro_ends_at_rest_over_the_final_stance():
     """Issue 11: solver_max_iterations = 2, a 0.1 m/s push at tick 800. It printed a CoM at
-    (-52.1, 59.4) m; the uncapped solver (1.545, -0.022) at tick 1500."""
+    (-52.1, 59.4) m; the uncapped solver (1.555, -0.031) at tick 1500 (1.545, -0.022 before
+    the shipped zmp_margin of 1 cm)."""
     c = shipped('2 iterations')
     positions = {}
 
@@ -101,7 +102,7 @@ def test_the_issues_repro_ends_at_rest_over_the_final_stance():
     out = push_trial(c, ISSUE_PUSH, on_tick=at)
     assert not out.lost, out.reason  # viable throughout, at rest over the final stance
     assert out.stopped_early > 40
-    np.testing.assert_allclose(positions['1500'], [1.545, -0.022], atol=2e-3)
+    np.testing.assert_allclose(positions['1500'], [1.555, -0.031], atol=2e-3)
 
 
 def test_the_time_cap_is_deterministic_and_reported():

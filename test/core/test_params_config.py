@@ -20,13 +20,13 @@ def test_defaults_are_the_papers_hrp2_values():
 
 def test_default_yaml_is_the_papers_fast_configuration():
     """The YAML has the dataclass defaults (the paper's HRP-2 values), with the speed-ups of
-    Sec. III on: variable sampling and the 5 ms loop; and the terminal capture-point cost
-    (docs/safety.md#terminal-capture-point-cost)."""
+    Sec. III on: variable sampling and the 5 ms loop; the terminal capture-point cost
+    (docs/safety.md#terminal-capture-point-cost) and a 1 cm ZMP margin (docs/safety.md)."""
     path = default_params_file()
     assert path.name == 'hrp2.yaml'
     loaded = load_walking_params(path).flat()
     expected = WalkingParams().with_values(sampling_scheme='variable', sub_intervals=4,
-                                           capture_weight=2.0).flat()
+                                           capture_weight=2.0, zmp_margin=0.01).flat()
     assert loaded == expected
 
 
@@ -35,6 +35,13 @@ def test_with_values_changes_one_value_and_validates():
     assert p.weights.alpha == 5.0 and p.foot.foot_width == 0.12
     with pytest.raises(InputError, match='unknown'):
         WalkingParams().with_values(alfa=5.0)
+
+
+def test_a_zmp_margin_must_leave_room_on_the_sole():
+    assert WalkingParams().with_values(zmp_margin=0.05).foot.zmp_margin == 0.05
+    with pytest.raises(InputError, match='zmp_margin = 0.04 m leaves less than 1 cm of the '
+                       r'0.2172 x 0.09 m sole'):
+        WalkingParams().with_values(foot_width=0.09, zmp_margin=0.04)
 
 
 @pytest.mark.parametrize('name, value, message', [

@@ -212,8 +212,9 @@ def test_capped_solves_that_do_not_stabilise_hold_before_the_walk_is_lost(engine
 def test_the_hold_ends_on_a_measured_state_that_can_follow_the_plan(engine, resume_margin):
     """... with ``resume_margin`` to spare (the safe mode's hysteresis): the same good state
     resumes with the shipped margin, not with one larger than its capture points' (the hold
-    then goes on, quietly, the refusal kept for the diagnostics)."""
-    lp = make_loop(engine, resume_margin=resume_margin)
+    then goes on, quietly, the refusal kept for the diagnostics). (No resume_delay here: one
+    state, at one window start; test_a_resume_waits_for_the_state_to_pass_for_resume_delay.)"""
+    lp = make_loop(engine, resume_margin=resume_margin, resume_delay=0.0)
     try:
         good = hold_after_a_push(lp)
         lp.offer_state(good, ns(1.25), 'world')  # the robot's controller caught it
@@ -239,8 +240,9 @@ def test_a_resume_its_own_references_refuse_does_not_end_the_hold(engine):
     """A robot whose estimator reports no acceleration (zeros) and stands still once the
     loop holds: at each window start its state alone passes the check, but the references
     from it do not. The hold goes on as it began (one ERROR in the log, not a resume and a
-    new hold every 20 ms), and the refusal is kept for the diagnostics."""
-    lp = make_loop(engine)
+    new hold every 20 ms), and the refusal is kept for the diagnostics. (The loop before
+    issue 20: its zeros taken as the acceleration, the state as it is, no resume_delay.)"""
+    lp = make_loop(engine, measured_acceleration=True, state_filter=False, resume_delay=0.0)
     try:
         lp.offer_plan(StampedPlan.of(default_plan(), EPOCH), EPOCH)
         period = lp.engine.control_period_ns
@@ -255,10 +257,10 @@ def test_a_resume_its_own_references_refuse_does_not_end_the_hold(engine):
                 state[2] = 0.0  # no acceleration estimated
             lp.offer_state(state, EPOCH + (k + 1) * period, 'world')
         safety = [e.text for e in lp.events if e.source is Source.SAFETY]
-        assert len(safety) == 1 and safety[0].startswith('holding from t = 0.850 s')
-        assert lp.safety is Safety.HOLDING and lp.hold.since == pytest.approx(0.85)
+        assert len(safety) == 1 and safety[0].startswith('holding from t = 0.865 s')
+        assert lp.safety is Safety.HOLDING and lp.hold.since == pytest.approx(0.865)
         assert lp.hold.retried.startswith('a resume at t = 0.880 s was refused: the capture')
-        assert all(o.references is None for o in outs[round(0.85e9) // period:])
+        assert all(o.references is None for o in outs[round(0.865e9) // period:])
         assert_viable(lp, outs)
     finally:
         lp.close()
@@ -406,7 +408,7 @@ def test_a_resume_whose_window_is_not_solved_does_not_end_the_hold(engine, monke
     elsewhere since); the hold goes on, the refusal kept for the diagnostics, and the next
     window start, solved, resumes."""
     from lmpc_walking_ros.core.errors import LmpcError
-    lp = make_loop(engine)
+    lp = make_loop(engine, resume_delay=0.0)
     try:
         good = hold_after_a_push(lp)
         lp.offer_state(good, ns(1.25), 'world')

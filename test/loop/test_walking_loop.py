@@ -74,16 +74,31 @@ def test_open_loop_starts_each_window_at_the_previous_point_0(loop):
     assert all(o.record.mode.open_loop for o in outs)
 
 
-def test_closed_loop_brings_the_state_to_the_instant(loop):
+@pytest.mark.parametrize('state_filter', [False, True])
+def test_closed_loop_brings_the_state_to_the_instant(loop, state_filter):
+    """The measured state is brought to the instant through the jerks applied since its
+    stamp; with ``state_filter`` (shipped) the window starts from the model corrected by it
+    as core/estimation.py says, the acceleration the model's; without, from it as it is."""
+    loop.apply(loop.settings.replace(state_filter=state_filter,
+                                     measured_acceleration=not state_filter))
     walk(loop, range(2), default_plan())
     state = initial_state(loop.controller.schedule)
     state[1] = [0.01, -0.02]
     assert loop.offer_state(state, EPOCH + PERIOD + PERIOD // 2, 'world') is None
     jerk = loop.jerk.copy()
+    model = loop.robot.model_state(2 * PERIOD, loop.controller.schedule)
     out = loop.tick(EPOCH + 2 * PERIOD)
     assert out.record.mode is LoopMode.CLOSED_LOOP
     assert out.record.state_age == pytest.approx(0.01)
-    assert np.allclose(out.step.state, integrate(state, jerk, 0.01), atol=1e-12)
+    brought = integrate(state, jerk, 0.01)
+    if state_filter:
+        expected, sigmas = loop.robot.filter(loop.settings, PERIOD).update(model, brought)
+        assert sigmas < loop.settings.state_gate  # (20 mm/s: smoothed, not taken at once)
+        assert np.allclose(out.step.state, expected, atol=1e-12)
+        assert np.array_equal(out.step.state[2], model[2])
+        assert 0 < abs(out.step.state[1, 1]) < 0.02  # part of the way to the measured
+    else:
+        assert np.allclose(out.step.state, brought, atol=1e-12)
     rec = dict(zip([f.name for f in FIELDS], wire_values(out.record), strict=True))
     assert rec['open_loop'] == 0.0 and rec['state_age'] == pytest.approx(0.01)
 
@@ -440,8 +455,10 @@ def test_a_noisy_measured_acceleration_can_be_left_to_the_model():
     START, TICKS = int(1e9), 300  # the walk starts in 1 s (the CoM shifts first): 1.5 s
 
     def walk_noisy(measured: bool) -> tuple[int, float]:
+        # measured: the loop before issue 20 (the state as it is, the paper's constraints)
         settings = Settings.from_values(default_values()).replace(
-            measured_acceleration=measured)
+            measured_acceleration=measured, **(
+                {'state_filter': False, 'zmp_margin': 0.0} if measured else {}))
         lp = WalkingLoop(build_engine(settings), settings)
         period = settings.control_period_ns
         assert lp.offer_plan(StampedPlan.of(default_plan(), EPOCH + START), EPOCH) is None

@@ -114,11 +114,41 @@ def test_state_and_reference_messages():
     with pytest.raises(InputError, match='one point, got 2'):
         cv.state_from_msg(msg)
     msg.points = msg.points[:1]
-    stamp, back, height = cv.state_from_msg(msg)
+    stamp, back, height, has_acceleration = cv.state_from_msg(msg)
     assert stamp == EPOCH and np.array_equal(back, state) and height == 0.814
+    assert has_acceleration
     msg.points[0].accelerations[0].linear.x = float('inf')
     with pytest.raises(InputError, match='non-finite'):
         cv.state_from_msg(msg)
+    # an estimator without accelerations: taken, and said so
+    msg.points[0].accelerations = []
+    stamp, back, height, has_acceleration = cv.state_from_msg(msg)
+    assert not has_acceleration and np.array_equal(back[:2], state[:2]) and not back[2].any()
+    msg.points[0].velocities = []
+    with pytest.raises(InputError, match='needs a transform, a velocity'):
+        cv.state_from_msg(msg)
+
+
+def test_a_state_without_accelerations_is_written_as_its_message():
+    """``trajectory_cdr(..., accelerations=False)`` (the soak's estimator without
+    accelerations) deserializes with rclpy into the message it stands for, for one point and
+    several (their alignment alternates)."""
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    states = [np.array([[0.1, -0.2], [0.3, 0.4], [0.0, 0.0]]) * (k + 1) for k in range(3)]
+    for n in (1, 3):
+        points = [(5_000_000 * (k + 1), states[k]) for k in range(n)]
+        data = cv.trajectory_cdr(EPOCH + 7, 'world', 'com', 0.814, points, accelerations=False)
+        msg = deserialize_message(data, MultiDOFJointTrajectory)
+        assert cv.stamp_ns(msg.header.stamp) == EPOCH + 7 and msg.joint_names == ['com']
+        for k, p in enumerate(msg.points):
+            assert not p.accelerations and cv.duration_ns(p.time_from_start) == points[k][0]
+            assert p.transforms[0].translation.z == 0.814 and p.transforms[0].rotation.w == 1
+            assert p.velocities[0].linear.y == states[k][1, 1]
+            assert p.transforms[0].translation.x == states[k][0, 0]
+        if n == 1:
+            assert not cv.state_from_msg(msg)[3]
 
 
 def test_record_layout_is_labelled():

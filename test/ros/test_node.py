@@ -84,8 +84,10 @@ def test_closed_loop_references_inside_support(harness):
 
 def test_the_5ms_loop_closed_on_a_pushed_robot():
     """The paper's loop: 20 ms sampling, 4 sub-intervals, a tick every 5 ms with the newest
-    state; a push at 0.605 s, mid-window, is answered by that tick; the ZMP stays inside."""
-    h = Harness({'sub_intervals': 4, 'control_period': 0.005})
+    state; a push at 0.605 s, mid-window, is answered by that tick; the ZMP stays inside.
+    (The state as it is, as in the paper: with the shipped filter a 0.1 m/s push is inside
+    its gate and answered over its time constants, test_noise.py.)"""
+    h = Harness({'sub_intervals': 4, 'control_period': 0.005, 'state_filter': False})
     try:
         assert h.period_ns == 5_000_000
         h.send_plan(default_plan())
@@ -283,7 +285,7 @@ def test_bad_plans_refused_node_keeps_publishing(harness, bad):
     assert values['last refusal'].startswith('footstep_plan') and why in values['last refusal']
 
 
-BAD_STATES = ['nan', 'no_point', 'two_points', 'no_acceleration', 'future', 'stale',
+BAD_STATES = ['nan', 'no_point', 'two_points', 'no_velocity', 'future', 'stale',
               'out_of_order', 'far', 'height', 'frame']
 
 
@@ -298,7 +300,7 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
     msg = trajectory_msg(EPOCH + 2 * h.period_ns, 'world', 'com', 0.8, [(0, state)])
     point = msg.points[0]
     why = {'nan': 'non-finite', 'no_point': 'no point', 'two_points': 'one point, got 2',
-           'no_acceleration': 'needs a transform', 'future': 'in the future',
+           'no_velocity': 'needs a transform, a velocity', 'future': 'in the future',
            'stale': 'state stale', 'out_of_order': 'out of order',
            'far': 'from the support', 'height': 'com_height', 'frame': "frame 'odom'"}[bad]
     if bad == 'nan':
@@ -307,8 +309,8 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
         msg.points = []
     elif bad == 'two_points':
         msg.points = [point, point]
-    elif bad == 'no_acceleration':
-        point.accelerations = []
+    elif bad == 'no_velocity':  # (no acceleration is an estimator's right: taken)
+        point.velocities = []
     elif bad == 'future':
         msg.header.stamp = cv.time_msg(EPOCH + 50 * h.period_ns)
     elif bad == 'out_of_order':
@@ -334,6 +336,24 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
     assert h.node.stats.last_refusal.startswith('com_state') and why in h.node.stats.last_refusal
     if bad != 'future':  # the state in force (1 tick old) went on closing the loop
         assert recs[2]['open_loop'] == 0.0
+
+
+def test_a_state_without_accelerations_closes_the_loop(harness):
+    """Many estimators send no acceleration: such a com_state is taken (not refused), closes
+    the loop on its position and velocity, and the model's acceleration stands in."""
+    h = harness
+    h.send_plan(walking_plan(4))
+    state = initial_state(h.node.engine.controller(walking_plan(4)).schedule)
+    for k in range(1, 8):
+        msg = trajectory_msg(EPOCH + k * h.period_ns, 'world', 'com', 0.8, [(0, state)])
+        msg.points[0].accelerations = []
+        n = h.node.received['com_state']
+        h.state_pub.publish(msg)
+        assert h.spin_until(lambda n=n: h.node.received['com_state'] > n)
+        assert finite_reference(h.tick(k))
+    assert h.node.stats.refused == 0
+    assert all(r['open_loop'] == 0.0 for r in h.records()[1:])
+    assert h.node.loop.robot.measured.acceleration is False
 
 
 def test_solver_failures_keep_finite_references_on_the_last_good_plan(harness, monkeypatch):

@@ -1,8 +1,9 @@
 """``lmpc-walking-bench``: the solver benchmark (``solvers.py``) and, by flag, the other
 ROS-free benchmarks of the core: the window construction (``--window``, ``window.py``), a new
 plan's cost (``--intake``, ``intake.py``), the settling time (``--settle``, ``settle.py``),
-the capture-weight sweep (``--capture-sweep``, ``capture_sweep.py``) and the push benchmark
-(``--pushes``, ``pushes.py``).
+the capture-weight sweep (``--capture-sweep``, ``capture_sweep.py``), the push benchmark
+(``--pushes``, ``pushes.py``) and the walk through an estimator's noise (``--noise``,
+``noise.py``).
 
     lmpc-walking-bench [--quick] [--cpu-time] [--set NAME=VALUE ...] [--json PATH] [--out DIR]
     lmpc-walking-bench --settle [--set NAME=VALUE ...] [--json PATH]
@@ -10,6 +11,7 @@ the capture-weight sweep (``--capture-sweep``, ``capture_sweep.py``) and the pus
     lmpc-walking-bench --window [--json PATH]
     lmpc-walking-bench --intake [--json PATH]
     lmpc-walking-bench --pushes [...]      the push benchmark (lmpc-walking-bench --pushes -h)
+    lmpc-walking-bench --noise [...]       noise on the state (lmpc-walking-bench --noise -h)
 """
 
 from __future__ import annotations
@@ -37,6 +39,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import pushes
 
         return pushes.main([a for a in argv if a != '--pushes'])
+    if '--noise' in argv:
+        from . import noise
+
+        return noise.main([a for a in argv if a != '--noise'])
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--pushes', action='store_true',

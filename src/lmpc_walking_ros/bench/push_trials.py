@@ -72,6 +72,7 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
     schedule = controller.schedule
     lip = controller.params.lip
     region = CaptureRegion(schedule, lip.omega)
+    inset = schedule.foot.zmp_margin  # its polygons are shrunk by it: judge the real soles
     t0, state = start if start is not None else (0.0, initial_state(schedule))
     x = np.array(state, dtype=float)
     period = controller.control_period
@@ -86,7 +87,7 @@ def push_trial(controller: RecedingHorizonController, push: Push | None,
     t = t0
     for k in range(round((t_final - t0) / period)):
         t = (k0 + k) * period
-        margin = float(region.margins([t], [capture_point(x, lip.omega)])[0])
+        margin = float(region.margins([t], [capture_point(x, lip.omega)])[0]) + inset
         worst_xi = min(worst_xi, margin)
         if not margin >= -tolerance:
             reason = (f'capture point {-margin * 1e3:.1f} mm outside the region the footsteps '
@@ -139,7 +140,8 @@ def _advance(x: Array, jerk: Array, t: float, duration: float, dt: float, zeta: 
         acc = x[2] + jerk * h
         z = pos - zeta * acc
         for j, tj in enumerate((t + tau[done:due]).tolist()):
-            worst = min(worst, float(schedule.phase_at(tj - 1e-9).polygon.margin(z[j])))
+            worst = min(worst, float(schedule.phase_at(tj - 1e-9).polygon.margin(z[j]))
+                        + schedule.foot.zmp_margin)  # (on the real soles)
         hl = float(h[-1, 0])
         x = np.stack((pos[-1], x[1] + x[2] * hl + jerk * hl ** 2 / 2, acc[-1]))
         done = due

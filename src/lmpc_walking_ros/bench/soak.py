@@ -151,6 +151,9 @@ class Driver:
 
         self.args = args
         self.rng = random.Random(args.seed)
+        self.noise_rng = np.random.default_rng(args.seed)
+        self.noise = (None if not args.state_noise else
+                      np.array([float(x) for x in args.state_noise.split(',')])[:, None])
         self.node = rclpy.create_node('soak_driver', context=ctx)
         self.clock = self.node.get_clock()
         self.fig = Figures()
@@ -376,6 +379,8 @@ class Driver:
     def publish_state(self, stamp_ns: int) -> None:
         from ..ros import conversions as cv
         state = self.sim.measure()
+        if self.noise is not None:  # an estimator's white noise (--state-noise)
+            state = state + self.noise_rng.standard_normal((3, 2)) * self.noise
         height, frame, points = self.lip.com_height, 'world', 1
         bad = self.rng.random() < self.args.bad_share
         if bad:
@@ -395,8 +400,9 @@ class Driver:
             elif kind == 'future':
                 stamp_ns += 10**9
             self.fig.bad_states_sent += 1
-        self.state_pub.publish(cv.trajectory_cdr(stamp_ns, frame, 'com', height,
-                                                 [(0, state)] * points))
+        self.state_pub.publish(cv.trajectory_cdr(
+            stamp_ns, frame, 'com', height, [(0, state)] * points,
+            accelerations=not self.args.no_acceleration))
         self.fig.states_sent += 1
 
     def maybe_push(self, t: float) -> None:
@@ -448,6 +454,10 @@ class Driver:
 
     def operators(self) -> None:
         now = self.now()
+        if self.args.no_operators:  # only the supervisor
+            if self.holding_since is not None and time.monotonic() - self.holding_since > 0.3:
+                self.supervise()
+            return
         if now >= self.next_param:
             self.change_parameter()
             self.next_param = now + self.rng.uniform(5.0, 15.0)
@@ -662,6 +672,9 @@ def run(args: argparse.Namespace) -> dict:
         'deadline_misses_node': d.get('deadline misses total', 'n/a'),
         'deadline_misses': fig.deadline_misses,
         'references': fig.references, 'non_finite_outputs': fig.non_finite_outputs,
+        'published_share': fig.references / max(round(args.duration * 200), 1),
+        'state_noise': args.state_noise or 'none', 'accelerations': not args.no_acceleration,
+        'operators': not args.no_operators,
         'viability_violations_published': fig.viability_violations,
         'worst_capture_margin_mm': fig.worst_capture_margin * 1e3,
         'worst_zmp_margin_mm': fig.worst_zmp_margin * 1e3, 'worst_zmp_at': fig.worst_zmp_at,
@@ -704,6 +717,11 @@ def summary(r: dict) -> str:
         ('ticks', f'{r["ticks_node"]} by the node\'s count ({r["ticks"]} records received '
                   f'here) of {r["expected_ticks"]} control instants; deadline misses '
                   f'{r["deadline_misses_node"]}'),
+        ('state sent', f'noise sigma {r["state_noise"]}, '
+                       f'{"with" if r["accelerations"] else "without"} accelerations; '
+                       f'operators {"on" if r["operators"] else "off"}'),
+        ('references published', f'{r["references"]} ({100 * r["published_share"]:.1f}% of the '
+                                 'control instants)'),
         ('non-finite outputs', str(r['non_finite_outputs'])),
         ('viability violations published', f'{r["viability_violations_published"]} (worst '
          f'capture-point margin {r["worst_capture_margin_mm"]:.1f} mm)'),
@@ -754,6 +772,14 @@ def main(argv: list[str] | None = None) -> int:
                              'busy; 2: both cores overloaded)')
     parser.add_argument('--flood', type=float, default=0.0,
                         help='[s] of plans at 1 kHz and bad states at 5 kHz, after the warm-up')
+    parser.add_argument('--state-noise', default='', metavar='SP,SV,SA',
+                        help='white noise on the state sent: sigma of position [m], velocity '
+                        '[m/s], acceleration [m/s^2] (issue 20: 0.003,0.02,0.3)')
+    parser.add_argument('--no-acceleration', action='store_true',
+                        help='send com_state without accelerations (many estimators do)')
+    parser.add_argument('--no-operators', action='store_true',
+                        help='no parameter changes and no lifecycle cycles (the supervisor '
+                        'stays)')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--domain', type=int, default=42,
                         help='ROS_DOMAIN_ID when the environment sets none')

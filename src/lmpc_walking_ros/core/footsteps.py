@@ -286,7 +286,9 @@ class SupportSchedule:
         c = self._corners.get(i)
         if c is None:
             s = self.plan.footsteps[i]
-            c = self._corners[i] = foot_corners(s.x, s.y, s.yaw, self.foot)
+            # the polygons the ZMP is kept in: the soles shrunk by zmp_margin (eq. 5)
+            c = self._corners[i] = foot_corners(s.x, s.y, s.yaw, self.foot,
+                                                self.foot.zmp_margin)
         return c
 
     def phase(self, j: int) -> SupportPhase:

@@ -92,6 +92,12 @@ class FootGeometry:
                                 unit='m')
     foot_width: float = _param(0.138, 'sole width along the foot y axis [m]', 0.02, 1.0,
                                unit='m')
+    # the QP's support polygons are the soles shrunk by it (a hull of shrunk soles lies at
+    # least this far inside the hull of the soles); viability is judged on the real soles
+    zmp_margin: float = _param(
+        0.0, 'how far [m] inside every sole and double-support hull the ZMP reference is '
+        "kept (room for the robot's stabiliser and estimator); 0: the paper's constraints "
+        '(eq. 5)', 0.0, 0.05, unit='m')
 
 
 @dataclass(frozen=True)
@@ -188,6 +194,10 @@ def validate(params: WalkingParams) -> None:
             if not (isinstance(value, (int, float)) and math.isfinite(value)
                     and low <= value <= high):
                 raise InputError(f'{name} = {value!r} is outside [{low}, {high}]')
+    foot = params.foot
+    if not foot.zmp_margin < 0.5 * min(foot.foot_length, foot.foot_width) - 0.005:
+        raise InputError(f'zmp_margin = {foot.zmp_margin!r} m leaves less than 1 cm of the '
+                         f'{foot.foot_length:g} x {foot.foot_width:g} m sole to the ZMP')
     pv = params.preview
     if pv.sampling_scheme not in ('constant', 'variable'):
         raise InputError(f'sampling_scheme = {pv.sampling_scheme!r}, expected "constant" or '

@@ -98,9 +98,11 @@ class Polygon:
         return self.margin(z) >= -tol
 
 
-def foot_corners(x: float, y: float, yaw: float, foot: FootGeometry) -> Array:
-    """The sole's corners, counter-clockwise: front-right, front-left, back-left, back-right."""
-    hl, hw = foot.foot_length / 2.0, foot.foot_width / 2.0
+def foot_corners(x: float, y: float, yaw: float, foot: FootGeometry,
+                 inset: float = 0.0) -> Array:
+    """The sole's corners, counter-clockwise: front-right, front-left, back-left, back-right
+    (``inset``: of the sole shrunk by that much on every side, the ZMP's of ``zmp_margin``)."""
+    hl, hw = foot.foot_length / 2.0 - inset, foot.foot_width / 2.0 - inset
     local = np.array([[hl, -hw], [hl, hw], [-hl, hw], [-hl, -hw]])
     c, s = np.cos(yaw), np.sin(yaw)
     R = np.array([[c, -s], [s, c]])

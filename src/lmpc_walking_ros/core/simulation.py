@@ -78,7 +78,7 @@ class WalkLog:
     t: list[float] = field(default_factory=list)
     com: list[Array] = field(default_factory=list)
     zmp: list[Array] = field(default_factory=list)
-    margin: list[float] = field(default_factory=list)  # signed distance to the polygon [m]
+    margin: list[float] = field(default_factory=list)  # signed distance to the real soles [m]
     steps: list[ControlStep] = field(default_factory=list)
 
     def __repr__(self) -> str:
@@ -145,7 +145,9 @@ def simulate(controller, duration: float, pushes: Sequence[Push] = (),
         log.t.append(t)
         log.com.append(s[0].copy())
         log.zmp.append(z)
-        log.margin.append(float(controller.schedule.phase_at(t).polygon.margin(z)))
+        schedule = controller.schedule  # (its polygons: the soles shrunk by zmp_margin)
+        log.margin.append(float(schedule.phase_at(t).polygon.margin(z))
+                          + schedule.foot.zmp_margin)
 
     period = controller.control_period
     record(sim.t, sim.state)

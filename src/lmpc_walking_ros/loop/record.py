@@ -171,7 +171,9 @@ class TickFacts:
         if self.last_refs is not None:
             t_ref, zmp = self.last_refs
             rec.zmp = zmp
-            rec.zmp_margin = float(self.schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp))
+            # on the real soles: the schedule's polygons are shrunk by zmp_margin
+            rec.zmp_margin = float(self.schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp)) \
+                + self.schedule.foot.zmp_margin
         return rec
 
 
@@ -238,7 +240,8 @@ FIELDS: tuple[Field, ...] = (
     Field('zmp_x', 'm', 'ZMP reference at the next control instant, x (-1 before the first)',
           lambda r: -1.0 if r.zmp is None else r.zmp[0]),
     Field('zmp_y', 'm', 'the same, y', lambda r: -1.0 if r.zmp is None else r.zmp[1]),
-    Field('zmp_margin', 'm', 'its distance inside the support polygon at its time',
+    Field('zmp_margin', 'm', 'its distance inside the support polygon of the real soles at '
+          'its time (zmp_margin or more, where the QP keeps it)',
           lambda r: _or(r.zmp_margin)),
     # ---- safety (issue 7) ----
     Field('safety', '', '0 walking; 1 holding: the reference was not followable, none is '

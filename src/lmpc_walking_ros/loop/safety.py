@@ -20,7 +20,9 @@ The loop leaves the hold when the robot can follow again:
 
 - a fresh measured state (``com_state``) that is viable on the plan in use at the current
   instant, while the plan's support at that instant is still the one the hold began on, and
-  the window solved from it passes the check too, with ``resume_margin`` to spare (a window
+  the window solved from it passes the check too, with ``resume_margin`` to spare, after it
+  has passed at every window start for ``resume_delay`` (a hysteresis in space and in time:
+  hold and resume cannot flap on a noisy state; a window
   not solved does not resume: the last good one's trajectory is from before the hold);
 - a new plan, with a fresh measured state that is viable on it (its footsteps on the ground
   are the supervisor's word: the feet check of a handover is not applied), or, without a
@@ -157,7 +159,10 @@ class Monitor:
         if settings is None:  # (prepare)
             return None, 0.0
         k = int(m.argmin())
-        worst = float(m[k])
+        # the schedule's polygons are the soles shrunk by zmp_margin: the region of the real
+        # soles holds the shrunk one's grown by it (a Minkowski sum, weights summing to 1)
+        inset = schedule.foot.zmp_margin
+        worst = float(m[k]) + inset
         reasons = []
         if not worst >= -settings.viability_tolerance:
             what = 'the state at the tick' if k == 0 else f'the reference at t = {times[k]:.3f} s'
@@ -166,9 +171,9 @@ class Monitor:
                            f'{settings.viability_tolerance * 1e3:g} mm)')
         if polygon is None:
             polygon = schedule.phase_at(span[0]).polygon
-        far = self._com_distance(states[0, 0], polygon, settings.max_com_distance)
-        if far is not None and not far <= settings.max_com_distance:
-            reasons.append(f'the CoM is {far:.3f} m from the support polygon '
+        far = self._com_distance(states[0, 0], polygon, settings.max_com_distance + inset)
+        if far is not None and not far - inset <= settings.max_com_distance:
+            reasons.append(f'the CoM is {far - inset:.3f} m from the support polygon '
                            f'{schedule.phase_at(float(times[0])).label} (max_com_distance '
                            f'{settings.max_com_distance:g} m)')
         return ('; '.join(reasons) or None), worst
@@ -225,6 +230,9 @@ class SafeMode:
         self.resuming: Hold | None = None  # the hold a resume at this tick ends, if it holds
         self.rejoin: tuple[str, list[Footstep]] | None = None  # after a pause: its support
         self.margin: float | None = None  # capture-point margin checked at this tick [m]
+        # [s] in hold: the window start from which the measured state has passed the resume
+        # check at every window start (``resume_delay`` later the loop tries to resume)
+        self.passing_since: float | None = None
 
     @property
     def safety(self) -> Safety:
@@ -240,6 +248,7 @@ class SafeMode:
             self.resuming = None
             return None
         self.hold = hold_at(schedule, t, reason)
+        self.passing_since = None
         return (f'holding from t = {t:.3f} s on {self.hold.support}: {reason}. No reference is '
                 'published until the robot can follow one: a measured state that can follow '
                 'this plan on this support, a new plan it can join, or cleanup and configure')
@@ -286,16 +295,26 @@ class SafeMode:
         use on the support the hold began on. Then the tick solves, and the loop resumes only
         if the references it makes pass the viability check too (``resumed``); otherwise the
         hold goes on as it was, without a resume and a new hold in the log at every window
-        start."""
-        if mode is not LoopMode.CLOSED_LOOP or t_ns % window_period_ns:
+        start. The state must have passed at every window start for ``resume_delay``: a noisy
+        state that passes now and then does not resume."""
+        if t_ns % window_period_ns:
+            return False
+        if mode is not LoopMode.CLOSED_LOOP:
+            self.passing_since = None
             return False
         t = t_ns * 1e-9
         _, feet = on_ground(schedule, t)
         cfg = settings
         if not same_feet(self.hold.feet, feet, cfg.plan_position_tolerance,
                          cfg.plan_yaw_tolerance):
+            self.passing_since = None
             return False
         if self.state_error(state, t, schedule, cfg):
+            self.passing_since = None
+            return False
+        if self.passing_since is None:
+            self.passing_since = t
+        if t - self.passing_since < cfg.resume_delay - 1e-9:  # (a hysteresis in time)
             return False
         self.resuming, self.hold = self.hold, None
         return True

@@ -99,10 +99,28 @@ class Settings:
     state_timeout: float = _setting(0.05, 'a com_state older than this [s] is stale: open '
                                     'loop with a WARN', 0.001, 10.0)
     measured_acceleration: bool = _setting(
-        True, "close the loop on com_state's acceleration too; false: on its position and "
-        "velocity, the acceleration the model's (the references' own, brought to the instant: "
-        'what the robot was told to do), for estimators whose acceleration is noisy or missing '
-        '(a robot that tracks the references feeds an acceleration noise back into itself)')
+        False, "use com_state's acceleration as it is; false: the model's (the ZMP the robot "
+        "was sent, which its stabiliser realises): an estimator's acceleration is its ZMP's "
+        "offset times g / h, too noisy for a ZMP reference (0.3 m/s^2 is 25 mm), and many "
+        'send none')
+    # ---- how much of the measured state is trusted (core/estimation.py, docs/safety.md) ----
+    state_filter: bool = _setting(
+        True, 'start each window from a Kalman estimate of the CoM position and velocity: '
+        'the model (the references the robot was sent) corrected by com_state as far as its '
+        'noise warrants, a departure beyond state_gate taken at once; false: com_state as '
+        'it is')
+    state_noise_position: float = _setting(
+        0.003, "the estimator's noise on the CoM position (a standard deviation) [m]", 1e-6,
+        1.0)
+    state_noise_velocity: float = _setting(
+        0.02, "the estimator's noise on the CoM velocity [m/s]", 1e-6, 10.0)
+    state_disturbance: float = _setting(
+        0.5, "how far the robot's CoM acceleration departs from the model's, a white noise's "
+        "standard deviation [m/s^2] (its ZMP tracking error times g / h; larger: com_state "
+        'followed faster, less smoothed)', 1e-4, 1e3)
+    state_gate: float = _setting(
+        6.0, 'a com_state further than this many standard deviations from the model is taken '
+        'as it is (a push), not smoothed', 1.0, 1e3)
     world_frame: str = _setting('world', 'frame of the plan, the state and every output; '
                                 'inputs in another (non-empty) frame are refused')
     com_joint_name: str = _setting('com', 'joint name of the CoM in com_reference')
@@ -150,6 +168,10 @@ class Settings:
         "the window's references must lie for the loop to leave a hold (a hysteresis over "
         'viability_tolerance: a state that only just passes does not resume to hold again a '
         'tick later)', 0.0, 0.2)
+    resume_delay: float = _setting(
+        0.1, 'how long [s] the measured state must have passed the resume check at every '
+        'window start before the loop leaves a hold (no flapping on a noisy state)', 0.0,
+        10.0)
     retime_late_plans: bool = _setting(
         False, 'a plan that starts in the past while no plan is walked (the first one, or in '
         'hold) is shifted to start now instead of refused')

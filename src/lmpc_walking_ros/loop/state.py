@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.controller import ControlStep, check_state
 from ..core.errors import InputError
+from ..core.estimation import StateFilter, StateNoise
 from ..core.footsteps import SupportSchedule, initial_state
 from ..core.lip import Array, integrate
 from .record import LoopMode
@@ -32,6 +33,7 @@ class Measured:
 
     stamp_ns: int  # ROS time it was estimated at
     state: Array  # (3, 2)
+    acceleration: bool = True  # it has one (row 2); else row 2 is zeros, not to be used
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,13 +63,16 @@ class RobotState:
         self.jerks: deque[tuple[int, Array]] = deque(maxlen=JERK_HISTORY)
         self._stale_reported = False
         self._stale_warned: int | None = None  # [ns on the axis] of the last stale WARN
+        self._filter: StateFilter | None = None
+        self._fused_ns: int | None = None  # the stamp of the last measured state filtered
+        self.innovation = 0.0  # [sigmas] of the last measured state filtered (the record's)
 
     # -- the measured state --------------------------------------------------------------------
 
     def offer(self, state: Array, stamp_ns: int, height: float | None, now_ns: int | None,
               last_tick_ns: int | None, settings: Settings, com_height: float, period_ns: int,
-              schedule: SupportSchedule | None = None, epoch_ns: int | None = None
-              ) -> str | None:
+              schedule: SupportSchedule | None = None, epoch_ns: int | None = None,
+              acceleration: bool = True) -> str | None:
         """Take the CoM state (3, 2) estimated at ``stamp_ns`` unless refused; returns why.
         Refused: not a state, not stamped, from the future (stamped more than two control
         periods after both ``last_tick_ns`` and ``now_ns``, the caller's clock), older than
@@ -100,7 +105,7 @@ class RobotState:
                 return (f'CoM ({state[0, 0]:.3f}, {state[0, 1]:.3f}) m is {far:.3f} m from '
                         f'the support {support.label} (max_com_distance '
                         f'{cfg.max_com_distance:g} m)')
-        self.measured = Measured(stamp, state)
+        self.measured = Measured(stamp, state, acceleration)
         return None
 
     def fresh(self, t_ns: int, epoch_ns: int, settings: Settings,
@@ -135,8 +140,8 @@ class RobotState:
                 # the estimate is of time stamp: bring it to the control instant with the jerks
                 # commanded in between
                 state = self.bring(state, stamp - epoch_ns, t_ns)
-                if not cfg.measured_acceleration and self.model is not None and not holding:
-                    state[2] = self.model_state(t_ns, schedule)[2]  # the references' own
+                if self.model is not None and not holding:
+                    state = self._trusted(state, stamp, t_ns, schedule, cfg, period_ns)
                 return StateRead(state, age_ns * 1e-9, LoopMode.CLOSED_LOOP)
             stale = None
             if not self._stale_reported:  # once a stale spell, at most once a second
@@ -150,6 +155,35 @@ class RobotState:
                                  LoopMode.STATE_STALE, stale=stale)
         mode = LoopMode.NO_STATE if cfg.state_feedback else LoopMode.FEEDBACK_OFF
         return self.model_at(t_ns, schedule, holding, last_step, period_ns, None, mode)
+
+    def _trusted(self, measured: Array, stamp: int, t_ns: int, schedule: SupportSchedule,
+                 cfg: Settings, period_ns: int) -> Array:
+        """What the window starts from, given the measured state brought to t_ns: its
+        acceleration the model's (unless ``measured_acceleration`` and it has one), its
+        position and velocity with ``state_filter`` the model's corrected by it as far as its
+        noise warrants (once per measured state: one already filtered leaves the model as
+        it is), else the measured ones."""
+        predicted = self.model_state(t_ns, schedule)
+        if not (cfg.measured_acceleration and self.measured.acceleration):
+            measured[2] = predicted[2]  # the references' own
+        if not cfg.state_filter:
+            return measured
+        if self._fused_ns == stamp:
+            predicted[2] = measured[2]
+            return predicted
+        self._fused_ns = stamp
+        out, self.innovation = self.filter(cfg, period_ns).update(predicted, measured)
+        out[2] = measured[2]
+        return out
+
+    def filter(self, cfg: Settings, period_ns: int) -> StateFilter:
+        """The state filter of these settings and control period (made when they change)."""
+        noise = StateNoise(cfg.state_noise_position, cfg.state_noise_velocity,
+                           cfg.state_disturbance, cfg.state_gate)
+        f = self._filter
+        if f is None or f.noise != noise or f.period != period_ns * 1e-9:
+            f = self._filter = StateFilter(period_ns * 1e-9, noise)
+        return f
 
     def bring(self, state: Array, since_ns: int, t_ns: int) -> Array:
         """``state`` at ``since_ns`` brought to ``t_ns`` (both on the axis) through the jerks

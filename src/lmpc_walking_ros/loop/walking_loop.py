@@ -172,11 +172,13 @@ class WalkingLoop:
         return self.controller is not None and self.hold is None
 
     def offer_state(self, state: Array, stamp_ns: int, frame_id: str = '',
-                    height: float | None = None, now_ns: int | None = None) -> str | None:
+                    height: float | None = None, now_ns: int | None = None,
+                    acceleration: bool = True) -> str | None:
         """The newest CoM state (3, 2) estimated at ``stamp_ns`` (``height``: its CoM height
-        z, checked against com_height when given); returns the reason it was refused, or
-        None. A state from the future (stamped more than two control periods after both the
-        last control instant and ``now_ns``, the caller's clock when it receives it: a tick
+        z, checked against com_height when given; without ``acceleration`` its row 2 is not
+        used); returns the reason it was refused, or None. A state from the future (stamped
+        more than two control periods after both the last control instant and ``now_ns``,
+        the caller's clock when it receives it: a tick
         that runs late must not make a state stamped now look early), older than the one in
         force, with the CoM at another height, or further than ``max_com_distance`` from the
         support polygon at its stamp is refused (the last good state stays in force); its age
@@ -188,7 +190,7 @@ class WalkingLoop:
         reason = frame_error(frame_id, self.settings.world_frame) or self.robot.offer(
             state, stamp_ns, height, now_ns, self.last_tick_ns, self.settings,
             self.engine.params.lip.com_height, self.engine.control_period_ns,
-            self.controller.schedule if walked else None, self.epoch_ns)
+            self.controller.schedule if walked else None, self.epoch_ns, acceleration)
         if reason is not None:
             return self._refuse(Source.STATE, reason)
         return None

@@ -144,36 +144,40 @@ def path_from_plan(plan: FootstepPlan, epoch_ns: int, frame_id: str,
 
 # -- CoM state and references ----------------------------------------------------------------
 
-def _point_state(msg: MultiDOFJointTrajectory, what: str) -> tuple[Array, float]:
+def _point_state(msg: MultiDOFJointTrajectory, what: str,
+                 optional_acceleration: bool = False) -> tuple[Array, float]:
     """(state (3, 2), CoM height z) of point 0 (InputError if a field is missing or not
-    finite)."""
+    finite; with ``optional_acceleration``, a point without one has zeros there)."""
     if not msg.points:
         raise InputError(f'{what} has no point')
     p = msg.points[0]
-    if not (p.transforms and p.velocities and p.accelerations):
+    if not (p.transforms and p.velocities and (p.accelerations or optional_acceleration)):
         raise InputError(f'{what} point 0 needs a transform, a velocity and an '
                          f'acceleration, got {len(p.transforms)}, {len(p.velocities)}, '
                          f'{len(p.accelerations)}')
-    pos, vel, acc = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear
-    state = check_state([[pos.x, pos.y], [vel.x, vel.y], [acc.x, acc.y]])  # finite (3, 2)
+    pos, vel = p.transforms[0].translation, p.velocities[0].linear
+    acc = (p.accelerations[0].linear.x, p.accelerations[0].linear.y) if p.accelerations \
+        else (0.0, 0.0)
+    state = check_state([[pos.x, pos.y], [vel.x, vel.y], list(acc)])  # finite (3, 2)
     if not math.isfinite(pos.z):
         raise InputError(f'{what} has a non-finite CoM height: {pos.z}')
     return state, float(pos.z)
 
 
-def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array, float]:
-    """(stamp [ns], state (3, 2), CoM height z [m]) of a ``com_state`` message (one point).
+def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array, float, bool]:
+    """(stamp [ns], state (3, 2), CoM height z [m], whether it has an acceleration) of a
+    ``com_state`` message (one point). An empty ``accelerations`` is an estimator that has
+    none (the state's acceleration row is then zeros, not to be used).
 
     Raises
     ------
     InputError
-        No point or several, a missing transform, velocity or acceleration, or a non-finite
-        value.
+        No point or several, a missing transform or velocity, or a non-finite value.
     """
     if len(msg.points) > 1:
         raise InputError(f'com_state must have one point, got {len(msg.points)}')
-    state, z = _point_state(msg, 'com_state')
-    return stamp_ns(msg.header.stamp), state, z
+    state, z = _point_state(msg, 'com_state', optional_acceleration=True)
+    return stamp_ns(msg.header.stamp), state, z, bool(msg.points[0].accelerations)
 
 
 # A trajectory point in CDR: 1 transform (translation, rotation: 7 doubles), 1 velocity twist
@@ -200,12 +204,19 @@ def _trajectory_head(frame_id: str, joint: str) -> bytes:
 
 
 def trajectory_cdr(stamp: int, frame_id: str, joint: str, height: float,
-                   points: Sequence[tuple[int, Array]]) -> bytes:
+                   points: Sequence[tuple[int, Array]], accelerations: bool = True) -> bytes:
     """A serialized ``MultiDOFJointTrajectory`` of one joint from (time_from_start [ns],
-    state (3, 2)) pairs: CoM position (z = ``height``), velocity, acceleration per point."""
-    return trajectory_cdr_arrays(stamp, frame_id, joint, height,
-                                 np.array([int(o) for o, _ in points], dtype=np.int64),
-                                 np.array([s for _, s in points], dtype=float).reshape(-1, 3, 2))
+    state (3, 2)) pairs: CoM position (z = ``height``), velocity, acceleration per point
+    (without ``accelerations``: an empty acceleration sequence, as many estimators send)."""
+    offsets = np.array([int(o) for o, _ in points], dtype=np.int64)
+    states = np.array([s for _, s in points], dtype=float).reshape(-1, 3, 2)
+    if accelerations:
+        return trajectory_cdr_arrays(stamp, frame_id, joint, height, offsets, states)
+    w = CdrWriter(_trajectory_head(frame_id, joint)).stamp(stamp).u32(len(offsets))
+    for offset, state in zip(offsets.tolist(), states, strict=True):
+        w.u32(1).f64([state[0, 0], state[0, 1], height, 0.0, 0.0, 0.0, 1.0])
+        w.u32(1).f64([state[1, 0], state[1, 1], 0.0, 0.0, 0.0, 0.0]).u32(0).time(offset)
+    return w.bytes()
 
 
 def trajectory_cdr_arrays(stamp: int, frame_id: str, joint: str, height: float,

@@ -70,7 +70,8 @@ FOOTSTEP_PLAN = Topic(
 COM_STATE = Topic(
     'com_state', MultiDOFJointTrajectory, STATE_QOS, 'in',
     'one point: `transforms[0].translation` CoM position, `velocities[0].linear` velocity, '
-    '`accelerations[0].linear` acceleration; `header.stamp` the estimation time')
+    '`accelerations[0].linear` acceleration (may be empty: used only with '
+    '`measured_acceleration`); `header.stamp` the estimation time')
 COM_REFERENCE = Topic(
     'com_reference', MultiDOFJointTrajectory, REFERENCE_QOS, 'out',
     '`header.stamp`: the control instant t_k; point 0: CoM position (z = `com_height`), '

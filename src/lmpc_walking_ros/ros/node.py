@@ -271,12 +271,12 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
         try:
-            stamp, state, height = cv.state_from_msg(msg)
+            stamp, state, height, acceleration = cv.state_from_msg(msg)
         except InputError as exc:
             self.reports.refused(io.COM_STATE.name, str(exc))
             return
         self.loop.offer_state(state, stamp, msg.header.frame_id, height,
-                              self.get_clock().now().nanoseconds)
+                              self.get_clock().now().nanoseconds, acceleration)
 
     # -- the loop ------------------------------------------------------------------------------
 
