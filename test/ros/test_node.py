@@ -286,7 +286,7 @@ def test_bad_plans_refused_node_keeps_publishing(harness, bad):
 
 
 BAD_STATES = ['nan', 'no_point', 'two_points', 'no_velocity', 'future', 'stale',
-              'out_of_order', 'far', 'height', 'frame']
+              'out_of_order', 'far', 'height', 'frame', 'joint']
 
 
 @pytest.mark.parametrize('bad', BAD_STATES)
@@ -302,7 +302,8 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
     why = {'nan': 'non-finite', 'no_point': 'no point', 'two_points': 'one point, got 2',
            'no_velocity': 'needs a transform, a velocity', 'future': 'in the future',
            'stale': 'state stale', 'out_of_order': 'out of order',
-           'far': 'from the support', 'height': 'com_height', 'frame': "frame 'odom'"}[bad]
+           'far': 'from the support', 'height': 'com_height', 'frame': "frame 'odom'",
+           'joint': "joint_names ['base_link'] is not ['com']"}[bad]
     if bad == 'nan':
         point.velocities[0].linear.y = float('nan')
     elif bad == 'no_point':
@@ -321,6 +322,8 @@ def test_bad_states_refused_node_keeps_publishing(harness, bad):
         point.transforms[0].translation.z = 0.3
     elif bad == 'frame':
         msg.header.frame_id = 'odom'
+    elif bad == 'joint':
+        msg.joint_names = ['base_link']
     if bad != 'stale':  # stale: no new state, the last one ages past state_timeout
         n = h.node.received['com_state']
         h.state_pub.publish(msg)

@@ -24,13 +24,14 @@ def test_invalid_startup_value_is_one_line_and_code_2():
 
 
 def test_signals_end_the_process_cleanly_every_time(tmp_path):
-    """Eight runs, SIGTERM and SIGINT in turn, at random moments after the loop started; the
+    """Nine runs, SIGINT, SIGTERM and SIGHUP in turn, at random moments after the loop
+    started; the
     first on the shipped 5 ms configuration from a parameters file with ``alpha: 10`` (an
     integer) and ``-p beta:=3``, under a namespace."""
     params = tmp_path / 'robot.yaml'
     params.write_text(default_params_file().read_text().replace('alpha: 10.0', 'alpha: 10'))
     rng = random.Random(7)
-    for trial in range(8):
+    for trial in range(9):
         args = ['--params-file', str(params), '-p', 'beta:=3']
         args += ['-r', '__ns:=/robot'] if trial == 0 else FAST
         proc = start(args)
@@ -43,7 +44,7 @@ def test_signals_end_the_process_cleanly_every_time(tmp_path):
                            'period 0.005 s' in x for x in lines), ''.join(lines)
                 assert any('[robot.walking_pattern_generator]: active' in x for x in lines)
             time.sleep(rng.uniform(0.0, 0.5))
-            proc.send_signal(signal.SIGTERM if trial % 2 else signal.SIGINT)
+            proc.send_signal((signal.SIGINT, signal.SIGTERM, signal.SIGHUP)[trial % 3])
             rc = proc.wait(timeout=30)
             rest = proc.stderr.read()
             assert rc == 0, f'trial {trial}: rc {rc}\n{"".join(lines)}{rest}'

@@ -123,7 +123,9 @@ class Settings:
         'as it is (a push), not smoothed', 1.0, 1e3)
     world_frame: str = _setting('world', 'frame of the plan, the state and every output; '
                                 'inputs in another (non-empty) frame are refused')
-    com_joint_name: str = _setting('com', 'joint name of the CoM in com_reference')
+    com_joint_name: str = _setting('com', 'joint name of the CoM in com_reference and in '
+                                   'com_state (a com_state naming another joint is refused; '
+                                   'empty joint_names are taken)')
     reference_preview_points: int = _setting(8, 'previewed points after point 0 in '
                                              'com_reference', 0, 400)
     plan_position_tolerance: float = _setting(

@@ -164,16 +164,23 @@ def _point_state(msg: MultiDOFJointTrajectory, what: str,
     return state, float(pos.z)
 
 
-def state_from_msg(msg: MultiDOFJointTrajectory) -> tuple[int, Array, float, bool]:
+def state_from_msg(msg: MultiDOFJointTrajectory, joint: str | None = None
+                   ) -> tuple[int, Array, float, bool]:
     """(stamp [ns], state (3, 2), CoM height z [m], whether it has an acceleration) of a
     ``com_state`` message (one point). An empty ``accelerations`` is an estimator that has
-    none (the state's acceleration row is then zeros, not to be used).
+    none (the state's acceleration row is then zeros, not to be used). With ``joint``, the
+    message's ``joint_names`` must be empty or ``[joint]`` (another joint's state is not the
+    CoM's).
 
     Raises
     ------
     InputError
-        No point or several, a missing transform or velocity, or a non-finite value.
+        No point or several, another joint, a missing transform or velocity, or a non-finite
+        value.
     """
+    if joint is not None and msg.joint_names and list(msg.joint_names) != [joint]:
+        raise InputError(f'joint_names {list(msg.joint_names)} is not [{joint!r}] '
+                         '(com_joint_name): not the CoM')
     if len(msg.points) > 1:
         raise InputError(f'com_state must have one point, got {len(msg.points)}')
     state, z = _point_state(msg, 'com_state', optional_acceleration=True)

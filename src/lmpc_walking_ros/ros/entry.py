@@ -1,6 +1,6 @@
 """The console scripts of the nodes (``walking_pattern_generator``, ``default_plan_publisher``,
-``velocity_footstep_planner``, ``simulated_robot``): SIGINT and SIGTERM end the process with
-code 0 whenever they come.
+``velocity_footstep_planner``, ``simulated_robot``): SIGINT and SIGTERM (and SIGHUP, taken as
+SIGTERM) end the process with code 0 whenever they come.
 
 rclpy's handlers (from ``rclpy.init`` to ``rclpy.shutdown``) shut the context down, which
 ends the spin (``main.run``); before and after them a signal met Python's default: killed by
@@ -17,6 +17,7 @@ ends the spin.
 from __future__ import annotations
 
 import importlib
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -38,12 +39,20 @@ def _on_signal(signum: int, frame: object) -> None:
         raise SystemExit(0)
 
 
+def _on_hangup(signum: int, frame: object) -> None:
+    """SIGHUP (a closed terminal, a supervisor's stop): ended as SIGTERM is, code 0."""
+    os.kill(os.getpid(), signal.SIGTERM)
+
+
 def load(module: str, name: str = 'main') -> Callable[[], int]:
     """``module.name``, imported with SIGINT and SIGTERM handled as the module's docstring
-    says (signals ignored from the start, as by a job started with ``&``, stay ignored)."""
+    says, and SIGHUP as SIGTERM (signals ignored from the start, as by a job started with
+    ``&`` or ``nohup``, stay ignored)."""
     for s in SIGNALS:
         if signal.getsignal(s) is not signal.SIG_IGN:
             signal.signal(s, _on_signal)
+    if signal.getsignal(signal.SIGHUP) is not signal.SIG_IGN:
+        signal.signal(signal.SIGHUP, _on_hangup)
     return getattr(importlib.import_module(module), name)
 
 

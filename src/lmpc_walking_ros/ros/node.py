@@ -271,7 +271,8 @@ class WalkingPatternGenerator(GuardedLifecycleNode):
     def _on_state(self, msg: MultiDOFJointTrajectory) -> None:
         self.received[io.COM_STATE.name] += 1
         try:
-            stamp, state, height, acceleration = cv.state_from_msg(msg)
+            stamp, state, height, acceleration = cv.state_from_msg(
+                msg, self.loop.settings.com_joint_name)
         except InputError as exc:
             self.reports.refused(io.COM_STATE.name, str(exc))
             return
