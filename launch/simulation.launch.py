@@ -4,7 +4,8 @@ with `ros2 topic pub /cmd_vel geometry_msgs/msg/Twist ...` or a teleop); RViz wi
 package's configuration on rviz:=true (rviz2 is not a dependency of the package).
 
     ros2 launch lmpc_walking_ros simulation.launch.py [planner:=default|cmd_vel] \
-        [params_file:=...] [namespace:=...] [use_sim_time:=false] [rviz:=false]
+        [params_file:=...] [namespace:=...] [use_sim_time:=false] [autostart:=true] \
+        [rviz:=false]
 
 Every node reads the same parameters file (T_s, T_d, the LIP, the frames).
 """
@@ -46,6 +47,9 @@ def generate_launch_description() -> LaunchDescription:
                               choices=['default', 'cmd_vel'],
                               description='default: the default plan; cmd_vel: the velocity '
                                           'footstep planner on cmd_vel'),
+        DeclareLaunchArgument('autostart', default_value='true',
+                              description='the generator configures and activates itself; '
+                                          'false: under a lifecycle manager'),
         DeclareLaunchArgument('rviz', default_value='false',
                               description='start rviz2 with the package configuration'),
         IncludeLaunchDescription(
@@ -53,7 +57,7 @@ def generate_launch_description() -> LaunchDescription:
                 [share, 'launch', 'walking_pattern_generator.launch.py'])),
             launch_arguments={'params_file': params_file, 'namespace': namespace,
                               'use_sim_time': LaunchConfiguration('use_sim_time'),
-                              'autostart': 'true'}.items()),
+                              'autostart': LaunchConfiguration('autostart')}.items()),
         node('simulated_robot', name='simulated_robot'),
         node('default_plan_publisher', name='plan_publisher',
              condition=IfCondition(EqualsSubstitution(planner, 'default'))),

@@ -65,6 +65,26 @@ def test_launch_files_name_installed_executables_and_files(path):
     assert f'launch/{path.name}' in installed
 
 
+def test_every_launch_argument_a_file_declares_is_used():
+    """A declared argument the file then overrides does nothing (``simulation.launch.py``
+    passed ``autostart: 'true'`` to the generator whatever ``autostart:=`` said): every
+    DeclareLaunchArgument's name is read back by a LaunchConfiguration, and the simulation
+    passes ``autostart`` on to the generator's launch file."""
+    for path in LAUNCH_FILES:
+        tree = ast.parse(path.read_text())
+        declared, read = set(), set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.args \
+                    and isinstance(node.args[0], ast.Constant):
+                if node.func.id == 'DeclareLaunchArgument':
+                    declared.add(node.args[0].value)
+                elif node.func.id == 'LaunchConfiguration':
+                    read.add(node.args[0].value)
+        assert 'autostart' in declared and declared <= read, (path.name, declared - read)
+    text = (ROOT / 'launch' / 'simulation.launch.py').read_text()
+    assert "'autostart': LaunchConfiguration('autostart')" in text
+
+
 def test_launch_files_build_a_launch_description():
     pytest.importorskip('launch_ros', reason='launch and launch_ros are not on PyPI (not a '
                         'dependency of the package): tried with /work/tools ros2 launch')

@@ -92,8 +92,9 @@ KEYS = ('solve time last [us]', 'solve time mean [us]', 'solve time p99 [us]',
 def test_diagnostics_content_and_levels():
     h = Harness()
     try:
-        status = h.diagnostics()
-        assert status.level == DiagnosticStatus.ERROR and 'no footstep plan' in status.message
+        status = h.diagnostics()  # waiting for a plan is no error
+        assert status.level == DiagnosticStatus.OK
+        assert status.message.startswith('waiting for a footstep plan')
         h.send_plan(default_plan())
         for k in range(20):
             h.tick(k)
@@ -297,8 +298,10 @@ def test_cleanup_configure_with_the_old_latched_plan_does_not_diverge():
         h.spin()
         assert len(h.got['com_reference']) == n and node.controller is None
         assert 'plan already under way: at t = 5.000 s' in node.stats.last_refusal
-        status = h.diagnostics()
-        assert status.level == DiagnosticStatus.ERROR and 'no footstep plan' in status.message
+        status = h.diagnostics()  # the refusal warned; waiting for a plan
+        assert status.level == DiagnosticStatus.WARN
+        assert 'waiting for a footstep plan' in status.message
+        assert 'plan already under way' in status.message
         h.send_plan(default_plan(), start_ns=EPOCH + 260 * h.period_ns)  # a new plan: walks
         assert finite_reference(h.tick(260)) and node.controller is not None
     finally:

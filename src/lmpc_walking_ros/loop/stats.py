@@ -89,10 +89,15 @@ class TickStats:
         """The report of the window, then (``reset``) a new window.
 
         ``context`` carries the caller's own key-values (lifecycle state, plan, solver, ...)
-        and ``context['problem']``, when present, an ERROR of the caller's own (e.g. no plan).
+        and ``context['problem']``, when present, an ERROR of the caller's own (e.g. a hold);
+        ``context['note']`` what it is doing, not an error (e.g. waiting for a plan): the
+        message leads with it.
         """
         w = self.window
         level, why = Health.OK, []
+        note = context.pop('note', '')
+        if note:
+            why.append(note)
         problem = context.pop('problem', '')
         if problem:
             level = Health.ERROR
@@ -127,6 +132,8 @@ class TickStats:
             level = Health.WARN
         why.extend(warns)
         msg = '; '.join(why) if why else ('ok' if w else 'no tick since the last report')
+        if note and why == [note] and w:
+            msg = f'{note}; ok'
         values = dict(context)
         values.update(self._figures())
         out = Report(level=level, message=msg, values=values)

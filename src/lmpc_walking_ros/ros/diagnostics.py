@@ -42,8 +42,8 @@ def walking_status(loop: WalkingLoop | None, stats: TickStats, active: bool, nam
     hold = loop.hold if loop else None
     context['safety'] = ('walking' if hold is None else
                          f'holding since t = {hold.since:.3f} s on {hold.support}')
-    if active and ctrl is None:
-        context['problem'] = 'no footstep plan: not publishing'
+    if active and ctrl is None:  # (not an error: a node started before its planner)
+        context['note'] = 'waiting for a footstep plan: no reference yet'
     elif active and hold is not None:
         context['problem'] = (f'holding since t = {hold.since:.3f} s, no reference '
                               f'published: {hold.reason}'
