@@ -84,8 +84,8 @@ class StateFilter:
         innovation lies beyond the gate; the acceleration row is the prediction's."""
         g = self.gains
         y = measured[:2] - predicted[:2]  # (2, 2) innovations, one column per axis
-        d2 = np.einsum('ia,ij,ja->a', y, g.S_inv, y)
-        worst = float(d2.max())
+        d2 = y * (g.S_inv @ y)  # (the Mahalanobis distances: summed over the rows)
+        worst = float(max(d2[0, 0] + d2[1, 0], d2[0, 1] + d2[1, 1]))
         out = predicted.copy()
         if worst > self._gate2:
             out[:2] = measured[:2]
