@@ -238,6 +238,7 @@ class Walks:
         self.unpushed = push_trial(c, None, on_tick=self.steps.append)
         self.states = {round(s.t / self.tick): s.state for s in self.steps}  # by tick index
         self.region = CaptureRegion(c.schedule, self.params.lip.omega)
+        self.inset = c.schedule.foot.zmp_margin
 
     def start(self, t: float, lead: float = 0.5) -> tuple[float, np.ndarray]:
         """A window start ``lead`` before t, and the state there."""
@@ -267,7 +268,8 @@ class Walks:
         lo, hi = 0.0, 2.0
         for _ in range(50):
             mid = (lo + hi) / 2
-            inside = self.region.margins([t], [xi + mid / w * d])[0] >= 0.0
+            # on the real soles (the schedule's polygons are shrunk by zmp_margin)
+            inside = self.region.margins([t], [xi + mid / w * d])[0] >= -self.inset
             lo, hi = (mid, hi) if inside else (lo, mid)
         return lo
 
