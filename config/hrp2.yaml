@@ -52,8 +52,8 @@
     state_filter: true
     state_noise_position: 0.003      # [m] the estimator's (standard deviations)
     state_noise_velocity: 0.02       # [m/s]
-    state_disturbance: 0.5           # [m/s^2] the robot's departure from the model
-    state_gate: 6.0                  # [standard deviations]
+    state_disturbance: 0.05          # [m/s^2] the robot's departure from the model
+    state_gate: 5.0                  # [standard deviations]
     # Frames and names
     world_frame: world         # frame of footstep_plan, com_state and every output
     com_joint_name: com        # joint name in com_reference

@@ -44,16 +44,20 @@ def test_the_noise_is_smoothed():
     assert not e[:, 2].any()  # the model's acceleration, exactly the robot's here
     xi = e[:, 0] + e[:, 1] / OMEGA
     predicted = filt.capture_point_sigma(OMEGA)
-    assert 0.75 * predicted < xi.std() < 1.33 * predicted
+    # (the filter's figure counts the disturbance too: this robot has none, so less)
+    assert 0.5 * predicted < xi.std() < 1.33 * predicted
     assert abs(e[:, :2].mean()) < 0.2 * e[:, :2].std()  # no bias
 
 
 def test_a_lasting_departure_is_followed_without_bias():
     """The robot 0.05 m/s faster than the model (below the gate: not taken at once): after
-    a few time constants the estimate has it, within the noise."""
+    a few time constants (0.32 s on the shipped values) the estimate has it, within the
+    noise."""
     offset = np.zeros((3, 2))
     offset[1] = 0.05
-    errs, _ = _run(StateFilter(T, StateNoise()), 0.0, 2000, offset)
+    filt = StateFilter(T, StateNoise())
+    assert max(filt.time_constants()) < 0.4
+    errs, _ = _run(filt, 0.0, 2000, offset)
     late = errs[1000:]
     assert abs(late[:, 1].mean()) < 0.003  # [m/s] the velocity offset learned
     assert abs(late[:, 0].mean()) < 0.001
@@ -66,12 +70,12 @@ def test_a_push_is_taken_at_once_and_noise_never_is():
     pushed[1, 1] = 0.5
     pushed[2] = 3.0  # (an estimator's acceleration: not used)
     est, sigmas = filt.update(predicted, pushed)
-    assert sigmas > 6 and np.array_equal(est[:2], pushed[:2]) and not est[2].any()
+    assert sigmas > 5 and np.array_equal(est[:2], pushed[:2]) and not est[2].any()
     # 20 000 noisy measurements of a robot exactly on the model: none beyond the gate
     rng = np.random.default_rng(1)
     worst = max(filt.update(predicted, rng.standard_normal((3, 2)) * SIGMA)[1]
                 for _ in range(20000))
-    assert worst < 6
+    assert worst < 5
 
 
 def test_a_bad_setting_is_refused():

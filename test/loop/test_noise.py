@@ -90,17 +90,21 @@ def test_the_default_walk_goes_through_the_noise_to_rest(engine, acceleration):
         assert np.linalg.norm(truth[0] - final) < 0.02 and np.linalg.norm(truth[1]) < 0.01
     finally:
         lp.close()
-    # the robot that realises the loop's belief: the window starts from the truth
-    lp, outs, truth = noisy_walk(engine, 12.0, acceleration=acceleration, plant='points')
-    try:
-        assert holds(outs) == 0
-        errors = [np.linalg.norm(o.step.state[0] - outs[k - 1].references.states[0][0])
-                  for k, o in enumerate(outs) if k and o.step is not None]
-        assert np.percentile(errors, 99) < 1.5e-3
-        # on the real soles the ZMP keeps the shipped 1 cm (the QP's margin, zmp_margin)
-        assert min(o.record.zmp_margin for o in outs) >= 0.01 - 1e-6
-    finally:
-        lp.close()
+    # the robot that realises the loop's belief, the estimate's error included (the client
+    # that sends point 0 back): every correction the loop makes becomes motion, so what the
+    # filter lets through must stay small; four noise draws, with 2 ms of stamp jitter
+    for seed in range(4):
+        lp, outs, truth = noisy_walk(engine, 12.0, acceleration=acceleration, plant='points',
+                                     seed=seed, jitter=0.002)
+        try:
+            assert holds(outs) == 0, seed
+            errors = [np.linalg.norm(o.step.state[0] - outs[k - 1].references.states[0][0])
+                      for k, o in enumerate(outs) if k and o.step is not None]
+            assert np.percentile(errors, 99) < 1.5e-3
+            # on the real soles the ZMP keeps the shipped 1 cm (the QP's margin)
+            assert min(o.record.zmp_margin for o in outs) >= 0.01 - 1e-6
+        finally:
+            lp.close()
 
 
 def test_the_references_do_not_jump_with_the_noise(engine):

@@ -7,6 +7,7 @@ many estimators send none), optionally a few milliseconds of stamp jitter.
 
     lmpc-walking-bench --noise [--minutes 10] [--sigma 0.003,0.02,0.3] [--no-acceleration]
                                [--jitter 0.003] [--seed 0] [--set NAME=VALUE ...] [--json PATH]
+    lmpc-walking-bench --noise --seeds 8 [--set state_disturbance=0.5]   # walks held of 8
 
 It reports the share of ticks published, the holds (how many, the first's time and reason),
 how far the references jump (the ZMP reference from one tick to the next, and the state the
@@ -25,7 +26,7 @@ from collections import Counter
 
 import numpy as np
 
-from ..core.plans import walking_plan
+from ..core.plans import default_plan, walking_plan
 from ..core.solvers import SolverOptions, make_solver
 from ..loop.engine import build_engine
 from ..loop.inout import StampedPlan
@@ -38,8 +39,10 @@ SIGMA = (0.003, 0.02, 0.3)  # [m, m/s, m/s^2] the noise of issue 20
 
 def noisy_walk(minutes: float = 10.0, sigma: tuple[float, float, float] = SIGMA,
                acceleration: bool = True, jitter: float = 0.0, seed: int = 0,
-               overrides: dict | None = None, time_limit: bool = False) -> dict:
-    """Walk ``minutes`` of a curved plan with noise on the state; the figures (see module)."""
+               overrides: dict | None = None, time_limit: bool = False,
+               default: bool = False) -> dict:
+    """Walk ``minutes`` of a curved plan (``default``: the demo's default plan to its end
+    and 3 s beyond) with noise on the state; the figures (see module)."""
     values = default_values() | dict(overrides or {})
     if not acceleration and not _ABSENT:  # (before issue 20: the model's acceleration)
         values['measured_acceleration'] = False
@@ -52,13 +55,15 @@ def noisy_walk(minutes: float = 10.0, sigma: tuple[float, float, float] = SIGMA,
     step_time = engine.params.timing.single_support_duration + \
         engine.params.timing.double_support_duration
     steps = max(4, int(minutes * 60.0 / step_time))
-    plan = walking_plan(steps, turn=0.05, timing=engine.params.timing)
+    plan = (default_plan(engine.params.timing) if default else
+            walking_plan(steps, turn=0.05, timing=engine.params.timing))
     rng = np.random.default_rng(seed)
     scale = np.array(sigma, dtype=float)[:, None]
     events: list = []
     lp = WalkingLoop(engine, settings, on_event=events.append)
     period = engine.control_period_ns
-    ticks = round(min(minutes * 60.0, plan.last_touchdown + 3.0) * 1e9) // period
+    ticks = round((plan.last_touchdown + 3.0 if default else
+                   min(minutes * 60.0, plan.last_touchdown + 3.0)) * 1e9) // period
     published = held = holds = 0
     first_hold = None
     zmp_steps, state_jumps, speed_jumps, cpu = [], [], [], []
@@ -189,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
                     help='only the run with accelerations')
     ap.add_argument('--jitter', type=float, default=0.0, help='[s] uniform stamp jitter')
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--seeds', type=int, default=0, metavar='N',
+                    help='instead: the default plan walked to its end with N noise draws '
+                    '(seeds 0..N-1, 2 ms of jitter unless --jitter), the walks held counted')
     ap.add_argument('--set', action='append', metavar='NAME=VALUE',
                     help='a loop setting other than the shipped one (repeatable)')
     ap.add_argument('--json', type=Path, default=None)
@@ -200,6 +208,12 @@ def main(argv: list[str] | None = None) -> int:
         runs = [False]
     elif args.with_acceleration:
         runs = [True]
+    if args.seeds:
+        held = [noisy_walk(0.0, sigma, False, args.jitter or 0.002, seed, overrides,
+                           default=True)['holds'] > 0 for seed in range(args.seeds)]
+        print(f'default plan, without accelerations: {sum(held)} of {len(held)} walks held '
+              f'(seeds held: {[k for k, h in enumerate(held) if h]})')
+        return 0
     rows = []
     for acc in runs:
         name = 'with accelerations' if acc else 'without accelerations'

@@ -42,8 +42,8 @@ class StateNoise:
 
     position: float = 0.003  # [m] of the measured CoM position
     velocity: float = 0.02  # [m/s] of its velocity
-    disturbance: float = 0.5  # [m/s^2] the robot's departure from the model's acceleration
-    gate: float = 6.0  # innovations beyond this many sigmas are taken as they are
+    disturbance: float = 0.05  # [m/s^2] the robot's departure from the model's acceleration
+    gate: float = 5.0  # innovations beyond this many sigmas are taken as they are
 
 
 @dataclass(frozen=True)

@@ -115,11 +115,11 @@ class Settings:
     state_noise_velocity: float = _setting(
         0.02, "the estimator's noise on the CoM velocity [m/s]", 1e-6, 10.0)
     state_disturbance: float = _setting(
-        0.5, "how far the robot's CoM acceleration departs from the model's, a white noise's "
+        0.05, "how far the robot's CoM acceleration departs from the model's, a white noise's "
         "standard deviation [m/s^2] (its ZMP tracking error times g / h; larger: com_state "
         'followed faster, less smoothed)', 1e-4, 1e3)
     state_gate: float = _setting(
-        6.0, 'a com_state further than this many standard deviations from the model is taken '
+        5.0, 'a com_state further than this many standard deviations from the model is taken '
         'as it is (a push), not smoothed', 1.0, 1e3)
     world_frame: str = _setting('world', 'frame of the plan, the state and every output; '
                                 'inputs in another (non-empty) frame are refused')
