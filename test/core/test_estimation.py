@@ -78,6 +78,23 @@ def test_a_push_is_taken_at_once_and_noise_never_is():
     assert worst < 5
 
 
+def test_a_push_below_the_gate_is_taken_within_a_few_periods():
+    """0.07 m/s (3.5 of the innovation's sigmas, below the gate of 5): not noise, since it
+    lasts; the running mean of the innovations sees it within a few periods and the measured
+    state is taken. Noise alone never trips it (the test above draws 20 000)."""
+    filt = StateFilter(T, StateNoise())
+    predicted = np.zeros((3, 2))
+    pushed = predicted.copy()
+    pushed[1, 1] = 0.07
+    taken = None
+    for k in range(20):
+        est, _ = filt.update(predicted, pushed)
+        if np.array_equal(est[:2], pushed[:2]):
+            taken = k
+            break
+    assert taken is not None and 0 < taken <= 5
+
+
 def test_a_bad_setting_is_refused():
     with pytest.raises(ValueError, match='period > 0'):
         StateFilter(0.0, StateNoise())

@@ -19,7 +19,10 @@ constants (tens of milliseconds) while a lasting departure is followed without b
 
 A departure the disturbance cannot explain is not noise: when the innovation z - x_pred of
 either axis lies beyond ``gate`` standard deviations (its Mahalanobis distance under S = P +
-R), the filter takes the measured position and velocity as they are: a push is seen at once.
+R), or its running mean over the last few periods does (an exponential mean with time
+constant ``persistence``, judged against the mean's own spread under noise: a departure
+that lasts, a push below the gate), the filter takes the measured position and velocity as
+they are: a push is seen at once, or within a few periods.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ class StateNoise:
     velocity: float = 0.02  # [m/s] of its velocity
     disturbance: float = 0.05  # [m/s^2] the robot's departure from the model's acceleration
     gate: float = 5.0  # innovations beyond this many sigmas are taken as they are
+    persistence: float = 0.02  # [s] the running mean's time constant (a lasting departure)
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,10 @@ class StateFilter:
         self.period = float(period)
         self.noise = noise
         self._gate2 = noise.gate * noise.gate
+        a = min(1.0, period / noise.persistence) if noise.persistence > 0 else 1.0
+        self._alpha = a  # the running mean's weight, and its variance's factor under noise
+        self._mean_gate2 = self._gate2 * a / (2.0 - a)
+        self._mean = np.zeros((2, 2))  # running mean of the innovations (rows p, v; axes)
 
     @cached_property
     def gains(self) -> _Gains:
@@ -86,9 +94,15 @@ class StateFilter:
         y = measured[:2] - predicted[:2]  # (2, 2) innovations, one column per axis
         d2 = y * (g.S_inv @ y)  # (the Mahalanobis distances: summed over the rows)
         worst = float(max(d2[0, 0] + d2[1, 0], d2[0, 1] + d2[1, 1]))
+        mean = self._mean
+        mean *= 1.0 - self._alpha
+        mean += self._alpha * y
+        m2 = mean * (g.S_inv @ mean)
+        lasting = float(max(m2[0, 0] + m2[1, 0], m2[0, 1] + m2[1, 1])) > self._mean_gate2
         out = predicted.copy()
-        if worst > self._gate2:
+        if worst > self._gate2 or lasting:
             out[:2] = measured[:2]
+            mean[:] = 0.0
         else:
             out[:2] += g.K @ y
         return out, math.sqrt(max(worst, 0.0))
