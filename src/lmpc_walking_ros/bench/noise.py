@@ -44,8 +44,6 @@ def noisy_walk(minutes: float = 10.0, sigma: tuple[float, float, float] = SIGMA,
     """Walk ``minutes`` of a curved plan (``default``: the demo's default plan to its end
     and 3 s beyond) with noise on the state; the figures (see module)."""
     values = default_values() | dict(overrides or {})
-    if not acceleration and not _ABSENT:  # (before issue 20: the model's acceleration)
-        values['measured_acceleration'] = False
     settings = Settings.from_values(values)
     engine = build_engine(settings)
     if not time_limit:  # a loaded machine must not change a solve
@@ -106,8 +104,9 @@ def noisy_walk(minutes: float = 10.0, sigma: tuple[float, float, float] = SIGMA,
             stamp = EPOCH + (k + 1) * period
             if jitter:
                 stamp += int(rng.uniform(-jitter, jitter) * 1e9)
-            lp.offer_state(measured if acceleration else _without_acceleration(measured),
-                           stamp, 'world', **({} if acceleration else _ABSENT))
+            if not acceleration:
+                measured[2] = 0.0  # (an estimator without: row 2 not sent)
+            lp.offer_state(measured, stamp, 'world', acceleration=acceleration)
     finally:
         lp.close()
     reasons = Counter(e.text.split(':')[0] for e in events if e.source.name == 'SAFETY')
@@ -121,17 +120,6 @@ def noisy_walk(minutes: float = 10.0, sigma: tuple[float, float, float] = SIGMA,
         'settings': {'sigma': list(sigma), 'acceleration': acceleration, 'jitter': jitter,
                      'seed': seed, 'overrides': dict(overrides or {})},
     }
-
-
-# How a state without acceleration is offered: the loop's keyword (issue 20); before it, the
-# estimator's zeros with measured_acceleration false.
-_ABSENT: dict = {'acceleration': False}
-
-
-def _without_acceleration(state: np.ndarray) -> np.ndarray:
-    out = state.copy()
-    out[2] = 0.0
-    return out
 
 
 def _overrides(items: list[str]) -> dict:

@@ -140,8 +140,7 @@ def _advance(x: Array, jerk: Array, t: float, duration: float, dt: float, zeta: 
         acc = x[2] + jerk * h
         z = pos - zeta * acc
         for j, tj in enumerate((t + tau[done:due]).tolist()):
-            worst = min(worst, float(schedule.phase_at(tj - 1e-9).polygon.margin(z[j]))
-                        + schedule.foot.zmp_margin)  # (on the real soles)
+            worst = min(worst, schedule.sole_margin(tj - 1e-9, z[j]))
         hl = float(h[-1, 0])
         x = np.stack((pos[-1], x[1] + x[2] * hl + jerk * hl ** 2 / 2, acc[-1]))
         done = due

@@ -341,6 +341,12 @@ class SupportSchedule:
     def phase_at(self, t: float) -> SupportPhase:
         return self.phase(self.index_at(t))
 
+    def sole_margin(self, t: float, z: Array) -> float:
+        """[m] the distance of the ZMP z inside the support at t on the real soles: its
+        polygon's margin (the soles shrunk by ``zmp_margin``) plus ``zmp_margin`` (exact on a
+        sole's edges, a lower bound on a hull's)."""
+        return float(self.phase_at(t).polygon.margin(z)) + self.foot.zmp_margin
+
     def phases_between(self, t0: float, t1: float) -> list[SupportPhase]:
         """The phases that overlap [t0, t1] (a preview's span: cheap for any plan length)."""
         lo, hi = self.index_at(t0), self.index_at(t1)

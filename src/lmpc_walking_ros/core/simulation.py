@@ -145,9 +145,7 @@ def simulate(controller, duration: float, pushes: Sequence[Push] = (),
         log.t.append(t)
         log.com.append(s[0].copy())
         log.zmp.append(z)
-        schedule = controller.schedule  # (its polygons: the soles shrunk by zmp_margin)
-        log.margin.append(float(schedule.phase_at(t).polygon.margin(z))
-                          + schedule.foot.zmp_margin)
+        log.margin.append(controller.schedule.sole_margin(t, z))
 
     period = controller.control_period
     record(sim.t, sim.state)

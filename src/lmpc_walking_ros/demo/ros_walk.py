@@ -237,8 +237,7 @@ def run(out: Path, params_file: Path | None = None, duration: float | None = Non
     com, zmp = states[:, 0], states[:, 0] - zeta * states[:, 2]
     starts = np.array([t0 for t0, _ in schedules])  # the schedule in use at each robot step
     at = np.maximum(np.searchsorted(starts, t - 1e-9, side='right') - 1, 0)
-    margin = np.array([schedules[j][1].phase_at(ti).polygon.margin(z)
-                       + schedules[j][1].foot.zmp_margin  # (the real soles)
+    margin = np.array([schedules[j][1].sole_margin(ti, z)
                        for j, ti, z in zip(at, t, zmp, strict=True)])
     records = [cv.record_from_msg(m) for _, _, m in
                read_bag(bag, {io.SOLVER_RECORD.absolute: io.SOLVER_RECORD.type})]

@@ -171,9 +171,7 @@ class TickFacts:
         if self.last_refs is not None:
             t_ref, zmp = self.last_refs
             rec.zmp = zmp
-            # on the real soles: the schedule's polygons are shrunk by zmp_margin
-            rec.zmp_margin = float(self.schedule.phase_at(t_ref * 1e-9).polygon.margin(zmp)) \
-                + self.schedule.foot.zmp_margin
+            rec.zmp_margin = self.schedule.sole_margin(t_ref * 1e-9, zmp)  # (real soles)
         return rec
 
 
